@@ -1,0 +1,5 @@
+# State of the localisation supervisor automaton (SPEC.md section 3).
+std_msgs/Header header
+string[] sensors           # e.g. gps, gyro, encoder, steering, laser_rows, stereo
+bool[] valid               # same order: currently trusted and fused
+string mode                # name of the supervisor automaton state

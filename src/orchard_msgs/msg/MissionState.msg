@@ -1,0 +1,16 @@
+# State of the mission execution supervisor (SPEC.md section 5).
+string OBSTACLE_NONE=none          # no obstacle handling needed
+string OBSTACLE_AVOID=avoid        # avoidance manoeuvres allowed
+string OBSTACLE_HALT=halt          # stop and wait until the obstacle is gone
+string PATH_DIRECT=direct
+string PATH_AVOIDANCE=avoidance
+string PATH_NONE=none
+std_msgs/Header header
+string task                        # current task of the mission, e.g. "row r03" or "turn r03->r05"
+uint32 task_index                  # index into the mission's task list
+uint8 semantic_state               # SemanticState constant the supervisor used
+string mode                        # name of the mission supervisor automaton state
+string[] allowed_services          # e.g. drive, spray, avoid
+float32 max_speed                  # m/s
+string obstacle_behaviour          # OBSTACLE_* above
+string path_status                 # PATH_* above
