@@ -1,0 +1,14 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>orchard_sim</name>
+  <version>0.1.0</version>
+  <description>The simulated orchard: a ROS-free core (scenario, world ray casting, tractor kinematics with slip, SICK LMS-200 / stereo / RTK-GPS / encoder / steering / gyro models, fault injection, default route) and the simulator nodelet.</description>
+  <maintainer email="dev@orchard-supervisor.invalid">Orchard Supervisor developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <depend>orchard_common</depend>
+  <depend>orchard_map</depend>
+  <depend>eigen</depend>
+  <test_depend>gtest</test_depend>
+</package>
