@@ -10,9 +10,11 @@ import sys
 import xml.etree.ElementTree as ET
 
 
-def main(top):
+def main(top, extra_failures=0):
     passed = failed = skipped = 0
-    failures = []
+    failures = ['%d package(s) whose tests did not build or run' % extra_failures] \
+        if extra_failures else []
+    failed += extra_failures
     for dirpath, _, files in os.walk(top):
         for name in sorted(files):
             if not name.endswith('.xml') or 'test_results' not in dirpath:
@@ -50,4 +52,10 @@ def main(top):
 
 
 if __name__ == '__main__':
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else '.'))
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('top', nargs='?', default='.')
+    ap.add_argument('--extra-failures', type=int, default=0,
+                    help='failures that left no JUnit file (e.g. a test that did not build)')
+    a = ap.parse_args()
+    sys.exit(main(a.top, a.extra_failures))

@@ -178,3 +178,15 @@ def test_junit_summary_passes_clean_results(tmp_path):
     ok = JUNIT_GTEST.replace('<failure message="x"/>', '').replace('<skipped/>', '')
     rc, last = run_summary(tmp_path, [ok])
     assert (rc, last) == (0, '3 passed, 0 failed')
+
+
+def test_junit_summary_counts_tests_that_never_built(tmp_path):
+    ok = JUNIT_GTEST.replace('<failure message="x"/>', '').replace('<skipped/>', '')
+    d = tmp_path / 'build' / 'pkg' / 'test_results' / 'pkg'
+    d.mkdir(parents=True)
+    (d / 't.xml').write_text(ok)
+    out = subprocess.run([sys.executable, os.path.join(ROOT, 'scripts', 'lib', 'junit_summary.py'),
+                          str(tmp_path / 'build'), '--extra-failures', '2'],
+                         capture_output=True, text=True)
+    assert out.returncode == 1
+    assert out.stdout.strip().splitlines()[-1] == '3 passed, 2 failed'

@@ -40,7 +40,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   catkin_add_gtest(test_${PROJECT_NAME} test/test_geodesy.cpp test/test_map.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(test_${PROJECT_NAME} ${PROJECT_NAME}_core gtest_main)
+  target_link_libraries(test_${PROJECT_NAME} ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME} PRIVATE
     ORCHARD_MAPS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../maps")
   add_rostest(test/map_markers.test DEPENDENCIES ${PROJECT_NAME}_nodelets)

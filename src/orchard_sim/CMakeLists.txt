@@ -47,7 +47,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_tractor.cpp
     test/test_world.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core gtest_main)
+  target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
 endif()
