@@ -18,3 +18,4 @@ python3-serial: {debian: [python3-serial]}
 python3-tqdm: {debian: [python3-tqdm]}
 python3-yaml: {debian: [python3-yaml]}
 yaml-cpp: {debian: [libyaml-cpp-dev]}
+python3-pytest: {debian: [python3-pytest]}

@@ -4,8 +4,8 @@ project(orchard_map)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS diagnostic_updater nodelet orchard_common pluginlib roscpp
-  sensor_msgs visualization_msgs)
+find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nodelet orchard_common
+  pluginlib roscpp sensor_msgs visualization_msgs)
 find_package(Eigen3 REQUIRED)
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(GeographicLib REQUIRED)
@@ -13,7 +13,7 @@ find_package(GeographicLib REQUIRED)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
-  CATKIN_DEPENDS nodelet orchard_common roscpp sensor_msgs visualization_msgs
+  CATKIN_DEPENDS geometry_msgs nodelet orchard_common roscpp sensor_msgs visualization_msgs
   DEPENDS EIGEN3 GeographicLib
 )
 
@@ -26,7 +26,7 @@ target_link_libraries(${PROJECT_NAME}_core ${orchard_common_LIBRARIES} ${Geograp
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 # Thin nodelet: latched rviz markers and the datum.
-add_library(${PROJECT_NAME}_nodelets nodelets/map_publisher.cpp)
+add_library(${PROJECT_NAME}_nodelets nodelets/fix_to_map.cpp nodelets/map_publisher.cpp)
 target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_nodelets PRIVATE -Wall -Wextra)
 

@@ -14,6 +14,7 @@
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
   <depend>diagnostic_updater</depend>
+  <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>visualization_msgs</depend>
   <test_depend>gtest</test_depend>
