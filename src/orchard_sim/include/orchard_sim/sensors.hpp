@@ -83,6 +83,8 @@ struct GpsParams {
   double geoid_separation = 39.0;       ///< m (GGA field 11), DK
 };
 
+/// quality 0 (no fix, deep shade): valid stays true (the receiver still sends GGA), but the
+/// position is only the last solution held, meaningless; sigma_* are NaN (empty GST fields).
 struct GpsFixData {
   double stamp = 0.0;
   bool valid = false;         ///< false: no output at all (dropout)
@@ -105,13 +107,24 @@ class GpsModel {
  private:
   GpsParams p_;
   Rng rng_;
-  Eigen::Vector2d error_{0.0, 0.0};
+  Eigen::Vector2d error_{0.0, 0.0};  ///< unit-variance Gauss-Markov state (x sigma = error)
+  double error_up_ = 0.0;            ///< same, vertical
   double last_t_ = -1.0;
   double last_visibility_ = 1.0;
   double artifact_until_ = -1.0;
+  double artifact_start_ = -1.0;
   Eigen::Vector2d jump_{0.0, 0.0};
   GpsFixData frozen_;
   bool freezing_ = false;
+  bool in_shadow_ = false;     ///< armed for an exit artifact (visibility went low)
+  int rank_ = -1;              ///< fix quality rank 0 none .. 4 RTK fixed; -1 before the first fix
+  double upgrade_since_ = -1;  ///< when a better quality became achievable (-1: not)
+  double fixed_dwell_ = 0.0;   ///< drawn RTK float -> fixed re-acquisition time, s
+  int sat_jitter_ = 0;         ///< slowly varying +-1 on the satellite count
+  Point2 held_position_{0.0, 0.0};  ///< last solution (quality 0 repeats it)
+  GpsFixData last_fix_;             ///< last published fix (valid = false: none yet)
+  double script_freeze_start_ = std::numeric_limits<double>::quiet_NaN();  ///< of the freeze held
+  GpsFixData script_frozen_;
 };
 
 // ---------------------------------------------------------------- odometry sensors
@@ -158,7 +171,9 @@ class OdometrySensors {
   double gyro_walk_ = 0.0;
   double last_gyro_t_ = -1.0;
   EncoderData last_enc_{0.0, 0, 0};
-  double enc_left_offset_ = 0.0, enc_right_offset_ = 0.0;
+  double enc_left_offset_ = 0.0, enc_right_offset_ = 0.0;  ///< reported - true wheel angle
+  double last_left_angle_ = 0.0, last_right_angle_ = 0.0;
+  bool enc_started_ = false;
   SteeringData last_steer_{0.0, 0.0, false};
   GyroData last_gyro_{0.0, 0.0, false};
 };
