@@ -387,7 +387,10 @@ TEST(NmeaRealLogs, RtkFixedGnrmcGngga) {
     EXPECT_NEAR((r.rmc[i].latitude_deg - g.latitude_deg) * kMetresPerDegree, 0.0, 1e-6);
     EXPECT_EQ(r.rmc[i].mode, 'R');
     EXPECT_EQ(r.rmc[i].nav_status, 'V');
-    if (i > 0) EXPECT_NEAR(g.utc_time_s - r.gga[i - 1].utc_time_s, 0.5, 1e-9);  // 2 Hz
+    EXPECT_NEAR((r.rmc[i].longitude_deg - g.longitude_deg) * kMetresPerDegree, 0.0, 1e-6);
+    if (i > 0) {
+      EXPECT_NEAR(g.utc_time_s - r.gga[i - 1].utc_time_s, 0.5, 1e-9);  // 2 Hz
+    }
   }
   ASSERT_FALSE(r.rmc.empty());
   EXPECT_EQ(r.rmc[0].year, 2020);
