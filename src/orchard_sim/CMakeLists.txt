@@ -6,6 +6,8 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
 find_package(Eigen3 REQUIRED)
+find_package(ompl REQUIRED)      # Dubins headland turns of the default route
+find_package(yaml-cpp REQUIRED)  # re-emitting an inline mission of a scenario
 
 catkin_package(
   INCLUDE_DIRS include
@@ -14,7 +16,7 @@ catkin_package(
   DEPENDS EIGEN3
 )
 
-include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS})
 
 # ROS-free core: scenario, world and ray casting, tractor, sensor models, faults, route.
 add_library(${PROJECT_NAME}_core
@@ -28,7 +30,8 @@ add_library(${PROJECT_NAME}_core
   src/tractor.cpp
   src/world.cpp
 )
-target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES})
+target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
+  ${OMPL_LIBRARIES} yaml-cpp)
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 install(TARGETS ${PROJECT_NAME}_core

@@ -10,5 +10,7 @@
   <depend>orchard_common</depend>
   <depend>orchard_map</depend>
   <depend>eigen</depend>
+  <depend>ompl</depend>
+  <depend>yaml-cpp</depend>
   <test_depend>gtest</test_depend>
 </package>
