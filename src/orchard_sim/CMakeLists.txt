@@ -8,6 +8,8 @@ find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nav_msg
   orchard_common orchard_map orchard_msgs pluginlib rosbag roscpp rosgraph_msgs sensor_msgs tf2
   tf2_msgs tf2_ros visualization_msgs)
 find_package(Eigen3 REQUIRED)
+find_package(ompl REQUIRED)      # Dubins headland turns of the default route
+find_package(yaml-cpp REQUIRED)  # re-emitting an inline mission of a scenario
 
 catkin_package(
   INCLUDE_DIRS include
@@ -17,7 +19,7 @@ catkin_package(
   DEPENDS EIGEN3
 )
 
-include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS})
 
 # ROS-free core: scenario, world and ray casting, tractor, sensor models, faults, route.
 add_library(${PROJECT_NAME}_core
@@ -32,7 +34,8 @@ add_library(${PROJECT_NAME}_core
   src/tractor.cpp
   src/world.cpp
 )
-target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES})
+target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
+  ${OMPL_LIBRARIES} yaml-cpp)
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 # ROS side: message conversion shared by the nodelet and the bag writer.

@@ -24,6 +24,8 @@
   <depend>tf2_msgs</depend>
   <depend>tf2_ros</depend>
   <depend>visualization_msgs</depend>
+  <depend>ompl</depend>
+  <depend>yaml-cpp</depend>
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
