@@ -36,8 +36,13 @@ struct LaserScanData {
   double angle_increment = 0.0;
   double scan_time = 0.0;             ///< 1 / rate
   std::vector<float> ranges;          ///< m; +Inf = no return within max_range (REP-117)
-  std::vector<std::uint16_t> raw_mm;  ///< what the LMS-200 sends in mm mode (8191 = no return)
+  std::vector<std::uint16_t> raw_mm;  ///< what the LMS-200 sends in mm mode (see below)
 };
+
+/// LMS-200 8 m / mm mode code for "measured value > maximum value", i.e. no return within
+/// range (0x1FF7 = 8183; REP-117 drivers map it to +Inf). 8191 (0x1FFF) is "measured value
+/// not valid" and 8186..8190 are other error codes (NaN); valid distances are 0..8182 mm.
+constexpr std::uint16_t kLms200NoReturnMm = 0x1FF7;
 
 /// Casts the fan from the mount at the tractor pose; applies `laser` blackout faults.
 LaserScanData simulateLaser(const World& world, const TractorState& truth, const LaserParams& p,
