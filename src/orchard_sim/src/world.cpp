@@ -459,7 +459,10 @@ Hit World::castRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, do
   }
   const double tmax = std::min(max_range, best);
   m.castActors(ray, tmax, best, kind);
-  m.walk(ray, std::min(tmax, best), [&](std::size_t cell, double enter, double exit) {
+  // Trees and structures end at max_top above the ground: a rising ray is done there.
+  double walk_max = std::min(tmax, best);
+  if (ray.hd > 0.0) walk_max = std::min(walk_max, std::max(0.0, (m.max_top - ray.h0) / ray.hd));
+  m.walk(ray, walk_max, [&](std::size_t cell, double enter, double exit) {
     for (std::uint32_t k = m.cell_start[cell]; k < m.cell_start[cell + 1]; ++k) {
       m.itemParts(m.items[k], ray, std::min(tmax, best),
                   [&](HitKind pk, double t0, double t1, double porous_k, double p) {
