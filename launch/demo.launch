@@ -12,6 +12,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="realtime_factor" value="$(arg realtime_factor)"/>
     <arg name="shutdown_when_finished" value="true"/>
+    <arg name="wait_for_subscriber" value="$(eval record != '')"/>
     <arg name="rviz" value="$(arg rviz)"/>
   </include>
 

@@ -8,6 +8,7 @@
   <arg name="closed_loop" default="false"/>
   <arg name="truth_tf" default="true"/>
   <arg name="shutdown_when_finished" default="false"/>
+  <arg name="wait_for_subscriber" default="false"/>
   <arg name="rviz" default="false"/>
   <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
 
@@ -22,6 +23,7 @@
     <param name="closed_loop" value="$(arg closed_loop)"/>
     <param name="truth_tf" value="$(arg truth_tf)"/>
     <param name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
+    <param name="wait_for_subscriber" value="$(arg wait_for_subscriber)"/>
   </node>
 
   <include file="$(dirname)/map.launch">

@@ -189,6 +189,8 @@ def main():
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
     rates = {}
     for topic in SENSOR_TOPICS:
+        if topic not in d['counts']:
+            continue  # not recorded
         st = np.array(d['stamps'].get(topic, []))
         if len(st) < 2:
             rates[topic] = 0.0

@@ -5,6 +5,7 @@
 #include <rosbag/bag.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -84,6 +85,7 @@ int main(int argc, char** argv) {
     statics.transforms = orchard_sim::staticMounts(params, frames, t0);
     bag.write("/tf_static", t0, statics);
 
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
     const auto wall0 = std::chrono::steady_clock::now();
     int last_pct = -1;
     orchard_sim::Outgoing msgs;
@@ -107,11 +109,14 @@ int main(int argc, char** argv) {
         bag.write("/tf", msgs.tf.front().header.stamp, tf);
       }
       const int pct = static_cast<int>(100.0 * sim.time() / total);
-      if (!quiet && pct != last_pct) {
+      // A bar on a terminal; a line every 10 % in a log.
+      if (!quiet && pct != last_pct && (tty || pct % 10 == 0)) {
         last_pct = pct;
         const double wall =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-        std::fprintf(stderr, "\rsimulate: [%-40s] %3d%% %6.1f / %.0f s simulated, %.1fx real time",
+        std::fprintf(stderr,
+                     tty ? "\rsimulate: [%-40s] %3d%% %6.1f / %.0f s simulated, %.1fx real time"
+                         : "simulate: [%-40s] %3d%% %6.1f / %.0f s simulated, %.1fx real time\n",
                      std::string(static_cast<std::size_t>(pct * 40 / 100), '#').c_str(), pct,
                      sim.time(), total, wall > 0 ? sim.time() / wall : 0.0);
       }
@@ -119,7 +124,7 @@ int main(int argc, char** argv) {
     bag.close();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    if (!quiet) std::fprintf(stderr, "\n");
+    if (!quiet && tty) std::fprintf(stderr, "\n");
     std::printf("simulate: %.1f s simulated in %.1f s wall (%.1fx real time) -> %s\n", sim.time(),
                 wall, sim.time() / std::max(wall, 1e-9), out.c_str());
   } catch (const orchard_common::DataFileError& e) {

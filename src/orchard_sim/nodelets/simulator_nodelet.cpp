@@ -32,6 +32,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
     pnh.param("closed_loop", closed_loop_, false);
     pnh.param("truth_tf", truth_tf_, true);
     pnh.param("shutdown_when_finished", shutdown_when_finished_, false);
+    pnh.param("wait_for_subscriber", wait_for_subscriber_, false);
     int seed = -1;
     pnh.param("seed", seed, -1);
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
@@ -99,6 +100,16 @@ class SimulatorNodelet : public nodelet::Nodelet {
   }
 
   void onTimer(const ros::WallTimerEvent&) {
+    // A recorder must see the run from t = 0: hold the clock until someone listens to the
+    // ground truth, then give it a second to subscribe to everything else.
+    if (wait_for_subscriber_ && !started_) {
+      const ros::WallTime now = ros::WallTime::now();
+      if (truth_pub_.getNumSubscribers() > 0 && subscribed_at_.isZero()) subscribed_at_ = now;
+      const bool ready = !subscribed_at_.isZero() && (now - subscribed_at_).toSec() > 1.0;
+      if (!ready && (now - wall_start_).toSec() < 30.0) return;
+      started_ = true;
+      wall_start_ = now;
+    }
     if (sim_->finished()) {
       if (!finished_logged_) {
         finished_logged_ = true;
@@ -226,6 +237,8 @@ class SimulatorNodelet : public nodelet::Nodelet {
   double factor_ = 4.0;
   bool closed_loop_ = false, truth_tf_ = true, shutdown_when_finished_ = false;
   bool finished_logged_ = false;
+  bool wait_for_subscriber_ = false, started_ = false;
+  ros::WallTime subscribed_at_;
   long commands_ = 0, overruns_ = 0;
   ros::Time t0_;
   ros::WallTime wall_start_;

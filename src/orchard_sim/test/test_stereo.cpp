@@ -39,6 +39,14 @@ TractorState origin(double t = 0.0) {
 
 // Camera rotation stereo_link -> map for a tractor at the origin with yaw 0 (REP-103: a
 // positive pitch about y tilts x down).
+// The tests count points and fit statistics on a finer raster than the default 80 x 60.
+StereoParams fineRaster() {
+  StereoParams p;
+  p.width = 160;
+  p.height = 120;
+  return p;
+}
+
 Eigen::Matrix3d cameraRotation(const StereoParams& p) {
   return Eigen::AngleAxisd(p.mount.pitch, Eigen::Vector3d::UnitY()).toRotationMatrix();
 }
@@ -60,7 +68,7 @@ double groundDepth(const StereoParams& p, const Eigen::Vector3f& pt) {
 TEST(Stereo, FlatGroundPointsLieOnThePlaneWithinTheDepthNoise) {
   const auto map = OrchardMap::loadString(kOpenMap, "test");
   World world(map, Scenario{});
-  StereoParams p;
+  StereoParams p = fineRaster();
   Rng rng(1);
   const auto cloud = simulateStereo(world, origin(3.0), p, Scenario{}, rng);
   EXPECT_DOUBLE_EQ(cloud.stamp, 3.0);
@@ -101,7 +109,7 @@ TEST(Stereo, FlatGroundPointsLieOnThePlaneWithinTheDepthNoise) {
 TEST(Stereo, DepthSpreadGrowsWithTheSquareOfTheDepth) {
   const auto map = OrchardMap::loadString(kOpenMap, "test");
   World world(map, Scenario{});
-  StereoParams p;
+  StereoParams p = fineRaster();
   Rng rng(2);
   // Errors of ground points with true depth near 5 m and near 10 m over several frames.
   std::vector<double> e5, e10;
@@ -139,7 +147,7 @@ TEST(Stereo, DepthSpreadGrowsWithTheSquareOfTheDepth) {
 TEST(Stereo, ABoxAheadShowsAtItsFrontFace) {
   // A 2 m high (above the 1.6 m camera, so its top is not seen), 2 m wide box whose front
   // face is 3.75 m ahead of the camera.
-  StereoParams p;
+  StereoParams p = fineRaster();
   Scenario s;
   ActorSpec box;
   box.type = ActorSpec::Type::kBox;
@@ -178,7 +186,7 @@ TEST(Stereo, CloudIsInTheCameraFrameWhereverTheTractorStands) {
   // On flat open ground the scene seen from any pose is the same, so with the same seed a
   // moved and turned tractor gets the same cloud in stereo_link (up to float rounding).
   World world(OrchardMap::loadString(kOpenMap, "test"), Scenario{});
-  StereoParams p;
+  StereoParams p = fineRaster();
   TractorState moved = origin();
   moved.x = 3.0;
   moved.y = -2.0;
@@ -197,7 +205,7 @@ TEST(Stereo, BlackoutGivesEmptyCloudsDropoutDoesNot) {
   Scenario s;
   s.faults.push_back(FaultSpec{"stereo", "blackout", 10.0, 2.0, {}});
   s.faults.push_back(FaultSpec{"stereo", "dropout", 20.0, 2.0, {}});
-  StereoParams p;
+  StereoParams p = fineRaster();
   Rng rng(4);
   const auto dark = simulateStereo(world, origin(11.0), p, s, rng);
   EXPECT_TRUE(dark.points.empty());
@@ -210,7 +218,7 @@ TEST(Stereo, SameSeedSameCloudAndCostOnTheDefaultMap) {
   const auto map =
       OrchardMap::loadFile(std::string(ORCHARD_REPO_DIR) + "/maps/default_orchard.yaml");
   World world(map, Scenario{});
-  StereoParams p;
+  StereoParams p = fineRaster();
   TractorState truth = origin();
   truth.x = 2.25;  // in the lane between d01 and d02, heading north
   truth.y = 20.0;

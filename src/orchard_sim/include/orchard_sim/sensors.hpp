@@ -50,9 +50,9 @@ LaserScanData simulateLaser(const World& world, const TractorState& truth, const
 
 // ---------------------------------------------------------------- stereo camera
 struct StereoParams {
-  double rate = 10.0;             ///< Hz
-  int width = 160, height = 120;  ///< rays cast per frame (a subsampled 640x480 camera)
-  double hfov_deg = 70.0;         ///< horizontal field of view
+  double rate = 10.0;           ///< Hz
+  int width = 80, height = 60;  ///< rays per frame: every 8th pixel of a 640x480 camera
+  double hfov_deg = 70.0;       ///< horizontal field of view
   double vfov_deg = 52.0;
   double focal_px = 457.0;                       ///< of the full 640 px image, for the noise model
   double baseline = 0.12;                        ///< m
