@@ -9,6 +9,11 @@
   <arg name="truth_tf" default="true"/>
   <arg name="shutdown_when_finished" default="false"/>
   <arg name="wait_for_subscriber" default="false"/>
+  <!-- Serial emulation: links to pseudo-terminals where the simulated LMS-200 / GNSS talk
+       their serial protocols (the simulator then does not publish /scan, /gps/fix). -->
+  <arg name="lms200_pty" default=""/>
+  <arg name="gnss_pty" default=""/>
+  <arg name="lms200_preconfigured" default="false"/>
   <arg name="rviz" default="false"/>
   <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
 
@@ -24,6 +29,9 @@
     <param name="truth_tf" value="$(arg truth_tf)"/>
     <param name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
     <param name="wait_for_subscriber" value="$(arg wait_for_subscriber)"/>
+    <param name="lms200_pty" value="$(arg lms200_pty)"/>
+    <param name="gnss_pty" value="$(arg gnss_pty)"/>
+    <param name="lms200_preconfigured" value="$(arg lms200_preconfigured)"/>
   </node>
 
   <include file="$(dirname)/map.launch">

@@ -14,7 +14,8 @@ catkin_package(
 include_directories(include SYSTEM ${catkin_INCLUDE_DIRS})
 
 # ROS-free core: SICK LMS-200 telegram codec and NMEA 0183 parser/writer. Links no ROS.
-add_library(${PROJECT_NAME}_core src/lms200_protocol.cpp src/nmea.cpp src/serial_port.cpp)
+add_library(${PROJECT_NAME}_core src/lms200_emulator.cpp src/lms200_protocol.cpp src/nmea.cpp
+  src/serial_port.cpp)
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 install(TARGETS ${PROJECT_NAME}_core
@@ -27,6 +28,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_lms200_protocol ${PROJECT_NAME}_core GTest::gtest_main)
   catkin_add_gtest(test_nmea test/test_nmea.cpp)
   target_link_libraries(test_nmea ${PROJECT_NAME}_core GTest::gtest_main)
+  catkin_add_gtest(test_lms200_emulator test/test_lms200_emulator.cpp)
+  target_link_libraries(test_lms200_emulator ${PROJECT_NAME}_core GTest::gtest_main)
   catkin_add_gtest(test_serial_port test/test_serial_port.cpp)
   target_link_libraries(test_serial_port ${PROJECT_NAME}_core GTest::gtest_main)
   # Real receiver logs, read in place (never copied into the repository).

@@ -5,7 +5,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nav_msgs nodelet
-  orchard_common orchard_map orchard_msgs pluginlib rosbag roscpp rosgraph_msgs sensor_msgs tf2
+  orchard_common orchard_drivers orchard_map orchard_msgs pluginlib rosbag roscpp rosgraph_msgs sensor_msgs tf2
   tf2_msgs tf2_ros visualization_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(ompl REQUIRED)      # Dubins headland turns of the default route
@@ -14,7 +14,8 @@ find_package(yaml-cpp REQUIRED)  # re-emitting an inline mission of a scenario
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
-  CATKIN_DEPENDS geometry_msgs nav_msgs nodelet orchard_common orchard_map orchard_msgs roscpp
+  CATKIN_DEPENDS geometry_msgs nav_msgs nodelet orchard_common orchard_drivers orchard_map
+    orchard_msgs roscpp
     rosgraph_msgs sensor_msgs tf2_msgs visualization_msgs
   DEPENDS EIGEN3
 )
@@ -29,12 +30,14 @@ add_library(${PROJECT_NAME}_core
   src/odometry.cpp
   src/route.cpp
   src/scenario.cpp
+  src/serial_emulation.cpp
   src/simulation.cpp
   src/stereo.cpp
   src/tractor.cpp
   src/world.cpp
 )
-target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
+target_link_libraries(${PROJECT_NAME}_core ${orchard_drivers_LIBRARIES} ${orchard_map_LIBRARIES}
+  ${orchard_common_LIBRARIES}
   ${OMPL_LIBRARIES} yaml-cpp)
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
@@ -66,6 +69,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_odometry.cpp
     test/test_route.cpp
     test/test_scenario.cpp
+    test/test_serial_emulation.cpp
     test/test_stereo.cpp
     test/test_tractor.cpp
     test/test_world.cpp

@@ -8,6 +8,7 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <depend>orchard_common</depend>
+  <depend>orchard_drivers</depend>
   <depend>orchard_map</depend>
   <depend>orchard_msgs</depend>
   <depend>eigen</depend>

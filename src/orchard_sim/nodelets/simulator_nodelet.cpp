@@ -16,6 +16,7 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "orchard_common/data_file.hpp"
+#include "orchard_sim/serial_emulation.hpp"
 #include "ros_conversions.hpp"
 #include "sim_io.hpp"
 
@@ -33,6 +34,19 @@ class SimulatorNodelet : public nodelet::Nodelet {
     pnh.param("truth_tf", truth_tf_, true);
     pnh.param("shutdown_when_finished", shutdown_when_finished_, false);
     pnh.param("wait_for_subscriber", wait_for_subscriber_, false);
+    std::string lms200_pty, gnss_pty;
+    pnh.param<std::string>("lms200_pty", lms200_pty, "");
+    pnh.param<std::string>("gnss_pty", gnss_pty, "");
+    orchard_drivers::lms200::Lms200Emulator::Options lms;
+    pnh.param("lms200_preconfigured", lms.streaming, false);
+    if (lms.streaming) {  // as the driver's configure:=false expects: 180 deg / 0.5 deg, mm
+      lms.angle_deg = 180;
+      lms.resolution_centideg = 50;
+      lms.config = orchard_drivers::lms200::Configuration::defaults().forMillimetres8m();
+      int baud = 500000;
+      pnh.param("lms200_baud", baud, 500000);
+      lms.baud = static_cast<unsigned>(baud);
+    }
     int seed = -1;
     pnh.param("seed", seed, -1);
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
@@ -46,6 +60,12 @@ class SimulatorNodelet : public nodelet::Nodelet {
       try {
         loaded_ = loadScenarioAndMap(scenario_file, repo_root, seed);
         sim_ = std::make_unique<Simulation>(loaded_.scenario, loaded_.map, params_, !closed_loop_);
+        if (!lms200_pty.empty() || !gnss_pty.empty()) {
+          serial_ = std::make_unique<SerialEmulation>(lms200_pty, gnss_pty, lms);
+          NODELET_INFO_STREAM("serial emulation: LMS-200 on "
+                              << (lms200_pty.empty() ? "-" : lms200_pty) << ", NMEA on "
+                              << (gnss_pty.empty() ? "-" : gnss_pty));
+        }
       } catch (const std::exception& e) {
         error_ = e.what();
       }
@@ -121,9 +141,23 @@ class SimulatorNodelet : public nodelet::Nodelet {
     const double target = factor_ * (ros::WallTime::now() - wall_start_).toSec();
     Outgoing msgs;
     int steps = 0;
+    if (serial_) serial_->poll();
     while (sim_->time() < target && !sim_->finished() && steps < 3000) {
-      convert(sim_->step(), *sim_, *loaded_.map, frames_, t0_, truth_tf_, msgs);
+      const SimOutputs& out = sim_->step();
+      if (serial_) {  // the real drivers read these instead of our /scan and /gps/fix
+        if (out.laser) serial_->onScan(*out.laser);
+        if (out.gps) {
+          serial_->onFix(*out.gps, sim_->truth(), loaded_.map->datum(),
+                         params_.gps.geoid_separation, kSimEpoch);
+        }
+      }
+      convert(out, *sim_, *loaded_.map, frames_, t0_, truth_tf_, msgs);
       ++steps;
+    }
+    if (serial_ && serial_->lms200()) msgs.scans.clear();
+    if (serial_ && serial_->gnss()) {
+      msgs.fixes.clear();
+      msgs.gnss_status.clear();
     }
     if (steps == 0) return;
     if (sim_->time() + 0.5 < target) ++overruns_;  // cannot keep up with the factor
@@ -227,12 +261,20 @@ class SimulatorNodelet : public nodelet::Nodelet {
     stat.add("closed_loop", closed_loop_);
     stat.add("drive_commands", commands_);
     stat.add("overruns", overruns_);
+    if (serial_) {
+      stat.add("lms200_streaming", serial_->scanner().streaming());
+      stat.add("lms200_baud", serial_->scanner().baud());
+      stat.add("lms200_scans_written", serial_->scansWritten());
+      stat.add("nmea_fixes_written", serial_->fixesWritten());
+      stat.add("serial_write_errors", serial_->writeErrors());
+    }
   }
 
   SimulationParams params_;
   Frames frames_;
   LoadedScenario loaded_;
   std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<SerialEmulation> serial_;
   std::string error_;
   double factor_ = 4.0;
   bool closed_loop_ = false, truth_tf_ = true, shutdown_when_finished_ = false;
