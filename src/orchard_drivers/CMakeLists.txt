@@ -4,35 +4,78 @@ project(orchard_drivers)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED)
+find_package(catkin REQUIRED COMPONENTS cv_bridge diagnostic_updater geometry_msgs image_geometry
+  message_filters nav_msgs nodelet orchard_msgs pluginlib rosbag roscpp sensor_msgs tf2 tf2_ros)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS calib3d core imgcodecs imgproc)
+find_package(yaml-cpp REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core
+  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+  CATKIN_DEPENDS cv_bridge geometry_msgs nav_msgs nodelet orchard_msgs roscpp sensor_msgs
+  DEPENDS EIGEN3 OpenCV
 )
 
-include_directories(include SYSTEM ${catkin_INCLUDE_DIRS})
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
+  ${OpenCV_INCLUDE_DIRS})
 
-# ROS-free core: SICK LMS-200 telegram codec and NMEA 0183 parser/writer. Links no ROS.
-add_library(${PROJECT_NAME}_core src/lms200_emulator.cpp src/lms200_protocol.cpp src/nmea.cpp
-  src/serial_port.cpp)
+# ROS-free core: LMS-200 protocol, emulator and driver logic; NMEA and the fix it gives;
+# serial lines; the odometry model and its calibration; the stereo matcher (OpenCV).
+add_library(${PROJECT_NAME}_core
+  src/gnss_fix.cpp
+  src/lms200_driver.cpp
+  src/lms200_emulator.cpp
+  src/lms200_protocol.cpp
+  src/nmea.cpp
+  src/odometry_calibration.cpp
+  src/odometry_model.cpp
+  src/serial_port.cpp
+  src/stereo_matcher.cpp
+)
+target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBS} yaml-cpp)
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
-install(TARGETS ${PROJECT_NAME}_core
+# Thin nodelets.
+add_library(${PROJECT_NAME}_nodelets
+  nodelets/gnss_nodelet.cpp
+  nodelets/lms200_nodelet.cpp
+  nodelets/odometry_nodelet.cpp
+  nodelets/stereo_nodelet.cpp
+)
+add_dependencies(${PROJECT_NAME}_nodelets ${catkin_EXPORTED_TARGETS})
+target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_nodelets PRIVATE -Wall -Wextra)
+
+# Odometry calibration from a bag with RTK-GPS.
+add_executable(calibrate_odometry tools/calibrate_odometry.cpp)
+add_dependencies(calibrate_odometry ${catkin_EXPORTED_TARGETS})
+target_link_libraries(calibrate_odometry ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+target_compile_options(calibrate_odometry PRIVATE -Wall -Wextra)
+
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS calibrate_odometry RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(test_lms200_protocol test/test_lms200_protocol.cpp)
-  target_link_libraries(test_lms200_protocol ${PROJECT_NAME}_core GTest::gtest_main)
-  catkin_add_gtest(test_nmea test/test_nmea.cpp)
-  target_link_libraries(test_nmea ${PROJECT_NAME}_core GTest::gtest_main)
-  catkin_add_gtest(test_lms200_emulator test/test_lms200_emulator.cpp)
-  target_link_libraries(test_lms200_emulator ${PROJECT_NAME}_core GTest::gtest_main)
-  catkin_add_gtest(test_serial_port test/test_serial_port.cpp)
-  target_link_libraries(test_serial_port ${PROJECT_NAME}_core GTest::gtest_main)
-  # Real receiver logs, read in place (never copied into the repository).
-  target_compile_definitions(test_nmea PRIVATE
-    ORCHARD_SHARED_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
+  # Real sensor logs and images, read in place from ../shared/data (never copied here).
+  set(SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
+  catkin_add_gtest(test_${PROJECT_NAME}_core
+    test/test_gnss_fix.cpp
+    test/test_lms200_driver.cpp
+    test/test_lms200_emulator.cpp
+    test/test_lms200_protocol.cpp
+    test/test_nmea.cpp
+    test/test_odometry_calibration.cpp
+    test/test_odometry_model.cpp
+    test/test_serial_port.cpp
+    test/test_stereo_matcher.cpp
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
+  target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
+    ORCHARD_SHARED_DATA="${SHARED_DATA}"
+    ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
 endif()
