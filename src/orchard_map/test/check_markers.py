@@ -3,6 +3,7 @@
 import math
 import os
 import sys
+import time
 import unittest
 
 import rospy
@@ -51,11 +52,11 @@ class MapMarkers(unittest.TestCase):
         self.assertAlmostEqual(fix.longitude, 12.30, delta=0.05)
 
     def test_diagnostics_ok(self):
-        deadline = rospy.Time.now() + rospy.Duration(20.0)
-        while rospy.Time.now() < deadline and not rospy.is_shutdown():
+        deadline = time.time() + 20.0
+        while time.time() < deadline and not rospy.is_shutdown():
             arr = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=20.0)
             for s in arr.status:
-                if 'map' in s.name:
+                if s.name.endswith(': map'):  # the MapPublisher's status (not FixToMap's)
                     self.assertEqual(s.level, DiagnosticStatus.OK, s.message)
                     values = {kv.key: kv.value for kv in s.values}
                     self.assertEqual(int(values['rows']), len(self.map['rows']))

@@ -6,6 +6,7 @@ The tractor obeys /drive/command; without a fresh command for 0.5 s it stops by 
 """
 import math
 import sys
+import time
 import unittest
 
 import rospy
@@ -27,10 +28,10 @@ class SimNodelet(unittest.TestCase):
         rospy.Subscriber('/sim/ground_truth', Odometry, self.on_truth)
         rospy.Subscriber('/scan', LaserScan, lambda m: self.scans.append(m.header.stamp.to_sec()))
         self.cmd = rospy.Publisher('/drive/command', DriveCommand, queue_size=10)
-        deadline = rospy.get_time() + 30.0
+        deadline = time.time() + 30.0  # wall clock: sim time starts at 0 before /clock
         while self.truth is None and not rospy.is_shutdown():
-            rospy.sleep(0.1)
-            if rospy.get_time() > deadline:
+            time.sleep(0.1)
+            if time.time() > deadline:
                 self.fail('no ground truth')
 
     def on_truth(self, m):
@@ -72,8 +73,8 @@ class SimNodelet(unittest.TestCase):
             self.assertTrue(math.isfinite(t.transform.translation.x))
 
     def test_diagnostics(self):
-        deadline = rospy.get_time() + 20.0
-        while rospy.get_time() < deadline:
+        deadline = time.time() + 20.0
+        while time.time() < deadline:
             arr = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=20.0)
             for s in arr.status:
                 if 'simulator' in s.name:

@@ -158,3 +158,24 @@ def test_determinism_by_seed(run):
     first = [tuple(m.ranges) for _, m in msgs['/scan']][:50]
     assert ranges(again) == first
     assert ranges(other) != first
+
+
+def test_replay_runs_the_stack_on_the_bag(run):
+    """launch/replay.launch plays the bag on its clock; the stack's nodes (today the map and
+    FixToMap) run on it and a recording of the replay carries their outputs."""
+    _, msgs, tmp = run
+    bag = os.path.join(tmp, 'run_3.bag')
+    out = os.path.join(tmp, 'replayed.bag')
+    port = str(11900 + os.getpid() % 90)
+    env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
+    proc = subprocess.run(['roslaunch', '-p', port, os.path.join(REPO, 'launch', 'replay.launch'),
+                           'bag:=' + bag, 'record:=' + out, 'rate:=4'],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert os.path.exists(out), proc.stdout[-2000:] + proc.stderr[-2000:]
+    with rosbag.Bag(out) as b:
+        topics = b.get_type_and_topic_info().topics
+    assert '/gps/fix_map' in topics, sorted(topics)
+    # FixToMap converted (nearly) every fix the replay played (rate 4: a few may be lost at
+    # the start while the recorder subscribes).
+    assert topics['/gps/fix_map'].message_count >= 0.8 * len(msgs['/gps/fix'])
+    assert '/orchard_map/markers' in topics
