@@ -44,6 +44,51 @@ def bench_simulator(root, quick):
     print('  (%.0f s simulated in %.1f s, bag %.0f MB)' % (simulated, wall, size))
 
 
+def bench_simulator_live(root, quick):
+    """The same with everything that exists running, as scripts/demo runs it: the simulator
+    nodelet on /clock, the map nodes and a recorder of every topic. At each factor: the wall
+    time (launch start-up included) and how complete the recording is (a stack that cannot
+    keep up drops messages)."""
+    import rosbag
+    import yaml
+    print('simulator live (demo launch: nodelet + map + rosbag record --all):', flush=True)
+    duration = 60.0 if quick else 120.0
+    expected = {'/scan': 37.5, '/stereo/points': 10.0, '/gps/fix': 10.0, '/imu/data': 100.0}
+    for factor in (600.0 / 180.0, 10.0):
+        with tempfile.TemporaryDirectory() as tmp:
+            with open(os.path.join(root, 'scenarios', 'fault_free.yaml')) as f:
+                scen = yaml.safe_load(f)
+            scen['map'] = os.path.join(root, scen['map'])
+            scen['duration'] = duration
+            path = os.path.join(tmp, 'scenario.yaml')
+            with open(path, 'w') as f:
+                yaml.safe_dump(scen, f)
+            port = str(11800 + os.getpid() % 90)
+            env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
+            bag = os.path.join(tmp, 'live.bag')
+            start = time.time()
+            out = subprocess.run(['roslaunch', '-p', port,
+                                  os.path.join(root, 'launch', 'demo.launch'),
+                                  'scenario:=' + path, 'realtime_factor:=%g' % factor,
+                                  'record:=' + bag],
+                                 env=env, capture_output=True, text=True, timeout=1200)
+            wall = time.time() - start
+            m = re.search(r'scenario finished at t = ([\d.]+)', out.stdout + out.stderr)
+            if not m or not os.path.exists(bag):
+                print('  the run did not finish: ' + (out.stdout + out.stderr)[-500:])
+                continue
+            simulated = float(m.group(1))
+            with rosbag.Bag(bag) as b:
+                topics = b.get_type_and_topic_info().topics
+            complete = min(topics[t].message_count / (r * simulated) if t in topics else 0.0
+                           for t, r in expected.items())
+        row('factor %.1f: simulated / wall time' % factor, simulated / wall, 'x',
+            600.0 / 180.0, 'target (10 min in 3 min)')
+        row('factor %.1f: recorded / published (worst topic)' % factor, complete, '',
+            1.0, 'complete')
+        print('  (%.0f s simulated in %.1f s wall)' % (simulated, wall))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
@@ -51,6 +96,7 @@ def main():
     a = ap.parse_args()
     print('Orchard Supervisor benchmarks (%s)' % time.strftime('%Y-%m-%d %H:%M'))
     bench_simulator(a.root, a.quick)
+    bench_simulator_live(a.root, a.quick)
     print('%d figures measured' % len(ROWS))
 
 

@@ -126,7 +126,13 @@ class SimulatorNodelet : public nodelet::Nodelet {
       const ros::WallTime now = ros::WallTime::now();
       if (truth_pub_.getNumSubscribers() > 0 && subscribed_at_.isZero()) subscribed_at_ = now;
       const bool ready = !subscribed_at_.isZero() && (now - subscribed_at_).toSec() > 1.0;
-      if (!ready && (now - wall_start_).toSec() < 30.0) return;
+      if (!ready && (now - wall_start_).toSec() < 30.0) {
+        // Time stands at t = 0 meanwhile; a recorder waits for a valid /clock to subscribe.
+        rosgraph_msgs::Clock clock;
+        clock.clock = t0_;
+        clock_pub_.publish(clock);
+        return;
+      }
       started_ = true;
       wall_start_ = now;
     }
