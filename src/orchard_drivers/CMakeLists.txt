@@ -61,6 +61,7 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
   # Real sensor logs and images, read in place from ../shared/data (never copied here).
   set(SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
   catkin_add_gtest(test_${PROJECT_NAME}_core
@@ -78,4 +79,5 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
     ORCHARD_SHARED_DATA="${SHARED_DATA}"
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
+  add_rostest(test/stereo_nodelet.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()
