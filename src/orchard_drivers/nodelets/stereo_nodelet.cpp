@@ -211,13 +211,13 @@ class StereoNodelet : public nodelet::Nodelet {
         throw std::invalid_argument("right camera_info P[0] (fx) = " + std::to_string(pr[0]) +
                                     ": must be > 0");
       }
-      const double baseline = -(pr[3] - pl[3]) / pr[0];
+      const double baseline = (pl[3] - pr[3]) / pr[0];
       cv::Matx44d q;
       try {
         q = makeReprojectionMatrix(pl[0], pl[5], pl[2], pl[6], baseline, pr[2]);
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("camera_info P matrices: ") + e.what() +
-                                    " (baseline = -(P_right[3] - P_left[3]) / P_right[0])");
+                                    " (baseline = (P_left[3] - P_right[3]) / P_right[0])");
       }
       const cv_bridge::CvImageConstPtr l = cv_bridge::toCvShare(left, "mono8");
       const cv_bridge::CvImageConstPtr r = cv_bridge::toCvShare(right, "mono8");

@@ -168,6 +168,16 @@ class StereoNodelet(unittest.TestCase):
         rospy.loginfo('diagnostics of /stereo: %s', values)
         self.assertGreater(int(values['points per cloud']), 0)
         self.assertGreater(float(values['time per frame [ms]']), 0.0)
+        # A right camera_info without baseline (P[3] = 0) fails the frame, named on /diagnostics.
+        stamp = rospy.Time.now()
+        pubs[0].publish(image_msg(left, stamp))
+        pubs[1].publish(image_msg(right, stamp))
+        pubs[2].publish(info_msg(w, h, f, cx, cy, 0.0, stamp))
+        pubs[3].publish(info_msg(w, h, f, cx, cy, 0.0, stamp))
+        st = self.diag.wait(lambda m: any(
+            s.name.startswith('stereo:') and s.level == DiagnosticStatus.ERROR and
+            'baseline = 0' in s.message for s in m.status), 10)
+        self.assertIsNotNone(st, 'no ERROR naming the zero baseline on /diagnostics')
 
     def make_cloud(self, points, frame, z_type=PointField.FLOAT32):
         c = PointCloud2()
@@ -217,6 +227,24 @@ class StereoNodelet(unittest.TestCase):
             s.name.startswith('pt/stereo:') and s.level == DiagnosticStatus.ERROR and
             "'z'" in s.message and 'FLOAT64' in s.message for s in m.status), 10)
         self.assertIsNotNone(st, 'no ERROR naming field z on /diagnostics')
+
+    def test_passthrough_from_an_optical_frame(self):
+        # ~input_optical: the vendor cloud is x right, y down, z forward; stereo_link is
+        # x forward = z, y left = -x, z up = -y.
+        out = Collector('/pto/stereo/points', PointCloud2)
+        pub = rospy.Publisher('/pto/stereo/vendor_points', PointCloud2, queue_size=2)
+        wait_connected([pub])
+        cloud = None
+        for _ in range(10):
+            pub.publish(self.make_cloud([(1.0, 2.0, 3.0, 7.0), (0.0, 0.0, 9.0, 8.0)],
+                                        'vendor_optical'))
+            cloud = out.wait(lambda m: True, 1.0)
+            if cloud is not None:
+                break
+        self.assertIsNotNone(cloud, 'no cloud on /pto/stereo/points')
+        self.assertEqual(cloud.header.frame_id, 'stereo_link')
+        self.assertEqual(cloud.width * cloud.height, 1)  # 9 m is beyond the 5 m limit
+        self.assertEqual(struct.unpack_from('<ffff', bytes(cloud.data), 0), (3.0, -1.0, -2.0, 7.0))
 
     def test_bad_parameter_is_reported(self):
         st = self.diag.wait(lambda m: any(
