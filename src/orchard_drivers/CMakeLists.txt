@@ -53,10 +53,15 @@ add_dependencies(calibrate_odometry ${catkin_EXPORTED_TARGETS})
 target_link_libraries(calibrate_odometry ${PROJECT_NAME}_core ${catkin_LIBRARIES})
 target_compile_options(calibrate_odometry PRIVATE -Wall -Wextra)
 
+# A SICK LMS-200 on a pseudo-terminal (bench tests of the driver without hardware).
+add_executable(lms200_emulator_pty tools/lms200_emulator_pty.cpp)
+target_link_libraries(lms200_emulator_pty ${PROJECT_NAME}_core)
+target_compile_options(lms200_emulator_pty PRIVATE -Wall -Wextra)
+
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(TARGETS calibrate_odometry RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS calibrate_odometry lms200_emulator_pty RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
