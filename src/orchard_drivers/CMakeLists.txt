@@ -5,15 +5,17 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS cv_bridge diagnostic_updater geometry_msgs image_geometry
-  message_filters nav_msgs nodelet orchard_msgs pluginlib rosbag roscpp sensor_msgs tf2 tf2_ros)
+  message_filters nav_msgs nodelet orchard_common orchard_msgs pluginlib rosbag roscpp sensor_msgs tf2 tf2_ros)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS calib3d core imgcodecs imgproc)
 find_package(yaml-cpp REQUIRED)
+list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+find_package(GeographicLib REQUIRED)  # calibrate_odometry: lat/lon -> local metric frame
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
-  CATKIN_DEPENDS cv_bridge geometry_msgs nav_msgs nodelet orchard_msgs roscpp sensor_msgs
+  CATKIN_DEPENDS cv_bridge geometry_msgs nav_msgs nodelet orchard_common orchard_msgs roscpp sensor_msgs
   DEPENDS EIGEN3 OpenCV
 )
 
@@ -33,7 +35,7 @@ add_library(${PROJECT_NAME}_core
   src/serial_port.cpp
   src/stereo_matcher.cpp
 )
-target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBS} yaml-cpp)
+target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBS} yaml-cpp ${orchard_common_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 # Thin nodelets.
@@ -50,7 +52,9 @@ target_compile_options(${PROJECT_NAME}_nodelets PRIVATE -Wall -Wextra)
 # Odometry calibration from a bag with RTK-GPS.
 add_executable(calibrate_odometry tools/calibrate_odometry.cpp)
 add_dependencies(calibrate_odometry ${catkin_EXPORTED_TARGETS})
-target_link_libraries(calibrate_odometry ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+target_include_directories(calibrate_odometry SYSTEM PRIVATE ${GeographicLib_INCLUDE_DIRS})
+target_link_libraries(calibrate_odometry ${PROJECT_NAME}_core ${catkin_LIBRARIES}
+  ${GeographicLib_LIBRARIES})
 target_compile_options(calibrate_odometry PRIVATE -Wall -Wextra)
 
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
@@ -78,4 +82,11 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
     ORCHARD_SHARED_DATA="${SHARED_DATA}"
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
+  # Odometry calibration end to end: a simulator bag (orchard_sim's simulate_to_bag, built in
+  # the same workspace) through calibrate_odometry (pytest).
+  catkin_run_tests_target("pytest" "calibrate_odometry_bag" "pytest-calibrate_odometry_bag.xml"
+    COMMAND "/usr/bin/env CALIBRATE_ODOMETRY=$<TARGET_FILE:calibrate_odometry> /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/test_calibrate_odometry_bag.py --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-calibrate_odometry_bag.xml"
+    DEPENDENCIES calibrate_odometry)
+  find_package(rostest REQUIRED)
+  add_rostest(test/odometry_nodelet.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()

@@ -7,7 +7,9 @@
   <license>BSD-3-Clause</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <depend>orchard_common</depend>
   <depend>orchard_msgs</depend>
+  <depend>geographiclib</depend>
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>yaml-cpp</depend>
