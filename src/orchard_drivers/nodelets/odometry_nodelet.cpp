@@ -91,7 +91,7 @@ class OdometryNodelet : public nodelet::Nodelet {
     d("sigma_steering", p.sigma_steering);
     d("sigma_heading_per_m", p.sigma_heading_per_m);
     std::string hs;
-    if (pnh.getParam("heading_source", hs)) {
+    if (pnh.getParam("heading_source", hs) && !hs.empty()) {  // empty: as in the file
       const auto s = headingSourceFromString(hs);
       if (!s) {
         throw std::invalid_argument("parameter ~heading_source = " + hs +

@@ -350,9 +350,10 @@ CalibrationResult calibrateOdometry(const CalibrationInput& in_raw,
         std::max(1.0, static_cast<double>(gyro.size()) / static_cast<double>(steer.size()));
     const double se_formal = std::sqrt(s.cov(0, 0) * rate_ratio);
     const double se_bias = r.gyro_bias.std_error * sum_l_over_v / static_cast<double>(n);
-    r.steering_offset = {s.x(0), std::hypot(se_formal, se_bias), n,
-                         "rho = v tan(theta - offset) / L with the gyro, |theta| < " +
-                             std::to_string(opt.max_steering) + " rad"};
+    std::ostringstream method;
+    method << "rho = v tan(theta - offset) / L with the gyro, |theta| < " << opt.max_steering
+           << " rad";
+    r.steering_offset = {s.x(0), std::hypot(se_formal, se_bias), n, method.str()};
   }
 
   // Whole run: encoder distance / GPS track length (chords corrected to arcs with the

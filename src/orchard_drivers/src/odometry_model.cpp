@@ -178,7 +178,7 @@ void OdometryModel::reset() {
 }
 
 bool OdometryModel::gyroStale(double stamp) const {
-  return !have_gyro_ || stamp - gyro_stamp_ > p_.gyro_timeout;
+  return gyro_.empty() || stamp - gyro_.back().first > p_.gyro_timeout;
 }
 
 bool OdometryModel::steeringStale(double stamp) const {
@@ -195,16 +195,12 @@ void OdometryModel::addSteering(double stamp, double angle) {
 
 void OdometryModel::addGyro(double stamp, double yaw_rate) {
   if (!std::isfinite(stamp) || !std::isfinite(yaw_rate)) return;
-  if (have_gyro_ && stamp < gyro_stamp_) {
+  if (!gyro_.empty() && stamp < gyro_.back().first) {
     ++stats_.gyro_resets;  // time went backwards: the samples kept belong to another time line
-    gyro_sum_ = 0.0;
-    gyro_n_ = 0;
+    gyro_.clear();
   }
-  have_gyro_ = true;
-  gyro_stamp_ = stamp;
-  gyro_rate_ = yaw_rate;
-  gyro_sum_ += yaw_rate;
-  ++gyro_n_;
+  gyro_.emplace_back(stamp, yaw_rate);
+  if (gyro_.size() > 10000) gyro_.pop_front();  // no encoders for a long time: bounded
 }
 
 OdometryModel::EncoderResult OdometryModel::addEncoders(double stamp, std::int64_t left,
@@ -217,8 +213,6 @@ OdometryModel::EncoderResult OdometryModel::addEncoders(double stamp, std::int64
     last_left_ = left;
     last_right_ = right;
     consecutive_rejects_ = 0;
-    gyro_sum_ = 0.0;
-    gyro_n_ = 0;
   };
   if (!have_counts_) {
     takeReference();
@@ -232,6 +226,7 @@ OdometryModel::EncoderResult OdometryModel::addEncoders(double stamp, std::int64
   if (stamp < last_enc_stamp_) {
     ++stats_.time_resets;
     takeReference();
+    gyro_.clear();
     state_.stamp = stamp;
     state_.v = 0.0;
     state_.yaw_rate = 0.0;
@@ -257,21 +252,21 @@ OdometryModel::EncoderResult OdometryModel::addEncoders(double stamp, std::int64
   consecutive_rejects_ = 0;
   const double ds = 0.5 * (dl + dr) * q;
   const double d_diff = (dr - dl) * q;
+  integrate(last_enc_stamp_, stamp, ds, d_diff);
   last_enc_stamp_ = stamp;
   last_left_ = left;
   last_right_ = right;
-  integrate(dt, ds, d_diff);
   state_.stamp = stamp;
   ++stats_.steps;
   return EncoderResult::Integrated;
 }
 
-void OdometryModel::integrate(double dt, double ds, double d_diff) {
+void OdometryModel::integrate(double t0, double t, double ds, double d_diff) {
   const double q = p_.metresPerCount();
+  const double dt = t - t0;
   const double v = ds / dt;
   // Heading source with fallback: gyro -> steering -> wheel difference.
   HeadingSource src = p_.heading_source;
-  const double t = last_enc_stamp_;
   if (src == HeadingSource::Gyro && gyroStale(t)) {
     ++stats_.gyro_stale_steps;
     src = HeadingSource::Steering;
@@ -283,7 +278,27 @@ void OdometryModel::integrate(double dt, double ds, double d_diff) {
   double dpsi = 0.0, var_dpsi = 0.0, var_rate_quant = 0.0;
   switch (src) {
     case HeadingSource::Gyro: {
-      const double rate = (gyro_n_ > 0 ? gyro_sum_ / static_cast<double>(gyro_n_) : gyro_rate_);
+      // Mean of the samples in (t0, t]; none: the nearest one (the front is the latest at or
+      // before t0, the next one the first after it).
+      double sum = 0.0;
+      long n = 0;
+      for (const auto& [s, r] : gyro_) {
+        if (s > t) break;
+        if (s > t0) {
+          sum += r;
+          ++n;
+        }
+      }
+      double rate = 0.0;
+      if (n > 0) {
+        rate = sum / static_cast<double>(n);
+      } else {
+        rate = gyro_.front().second;
+        if (gyro_.size() > 1 && gyro_.front().first <= t0 && gyro_[1].first > t0 &&
+            gyro_[1].first - t < t0 - gyro_.front().first) {
+          rate = gyro_[1].second;
+        }
+      }
       dpsi = (rate - p_.gyro_bias) * dt;
       var_dpsi = p_.sigma_gyro_rate * p_.sigma_gyro_rate * dt +
                  p_.sigma_gyro_bias * p_.sigma_gyro_bias * dt * dt;
@@ -305,8 +320,8 @@ void OdometryModel::integrate(double dt, double ds, double d_diff) {
       break;
     }
   }
-  gyro_sum_ = 0.0;
-  gyro_n_ = 0;
+  // Used samples go, but the latest one at or before t stays as the next fallback.
+  while (gyro_.size() > 1 && gyro_[1].first <= t) gyro_.pop_front();
   state_.heading_used = src;
 
   // Exact arc (constant speed and yaw rate over the step); straight when dpsi vanishes.

@@ -220,6 +220,27 @@ TEST(OdometryModel, StaleGyroFallsBackToSteeringThenToTheWheels) {
   EXPECT_FALSE(m.gyroStale(0.45));
 }
 
+TEST(OdometryModel, GyroSamplesAreAveragedOverTheirEncoderInterval) {
+  OdometryModel m(OdometryParameters{});
+  m.addGyro(0.0, 0.0);
+  m.addEncoders(0.0, 0, 0);
+  // Interval (0, 0.02]: samples 0.1 and 0.3 rad/s; one stamped 0.03 already arrived and
+  // belongs to the next interval.
+  m.addGyro(0.01, 0.1);
+  m.addGyro(0.02, 0.3);
+  m.addGyro(0.03, 1.0);
+  m.addEncoders(0.02, 10, 10);
+  EXPECT_NEAR(m.state().yaw_rate, 0.2, 1e-12);
+  m.addGyro(0.04, 1.4);
+  m.addEncoders(0.04, 20, 20);
+  EXPECT_NEAR(m.state().yaw_rate, 1.2, 1e-12);
+  // No sample inside (0.04, 0.06]: the latest one before (still fresh) is used.
+  m.addEncoders(0.06, 30, 30);
+  EXPECT_NEAR(m.state().yaw_rate, 1.4, 1e-12);
+  EXPECT_NEAR(m.state().yaw, 0.02 * (0.2 + 1.2 + 1.4), 1e-12);
+  EXPECT_EQ(m.state().heading_used, HeadingSource::Gyro);
+}
+
 TEST(OdometryModel, CovarianceGrowsWithDistanceAndTime) {
   OdometryParameters p;
   OdometryModel m(p);

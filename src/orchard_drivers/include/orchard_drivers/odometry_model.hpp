@@ -13,8 +13,9 @@
 // simulator's scale fault with magnitude 1.05) has encoder_scale = 1.05, and the model
 // computes delta_L = mean(delta_left, delta_right) * 2 pi r / N / encoder_scale.
 //
-// Heading (c3): gyro (default): rho = gyro - gyro_bias, the mean of the gyro samples of the
-// encoder interval (or the latest one when none fell inside it); steering: rho = v *
+// Heading (c3): gyro (default): rho = gyro - gyro_bias, the mean of the gyro samples stamped
+// inside the encoder interval (t_prev, t] (or the nearest one when none fell inside it;
+// samples stamped later wait for the next interval); steering: rho = v *
 // tan(theta - steering_offset) / L; encoders-differential: rho = (dR - dL) / (track * dt).
 // Staleness: a gyro whose latest sample is older than gyro_timeout at the encoder stamp (or
 // that never sent anything) is not used: the step falls back to the steering model, and when
@@ -27,8 +28,8 @@
 // pose; a count jump implying a wheel speed above max_wheel_speed (plus one count of
 // quantisation) is rejected and counted, and after max_consecutive_rejects rejections in a
 // row the new counts are taken as the reference (the counter was reset by its driver).
-// A gap longer than max_time_gap is integrated (the counts are cumulative, so the distance is
-// right) but with the steering/differential heading when the gyro went stale.
+// A gap between encoder messages is integrated as one arc (the counts are cumulative, so
+// the distance is right), with the mean gyro of the gap (or the fallback when it is stale).
 //
 // Noise model (documented in config/odometry.yaml, parameters in OdometryParameters): per
 // step of distance ds and duration dt the errors of (ds, dpsi) are independent, zero mean,
@@ -45,8 +46,10 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
+#include <utility>
 
 namespace orchard_drivers {
 
@@ -142,7 +145,7 @@ class OdometryModel {
   bool steeringStale(double stamp) const;
 
  private:
-  void integrate(double dt, double ds, double d_diff);
+  void integrate(double t0, double t1, double ds, double d_diff);
 
   OdometryParameters p_;
   OdometryState state_;
@@ -151,10 +154,9 @@ class OdometryModel {
   double last_enc_stamp_ = 0.0;
   std::int64_t last_left_ = 0, last_right_ = 0;
   int consecutive_rejects_ = 0;
-  // Gyro: latest sample and the sum of the samples since the last encoder step.
-  bool have_gyro_ = false;
-  double gyro_stamp_ = 0.0, gyro_rate_ = 0.0, gyro_sum_ = 0.0;
-  long gyro_n_ = 0;
+  // Gyro samples (stamp, rate) not yet used, plus the latest one at or before the last
+  // encoder stamp at the front (the fallback when an interval has none).
+  std::deque<std::pair<double, double>> gyro_;
   bool have_steering_ = false;
   double steering_stamp_ = 0.0, steering_angle_ = 0.0;
 };
