@@ -42,6 +42,8 @@ LsqSolution leastSquares(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
 
 template <class T>
 std::vector<T> sortedByTime(std::vector<T> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](const T& s) { return !std::isfinite(s.t); }),
+          v.end());
   std::stable_sort(v.begin(), v.end(), [](const T& a, const T& b) { return a.t < b.t; });
   return v;
 }
@@ -356,6 +358,30 @@ CalibrationResult calibrateOdometry(const CalibrationInput& in_raw,
     r.steering_offset = {s.x(0), std::hypot(se_formal, se_bias), n, method.str()};
   }
 
+  // Steering offset cross-check from the GPS yaw rate of the window pairs (moving, small
+  // steering over the pair's span): sec^2(theta) o = tan(theta) - rate_gps L / v.
+  {
+    std::vector<double> a_rows, b_rows;
+    for (const auto& pr : pairs) {
+      const Window &a = w[pr.k], &b = w[pr.k + 1];
+      const auto th = meanIn(steer, a.mid(), b.mid());
+      const auto dn = counts.meanDelta(a.mid(), b.mid());
+      if (!th || !dn || std::abs(*th) > opt.max_steering) continue;
+      const double v = *dn * q / pr.dt / k_scale;
+      if (v < opt.min_speed) continue;
+      const double tn = std::tan(*th);
+      a_rows.push_back(1.0 + tn * tn);
+      b_rows.push_back(tn - pr.rate_gps * nom.wheelbase / v);
+    }
+    if (a_rows.size() >= static_cast<std::size_t>(opt.min_windows)) {
+      const long n = static_cast<long>(a_rows.size());
+      const auto s = leastSquares(Eigen::Map<const Eigen::MatrixXd>(a_rows.data(), n, 1),
+                                  Eigen::Map<const Eigen::VectorXd>(b_rows.data(), n));
+      r.steering_offset_gps = {s.x(0), std::sqrt(s.cov(0, 0)), n,
+                               "rho from the RTK-GPS heading changes (cross-check, not used)"};
+    }
+  }
+
   // Whole run: encoder distance / GPS track length (chords corrected to arcs with the
   // heading change the gyro gives over the window).
   double enc_sum = 0.0, gps_sum = 0.0;
@@ -412,6 +438,9 @@ std::string formatCalibration(const CalibrationResult& r, const std::string& sou
   writeEstimate(o, "encoder_scale", r.encoder_scale);
   writeEstimate(o, "steering_offset", r.steering_offset);
   writeEstimate(o, "gyro_bias", r.gyro_bias);
+  if (r.steering_offset_gps.samples > 0) {
+    writeEstimate(o, "steering_offset_gps", r.steering_offset_gps);
+  }
   o << "  scale_whole_run: " << r.scale_whole_run << "\n"
     << "  gps_track_length: " << r.gps_track_length << "\n"
     << "  duration: " << r.duration << "\n"

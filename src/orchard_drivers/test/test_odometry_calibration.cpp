@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "orchard_common/data_file.hpp"
@@ -79,12 +80,21 @@ CalibrationInput synthesize(double still, std::uint64_t seed, bool float_gap = t
   return in;
 }
 
+void print(const CalibrationResult& r) {
+  std::printf("scale %.5f +- %.5f, offset %.5f +- %.5f (gps %.5f +- %.5f), bias %.5f +- %.5f\n",
+              r.encoder_scale.value, r.encoder_scale.std_error, r.steering_offset.value,
+              r.steering_offset.std_error, r.steering_offset_gps.value,
+              r.steering_offset_gps.std_error, r.gyro_bias.value, r.gyro_bias.std_error);
+}
+
 }  // namespace
 
-// Tolerances (1 sigma, then 4 sigma asserted):
-// - scale: the chords of a straight stretch telescope, so the GPS error enters once per
-//   stretch: 0.02 m * sqrt(2) over ~40 m -> 7e-4 per stretch, / sqrt(3) stretches = 4e-4;
-//   the encoder quantisation (1.3 mm over 40 m) is negligible -> 4 sigma = 0.0016.
+// Tolerances (1 sigma, then 4 sigma asserted; the 1-sigma figures were also checked
+// empirically over 20 seeds):
+// - scale: per 1 s window the chord errs by the GPS error difference over 1 s (0.02 m with
+//   20 s correlation: 0.02 sqrt(2 (1 - e^-0.05)) = 0.0063 m), relative to 1.5 m: 0.0042;
+//   over ~84 straight windows: 4.6e-4 (empirically 4.8e-4); the encoder quantisation
+//   (1.3 mm per window, not accumulating) is smaller -> 4 sigma = 0.002.
 // - bias, standing still 5 s: 0.002 / sqrt(500) = 9e-5 -> 4 sigma = 4e-4.
 // - offset: d_offset = d_bias * L / v = 1.27 * 9e-5 = 1.1e-4, plus steering noise
 //   0.003 / sqrt(4500 samples) = 4.5e-5 and gyro noise 0.002 * 1.27 / sqrt(9000) = 3e-5
@@ -92,7 +102,8 @@ CalibrationInput synthesize(double still, std::uint64_t seed, bool float_gap = t
 TEST(OdometryCalibration, RecoversScaleOffsetAndBiasWithAStandstill) {
   const auto in = synthesize(5.0, 11);
   const CalibrationResult r = orchard_drivers::calibrateOdometry(in, OdometryParameters{});
-  EXPECT_NEAR(r.encoder_scale.value, kScale, 0.0016);
+  print(r);
+  EXPECT_NEAR(r.encoder_scale.value, kScale, 0.002);
   EXPECT_NEAR(r.gyro_bias.value, kBias, 4e-4);
   EXPECT_NEAR(r.steering_offset.value, kOffset, 5e-4);
   EXPECT_EQ(r.gyro_bias.method, "mean gyro while standing still");
@@ -110,20 +121,27 @@ TEST(OdometryCalibration, RecoversScaleOffsetAndBiasWithAStandstill) {
   // Whole run (turns included, no slip in this model): the same scale.
   EXPECT_NEAR(r.scale_whole_run, kScale, 0.003);
   EXPECT_DOUBLE_EQ(r.params.encoder_scale, r.encoder_scale.value);
+  // The GPS cross-check of the offset: per pair of windows the GPS yaw rate errs by
+  // 0.0042 rad * sqrt(2) / 1 s = 0.006 rad/s (see below), times L / v = 1.27 -> 0.0076 rad
+  // per row, over ~80 rows -> 8.5e-4 (less: consecutive pairs telescope) -> 4 sigma 0.0035.
+  EXPECT_GT(r.steering_offset_gps.samples, 60);
+  EXPECT_NEAR(r.steering_offset_gps.value, kOffset, 0.0035);
+  EXPECT_LT(r.steering_offset_gps.std_error, 0.003);
 }
 
 // Never standing still: the bias from gyro - GPS yaw rate on the straight stretches. The
 // chord directions at the two ends of a ~28 s stretch err by 0.0063 m / 1.5 m = 0.0042 rad
-// each (GPS error difference over 1 s with 20 s correlation: 0.02 sqrt(2 (1 - e^-0.05)))
-// -> 0.006 rad / 28 s = 2.1e-4 rad/s per stretch, / sqrt(3) = 1.2e-4 -> 4 sigma = 5e-4.
-// The offset then errs by 1.27 times that: 4 sigma = 7e-4.
+// each (GPS error difference over 1 s, see above) -> 0.006 rad / 28 s = 2.1e-4 rad/s per
+// stretch, / sqrt(3) = 1.2e-4 (empirically 1.6e-4: the pairs next to the turns are noisier)
+// -> 4 sigma = 6.5e-4. The offset then errs by L / v = 1.27 times that: 4 sigma = 8.5e-4.
 TEST(OdometryCalibration, RecoversTheBiasFromGpsWhenNeverStandingStill) {
   const auto in = synthesize(0.0, 12);
   const CalibrationResult r = orchard_drivers::calibrateOdometry(in, OdometryParameters{});
+  print(r);
   EXPECT_EQ(r.gyro_bias.method, "gyro - RTK-GPS yaw rate on straight stretches");
-  EXPECT_NEAR(r.gyro_bias.value, kBias, 5e-4);
-  EXPECT_NEAR(r.steering_offset.value, kOffset, 7e-4);
-  EXPECT_NEAR(r.encoder_scale.value, kScale, 0.0016);
+  EXPECT_NEAR(r.gyro_bias.value, kBias, 6.5e-4);
+  EXPECT_NEAR(r.steering_offset.value, kOffset, 8.5e-4);
+  EXPECT_NEAR(r.encoder_scale.value, kScale, 0.002);
 }
 
 TEST(OdometryCalibration, LeverArmMatters) {

@@ -230,6 +230,9 @@ int main(int argc, char** argv) {
   line("encoder_scale", r.encoder_scale, "");
   line("steering_offset", r.steering_offset, "rad");
   line("gyro_bias", r.gyro_bias, "rad/s");
+  if (r.steering_offset_gps.samples > 0) {
+    line("steering (GPS)", r.steering_offset_gps, "rad");
+  }
   std::printf("  whole run: encoder / GPS track length = %.5f over %.1f m\n", r.scale_whole_run,
               r.gps_track_length);
   std::ofstream out(out_path);

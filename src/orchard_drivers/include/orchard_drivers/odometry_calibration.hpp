@@ -25,7 +25,9 @@
 //    encoder speed / k, linearised in o (tan(theta - o) = tan(theta) - o sec^2(theta)):
 //    LS of  sec^2(theta_i) o = tan(theta_i) - rho_i L / v_i  over gyro samples while moving
 //    with |theta_meas| < max_steering (kinematic model valid, lateral slip negligible).
-//    Its standard error includes the propagated error of b (do = db L / v).
+//    Its standard error includes the propagated error of b (do = db L / v). A second,
+//    gyro-independent estimate (reported, not used) takes the GPS yaw rate of the window
+//    pairs instead of the gyro: the cross-check for a gyro with a scale error.
 #pragma once
 
 #include <Eigen/Core>
@@ -80,6 +82,7 @@ struct Estimate {
 
 struct CalibrationResult {
   Estimate encoder_scale, steering_offset, gyro_bias;
+  Estimate steering_offset_gps;   ///< cross-check from the GPS yaw rate (samples 0: none)
   double scale_whole_run = 0.0;   ///< encoder distance / GPS track length, all moving windows
   double gps_track_length = 0.0;  ///< m, base track length over the moving windows
   double duration = 0.0;          ///< s, span of the encoder data
