@@ -95,4 +95,6 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND "/usr/bin/env CALIBRATE_ODOMETRY=$<TARGET_FILE:calibrate_odometry> /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/test_calibrate_odometry_bag.py --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-calibrate_odometry_bag.xml"
     DEPENDENCIES calibrate_odometry)
   add_rostest(test/odometry_nodelet.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/gnss_real_logs.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/lms200_pty.test DEPENDENCIES ${PROJECT_NAME}_nodelets lms200_emulator_pty)
 endif()

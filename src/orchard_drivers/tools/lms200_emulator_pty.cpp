@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   bool streaming = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a.find(":=") != std::string::npos) continue;  // roslaunch's __name:=, __log:=
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) {
         std::cerr << "lms200_emulator_pty: " << a << " needs a value\n";
