@@ -197,6 +197,17 @@ bool PseudoTerminal::open(const std::string& link) {
   return true;
 }
 
+int PseudoTerminal::lineBaud() const {
+  if (master_ < 0) return 0;
+  termios tio{};
+  if (tcgetattr(master_, &tio) != 0) return 0;
+  const speed_t s = cfgetospeed(&tio);
+  for (int b : {9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000}) {
+    if (speedOf(b) == s) return b;
+  }
+  return 0;
+}
+
 void PseudoTerminal::close() {
   if (slave_keepalive_ >= 0) ::close(slave_keepalive_);
   if (master_ >= 0) ::close(master_);

@@ -35,6 +35,16 @@ TEST(SerialPort, RoundTripThroughAPseudoTerminal) {
   ::unlink(link.c_str());
 }
 
+TEST(PseudoTerminal, SeesTheLineSpeedTheDriverSets) {
+  PseudoTerminal pty;
+  ASSERT_TRUE(pty.open());
+  SerialPort port;
+  ASSERT_TRUE(port.open(pty.slavePath(), 9600));
+  EXPECT_EQ(pty.lineBaud(), 9600);
+  ASSERT_TRUE(port.setBaud(500000));
+  EXPECT_EQ(pty.lineBaud(), 500000);
+}
+
 TEST(SerialPort, TimeoutWhenSilent) {
   PseudoTerminal pty;
   ASSERT_TRUE(pty.open());

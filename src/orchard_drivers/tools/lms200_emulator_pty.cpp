@@ -97,7 +97,10 @@ int main(int argc, char** argv) {
     std::vector<std::uint8_t> in;
     while (pty.read(in, 2) == IoStatus::kOk) {
     }
-    if (!in.empty()) {
+    // At a rate other than the scanner's, the host's bytes are noise and so are ours.
+    const int line = pty.lineBaud();
+    const bool same_rate = line == 0 || static_cast<unsigned>(line) == scanner->baud();
+    if (!in.empty() && same_rate) {
       const auto reply = scanner->onHostBytes(in);
       if (!reply.empty()) pty.write(reply, 100);
     }
@@ -111,6 +114,9 @@ int main(int argc, char** argv) {
       if (auto tel = scanner->scanTelegram(ranges)) {
         ++k;
         if (corrupt_every > 0 && k % corrupt_every == 0) (*tel)[tel->size() / 2] ^= 0x10;
+        if (!same_rate) {
+          for (auto& b : *tel) b = static_cast<std::uint8_t>(rng());
+        }
         pty.write(*tel, 100);
         if (garbage_every > 0 && k % garbage_every == 0) {
           std::vector<std::uint8_t> junk(37);

@@ -98,6 +98,11 @@ class SimulatorNodelet : public nodelet::Nodelet {
     faults_pub_ = nh.advertise<orchard_msgs::ActiveFaults>(t.faults, 50);
     tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
     path_pub_ = nh.advertise<nav_msgs::Path>("sim/ground_truth_path", 1, true);
+    if (serial_) {
+      emulated_scan_pub_ = nh.advertise<sensor_msgs::LaserScan>("sim/emulated/scan", 20);
+      emulated_fix_pub_ = nh.advertise<sensor_msgs::NavSatFix>("sim/emulated/gps/fix", 20);
+      emulated_status_pub_ = nh.advertise<orchard_msgs::GnssStatus>("sim/emulated/gps/status", 20);
+    }
     model_pub_ = nh.advertise<visualization_msgs::MarkerArray>("sim/tractor_model", 1, true);
     model_pub_.publish(tractorModel());
     if (closed_loop_) {
@@ -152,6 +157,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
       const SimOutputs& out = sim_->step();
       if (serial_) {  // the real drivers read these instead of our /scan and /gps/fix
         if (out.laser) serial_->onScan(*out.laser);
+        serial_->advance(out.t);
         if (out.gps) {
           serial_->onFix(*out.gps, sim_->truth(), loaded_.map->datum(),
                          params_.gps.geoid_separation, kSimEpoch);
@@ -160,8 +166,15 @@ class SimulatorNodelet : public nodelet::Nodelet {
       convert(out, *sim_, *loaded_.map, frames_, t0_, truth_tf_, msgs);
       ++steps;
     }
-    if (serial_ && serial_->lms200()) msgs.scans.clear();
+    // With serial emulation the real drivers publish /scan and /gps/*; what the simulator
+    // sent them goes to sim/emulated/* as the truth to compare the drivers with.
+    if (serial_ && serial_->lms200()) {
+      publishAll(emulated_scan_pub_, msgs.scans);
+      msgs.scans.clear();
+    }
     if (serial_ && serial_->gnss()) {
+      publishAll(emulated_fix_pub_, msgs.fixes);
+      publishAll(emulated_status_pub_, msgs.gnss_status);
       msgs.fixes.clear();
       msgs.gnss_status.clear();
     }
@@ -292,6 +305,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
   ros::WallTime wall_start_;
   ros::Publisher clock_pub_, scan_pub_, cloud_pub_, fix_pub_, status_pub_, ticks_pub_,
       steering_pub_, imu_pub_, truth_pub_, label_pub_, faults_pub_, tf_pub_, path_pub_, model_pub_;
+  ros::Publisher emulated_scan_pub_, emulated_fix_pub_, emulated_status_pub_;
   nav_msgs::Path path_;
   double last_path_publish_ = -1e9;
   ros::Subscriber cmd_sub_;

@@ -96,6 +96,9 @@ void SerialEmulation::poll() {
   while (lms_pty_->read(in, 0) == IoStatus::kOk) {
   }
   if (in.empty()) return;
+  // Bytes sent at another rate than the scanner's arrive as noise: it cannot answer them.
+  const int line = lms_pty_->lineBaud();
+  if (line != 0 && static_cast<unsigned>(line) != scanner_.baud()) return;
   const auto reply = scanner_.onHostBytes(in);
   if (!reply.empty() && lms_pty_->write(reply, 50) != IoStatus::kOk) ++write_errors_;
 }
@@ -103,12 +106,29 @@ void SerialEmulation::poll() {
 void SerialEmulation::onScan(const LaserScanData& scan) {
   if (!lms_pty_) return;
   poll();
-  const auto telegram = scanner_.scanTelegram(scan.ranges);
+  auto telegram = scanner_.scanTelegram(scan.ranges);
   if (!telegram) return;
-  if (lms_pty_->write(*telegram, 50) == IoStatus::kOk) {
-    ++scans_written_;
-  } else {
-    ++write_errors_;
+  // The mirror turns at 75 Hz; a 0.5 deg scan interlaces a second turn (as the driver's
+  // age model); 8N1 needs 10 bits per byte.
+  const double turns =
+      scanner_.angleDeg() / 360.0 + (scanner_.resolutionCentideg() < 100 ? 1.0 : 0.0);
+  const double due = scan.stamp + turns / 75.0 + telegram->size() * 10.0 / scanner_.baud();
+  pending_.emplace_back(due, std::move(*telegram));
+}
+
+void SerialEmulation::advance(double t) {
+  while (!pending_.empty() && pending_.front().first <= t) {
+    auto& bytes = pending_.front().second;
+    const int line = lms_pty_->lineBaud();
+    if (line != 0 && static_cast<unsigned>(line) != scanner_.baud()) {
+      for (auto& b : bytes) b = static_cast<std::uint8_t>(b * 151u + 17u);  // read as noise
+    }
+    if (lms_pty_->write(bytes, 50) == IoStatus::kOk) {
+      ++scans_written_;
+    } else {
+      ++write_errors_;
+    }
+    pending_.pop_front();
   }
 }
 

@@ -111,7 +111,14 @@ TEST(SerialEmulation, ScannerAnswersTheDriverAndStreamsAfterTheRequest) {
   EXPECT_EQ(ev[1].telegram.command, lms::cmd::kModeReply);
   EXPECT_TRUE(emu.scanner().streaming());
 
+  scan.stamp = 10.0;
   emu.onScan(scan);
+  // Sent once swept (half a turn at 75 Hz for 180 deg / 1 deg) and transmitted (STX, ADR,
+  // LEN, CMD, count word, 181 values, status, CRC = 372 bytes at 9600 baud, 10 bits each).
+  const double due = 10.0 + 0.5 / 75.0 + (4 + 1 + 2 + 2 * 181 + 1 + 2) * 10.0 / 9600.0;
+  emu.advance(due - 0.001);
+  EXPECT_EQ(emu.scansWritten(), 0u);
+  emu.advance(due + 0.001);
   EXPECT_EQ(emu.scansWritten(), 1u);
   std::vector<std::uint8_t> in;
   std::vector<lms::DecoderEvent> got;

@@ -67,6 +67,10 @@ class PseudoTerminal {
   void close();
   bool isOpen() const { return master_ >= 0; }
   const std::string& slavePath() const { return slave_; }
+  /// The line speed the other side set with tcsetattr (ptys share their termios), 0 if
+  /// unknown. An emulated device compares it with its own rate: at the wrong rate a real
+  /// UART reads noise.
+  int lineBaud() const;
   const std::string& error() const { return error_; }
 
   IoStatus read(std::vector<std::uint8_t>& out, int timeout_ms, std::size_t max = 4096);

@@ -4,6 +4,7 @@
 // so the real drivers run in the loop instead of the simulator publishing /scan and /gps/fix.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,8 +33,12 @@ class SerialEmulation {
   bool gnss() const { return gnss_pty_ != nullptr; }
   /// Answers what the driver sent to the scanner (start-up dialogue); call often.
   void poll();
-  /// Streams one scan (only once the driver requested continuous output).
+  /// Streams one scan (only once the driver requested continuous output). As the real
+  /// scanner, it sends the telegram once the mirror has swept the scan and the bytes have
+  /// crossed the line: at scan.stamp + sweep + transmission, released by advance().
   void onScan(const LaserScanData& scan);
+  /// Writes what is due at simulation time t; call every step.
+  void advance(double t);
   /// Writes the sentences of one fix.
   void onFix(const GpsFixData& fix, const TractorState& truth, const orchard_map::UtmDatum& datum,
              double geoid_separation, double utc_epoch);
@@ -46,6 +51,7 @@ class SerialEmulation {
  private:
   std::unique_ptr<orchard_drivers::PseudoTerminal> lms_pty_, gnss_pty_;
   orchard_drivers::lms200::Lms200Emulator scanner_;
+  std::deque<std::pair<double, std::vector<std::uint8_t>>> pending_;  ///< (due time, telegram)
   std::uint64_t scans_written_ = 0, fixes_written_ = 0, write_errors_ = 0;
 };
 
