@@ -89,6 +89,25 @@ def bench_simulator_live(root, quick):
         print('  (%.0f s simulated in %.1f s wall)' % (simulated, wall))
 
 
+def bench_drivers(root, quick):
+    """Issue 4: decode throughput against the instruments' needs (LMS-200 75 telegrams/s at
+    1 deg, NMEA 4 sentences x 10 Hz = 40 lines/s), stereo frames/s at 640x480 (10 Hz)."""
+    print('drivers (bench_drivers):', flush=True)
+    tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_drivers', 'bench_drivers')
+    out = subprocess.run([tool, os.path.join(root, '..', 'shared', 'data')], capture_output=True,
+                         text=True)
+    if out.returncode != 0:
+        print('  bench_drivers failed: ' + out.stderr.strip()[-300:])
+        return
+    v = {line.split()[0]: float(line.split()[1]) for line in out.stdout.splitlines()}
+    row('LMS-200 telegrams decoded per s (361 values)', v['lms200_telegrams_per_s'], '1/s', 75.0,
+        'need (75 Hz)')
+    row('NMEA sentences parsed per s', v['nmea_lines_per_s'], '1/s', 40.0, 'need (4 x 10 Hz)')
+    row('stereo SGBM frames per s at 640x480', v['stereo_frames_per_s'], '1/s', 10.0,
+        'need (10 Hz)')
+    print('  (%.0f points per stereo frame)' % v['stereo_points_per_frame'])
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
@@ -97,6 +116,7 @@ def main():
     print('Orchard Supervisor benchmarks (%s)' % time.strftime('%Y-%m-%d %H:%M'))
     bench_simulator(a.root, a.quick)
     bench_simulator_live(a.root, a.quick)
+    bench_drivers(a.root, a.quick)
     print('%d figures measured' % len(ROWS))
 
 

@@ -62,10 +62,15 @@ add_executable(lms200_emulator_pty tools/lms200_emulator_pty.cpp)
 target_link_libraries(lms200_emulator_pty ${PROJECT_NAME}_core)
 target_compile_options(lms200_emulator_pty PRIVATE -Wall -Wextra)
 
+# Throughput of the cores (scripts/benchmark).
+add_executable(bench_drivers tools/bench_drivers.cpp)
+target_link_libraries(bench_drivers ${PROJECT_NAME}_core ${OpenCV_LIBS})
+target_compile_options(bench_drivers PRIVATE -Wall -Wextra)
+
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(TARGETS calibrate_odometry lms200_emulator_pty RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS bench_drivers calibrate_odometry lms200_emulator_pty RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
