@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.10)
+project(orchard_localisation)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
+find_package(Eigen3 REQUIRED)
+find_package(MRPT 2.0 REQUIRED COMPONENTS bayes poses)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES ${PROJECT_NAME}_core
+  CATKIN_DEPENDS orchard_common orchard_map
+  DEPENDS EIGEN3
+)
+
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+
+# ROS-free core: constraint model and structural analysis, the EKF (MRPT's Kalman filter
+# framework), hypothesis tests and fault isolation. MRPT headers stay in src/ekf.cpp.
+add_library(${PROJECT_NAME}_core
+  src/constraint_model.cpp
+  src/ekf.cpp
+  src/hypothesis_tests.cpp
+  src/isolation.cpp
+  src/structural_analysis.cpp
+)
+target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
+  ${MRPT_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
+# scripts/structural_analysis wraps this tool (INTERFACES.md "Structural analysis tool").
+add_executable(structural_analysis tools/structural_analysis.cpp)
+target_link_libraries(structural_analysis ${PROJECT_NAME}_core)
+target_compile_options(structural_analysis PRIVATE -Wall -Wextra)
+
+install(TARGETS ${PROJECT_NAME}_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS structural_analysis RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY config/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/config)
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_${PROJECT_NAME}_core
+    test/test_constraint_model.cpp
+    test/test_ekf.cpp
+    test/test_hypothesis_tests.cpp
+    test/test_isolation.cpp
+    test/test_structural_analysis.cpp
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
+  target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
+    ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
+    ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+endif()

@@ -1,0 +1,2 @@
+// Implemented in a later commit.
+int main() { return 1; }
