@@ -64,6 +64,7 @@ if(CATKIN_ENABLE_TESTING)
   # Real sensor logs and images, read in place from ../shared/data (never copied here).
   set(SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data")
   catkin_add_gtest(test_${PROJECT_NAME}_core
+    test/test_fuzz_regressions.cpp
     test/test_gnss_fix.cpp
     test/test_lms200_driver.cpp
     test/test_lms200_emulator.cpp

@@ -410,9 +410,12 @@ namespace {
 
 std::string num(double v, int decimals) {
   if (std::isnan(v)) return "";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
+  // Sized by snprintf itself: "%.*f" of a large value has hundreds of digits, and a fixed
+  // buffer would silently cut them (found by fuzz_nmea; test_fuzz_regressions.cpp).
+  const int n = std::snprintf(nullptr, 0, "%.*f", decimals, v);
+  std::string s(static_cast<std::size_t>(n), '\0');
+  std::snprintf(s.data(), s.size() + 1, "%.*f", decimals, v);
+  return s;
 }
 
 std::string timeField(double t) {
