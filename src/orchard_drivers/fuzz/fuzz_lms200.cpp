@@ -214,3 +214,27 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK(telegram_bytes + st.acks + st.naks + st.garbage_bytes + whole.buffered() == n);
   return 0;
 }
+
+// Custom mutator: libFuzzer's own mutations, then (every other time) the CRC of each
+// plausible telegram in the stream recomputed, so that mutated telegram contents get past
+// the framer's CRC check and reach the decoders.
+extern "C" std::size_t LLVMFuzzerMutate(std::uint8_t* data, std::size_t size, std::size_t max_size);
+extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
+                                               std::size_t max_size, unsigned int seed) {
+  size = LLVMFuzzerMutate(data, size, max_size);
+  if ((seed & 1u) == 0 || size <= kHeader) return size;
+  std::size_t i = kHeader;
+  while (i + kHeaderSize <= size) {
+    const std::size_t length = data[i + 2] | (data[i + 3] << 8);
+    const std::size_t end = i + kHeaderSize + length;
+    if (data[i] != kStx || length == 0 || length > kMaxLength || end + kCrcSize > size) {
+      ++i;
+      continue;
+    }
+    const std::uint16_t crc = crc16(data + i, kHeaderSize + length);
+    data[end] = static_cast<std::uint8_t>(crc & 0xFFu);
+    data[end + 1] = static_cast<std::uint8_t>(crc >> 8);
+    i = end + kCrcSize;
+  }
+  return size;
+}

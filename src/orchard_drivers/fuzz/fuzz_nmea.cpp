@@ -176,3 +176,31 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK(s.gga + s.rmc + s.gst + s.vtg + s.hdt == s.sentences);
   return 0;
 }
+
+// Custom mutator: libFuzzer's own mutations, then (every other time) the checksum of each
+// "$...*hh" sentence in the stream recomputed, so that mutated fields get past the checksum
+// check and reach the field parsers.
+extern "C" std::size_t LLVMFuzzerMutate(std::uint8_t* data, std::size_t size, std::size_t max_size);
+extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
+                                               std::size_t max_size, unsigned int seed) {
+  size = LLVMFuzzerMutate(data, size, max_size);
+  if ((seed & 1u) == 0) return size;
+  std::size_t i = kHeader;
+  while (i < size) {
+    if (data[i] != '$') {
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    unsigned x = 0;
+    while (j < size && data[j] != '*' && data[j] != '$' && data[j] != '\r' && data[j] != '\n')
+      x ^= data[j++];
+    if (j + 2 < size && data[j] == '*') {
+      static const char kHex[] = "0123456789ABCDEF";
+      data[j + 1] = static_cast<std::uint8_t>(kHex[(x >> 4) & 0xFu]);
+      data[j + 2] = static_cast<std::uint8_t>(kHex[x & 0xFu]);
+    }
+    i = j;
+  }
+  return size;
+}

@@ -151,7 +151,9 @@ void nmeaSeeds() {
   const Bytes whole{255, 255}, small{0, 9};
   write(t, "gga", whole, text(writeGga(g)));
   write(t, "gga_empty", whole, text(writeGga(empty_gga)));
-  write(t, "rmc", small, text(writeRmc(r) + writeRmc(void_rmc)));
+  Rmc status_only = r;  // NMEA 4.1 navigational status with an empty mode field
+  status_only.mode = '\0';
+  write(t, "rmc", small, text(writeRmc(r) + writeRmc(void_rmc) + writeRmc(status_only)));
   write(t, "gst", whole, text(writeGst(s)));
   write(t, "vtg", whole, text(writeVtg(v) + sentence("GPVTG,10.0,8.0,2.0,3.7")));
   write(t, "hdt", whole, text(writeHdt(h)));

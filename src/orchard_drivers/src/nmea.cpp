@@ -479,7 +479,7 @@ std::string writeRmc(const Rmc& r) {
       r.talker + "RMC," + timeField(r.utc_time_s) + "," + (r.valid ? "A" : "V") + "," +
       angleFields(r.latitude_deg, 2, 'N', 'S') + "," + angleFields(r.longitude_deg, 3, 'E', 'W') +
       "," + num(r.speed_mps / kKnotToMps, 3) + "," + num(r.course_deg, 2) + "," + date + "," + var;
-  if (r.mode) {
+  if (r.mode || r.nav_status) {  // a navigational status needs the mode field before it
     body += "," + charField(r.mode);
     if (r.nav_status) body += "," + charField(r.nav_status);
   }

@@ -58,3 +58,19 @@ TEST(FuzzRegressions, NmeaWritersRoundTripTheLargestDouble) {
   ASSERT_EQ(rv.status, LineStatus::kSentence) << rv.error;
   EXPECT_EQ(std::get<Vtg>(*rv.sentence).speed_knots, big);
 }
+
+// fuzz_nmea (write/parse round trip): an RMC with a navigational status (NMEA 4.1 field 13)
+// but an empty mode field was written without both fields, i.e. the status was lost.
+TEST(FuzzRegressions, NmeaRmcWriterKeepsTheNavigationalStatusWithoutAMode) {
+  const ParseResult r = parseLine(withChecksum("GPRMC,,V,,,,,,,,,,,S"));
+  ASSERT_EQ(r.status, LineStatus::kSentence) << r.error;
+  const Rmc parsed = std::get<Rmc>(*r.sentence);
+  ASSERT_EQ(parsed.mode, '\0');
+  ASSERT_EQ(parsed.nav_status, 'S');
+
+  const std::string written = writeRmc(parsed);
+  const ParseResult back = parseLine(written);
+  ASSERT_EQ(back.status, LineStatus::kSentence) << written << ": " << back.error;
+  EXPECT_EQ(std::get<Rmc>(*back.sentence).mode, '\0') << written;
+  EXPECT_EQ(std::get<Rmc>(*back.sentence).nav_status, 'S') << written;
+}
