@@ -1,6 +1,8 @@
 #include "orchard_drivers/lms200_emulator.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace orchard_drivers {
 namespace lms200 {
@@ -14,7 +16,20 @@ Lms200Emulator::Lms200Emulator(const Options& options)
       streaming_(options.streaming),
       angle_(options.angle_deg),
       resolution_(options.resolution_centideg),
-      config_(options.config) {}
+      config_(options.config) {
+  const bool variant_ok =
+      (angle_ == 180 && (resolution_ == 50 || resolution_ == 100)) ||
+      (angle_ == 100 && (resolution_ == 25 || resolution_ == 50 || resolution_ == 100));
+  if (!variant_ok) {
+    throw std::invalid_argument("LMS-200 emulator: variant " + std::to_string(angle_) + " deg / " +
+                                std::to_string(resolution_) +
+                                " centideg is not one the scanner has");
+  }
+  if (!baudModeByte(baud_)) {
+    throw std::invalid_argument("LMS-200 emulator: baud " + std::to_string(baud_) +
+                                " is not one the scanner has");
+  }
+}
 
 Unit Lms200Emulator::unit() const {
   return config_.measuringUnits() == Configuration::kUnitsMm ? Unit::kMillimetre

@@ -106,3 +106,12 @@ TEST(Lms200Emulator, RejectsWhatTheScannerRejects) {
   EXPECT_EQ(a.telegrams.size(), 1u);
   EXPECT_TRUE(emu.streaming());
 }
+
+TEST(Lms200Emulator, RefusesOptionsNoScannerHas) {
+  Lms200Emulator::Options o;
+  o.resolution_centideg = 0;
+  EXPECT_THROW(Lms200Emulator{o}, std::invalid_argument);
+  o = Lms200Emulator::Options{};
+  o.baud = 115200;
+  EXPECT_THROW(Lms200Emulator{o}, std::invalid_argument);
+}
