@@ -161,7 +161,10 @@ void SerialPort::flushInput() {
   if (fd_ >= 0) tcflush(fd_, TCIFLUSH);
 }
 
-PseudoTerminal::~PseudoTerminal() { close(); }
+PseudoTerminal::~PseudoTerminal() {
+  close();
+  if (!link_.empty()) ::unlink(link_.c_str());
+}
 
 bool PseudoTerminal::open(const std::string& link) {
   close();
@@ -193,6 +196,7 @@ bool PseudoTerminal::open(const std::string& link) {
       close();
       return false;
     }
+    link_ = link;
   }
   return true;
 }

@@ -60,6 +60,10 @@ class GnssRealLogs(unittest.TestCase):
         self.logs = rospy.get_param('~logs')
         self.assertTrue(os.path.isdir(self.logs), 'real NMEA logs missing: %s' % self.logs)
 
+    def tearDown(self):
+        if os.path.lexists(self.dev.link):
+            os.unlink(self.dev.link)
+
     def on_diag(self, arr):
         for s in arr.status:
             if s.name.endswith(': gnss'):

@@ -46,6 +46,9 @@ class TractorLaunch(unittest.TestCase):
 
     def tearDown(self):
         self.stop = True
+        link = rospy.get_param('~gnss')
+        if os.path.lexists(link):
+            os.unlink(link)
 
     def test_drivers_publish(self):
         end = time.time() + 40.0

@@ -52,16 +52,22 @@ class MapMarkers(unittest.TestCase):
         self.assertAlmostEqual(fix.longitude, 12.30, delta=0.05)
 
     def test_diagnostics_ok(self):
+        # One subscriber for the whole wait: the map's and FixToMap's arrays alternate.
+        found = []
+
+        def on_diag(arr):
+            found.extend(s for s in arr.status if s.name.endswith(': map'))
+
+        sub = rospy.Subscriber('/diagnostics', DiagnosticArray, on_diag)
         deadline = time.time() + 20.0
-        while time.time() < deadline and not rospy.is_shutdown():
-            arr = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=20.0)
-            for s in arr.status:
-                if s.name.endswith(': map'):  # the MapPublisher's status (not FixToMap's)
-                    self.assertEqual(s.level, DiagnosticStatus.OK, s.message)
-                    values = {kv.key: kv.value for kv in s.values}
-                    self.assertEqual(int(values['rows']), len(self.map['rows']))
-                    return
-        self.fail('no map diagnostics received')
+        while time.time() < deadline and not found and not rospy.is_shutdown():
+            time.sleep(0.1)
+        sub.unregister()
+        self.assertTrue(found, 'no map diagnostics received')
+        s = found[0]
+        self.assertEqual(s.level, DiagnosticStatus.OK, s.message)
+        values = {kv.key: kv.value for kv in s.values}
+        self.assertEqual(int(values['rows']), len(self.map['rows']))
 
 
 if __name__ == '__main__':

@@ -73,14 +73,20 @@ class SimNodelet(unittest.TestCase):
             self.assertTrue(math.isfinite(t.transform.translation.x))
 
     def test_diagnostics(self):
+        # One subscriber for the whole wait: the simulator's, the map's and FixToMap's arrays
+        # alternate on /diagnostics.
+        found = []
+
+        def on_diag(arr):
+            found.extend(s for s in arr.status if 'simulator' in s.name)
+
+        sub = rospy.Subscriber('/diagnostics', DiagnosticArray, on_diag)
         deadline = time.time() + 20.0
-        while time.time() < deadline:
-            arr = rospy.wait_for_message('/diagnostics', DiagnosticArray, timeout=20.0)
-            for s in arr.status:
-                if 'simulator' in s.name:
-                    self.assertLessEqual(s.level, DiagnosticStatus.WARN, s.message)
-                    return
-        self.fail('no simulator diagnostics')
+        while time.time() < deadline and not found:
+            time.sleep(0.1)
+        sub.unregister()
+        self.assertTrue(found, 'no simulator diagnostics')
+        self.assertLessEqual(found[0].level, DiagnosticStatus.WARN, found[0].message)
 
 
 if __name__ == '__main__':

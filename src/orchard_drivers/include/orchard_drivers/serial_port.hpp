@@ -63,7 +63,8 @@ class PseudoTerminal {
 
   /// Creates the pair (raw mode) and, if link is not empty, (re)points `link` at the slave.
   bool open(const std::string& link = "");
-  /// Closes the master: the slave side sees a hang-up. The link is left dangling.
+  /// Closes the master: the slave side sees a hang-up. The link is left dangling (an
+  /// unplugged device); the destructor removes it.
   void close();
   bool isOpen() const { return master_ >= 0; }
   const std::string& slavePath() const { return slave_; }
@@ -86,6 +87,7 @@ class PseudoTerminal {
   int master_ = -1;
   int slave_keepalive_ = -1;  ///< keeps the slave open so writes do not fail before a reader
   std::string slave_;
+  std::string link_;  ///< removed when this object goes (a stale link must not outlive us)
   std::string error_;
 };
 
