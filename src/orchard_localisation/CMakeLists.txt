@@ -5,6 +5,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
+find_package(Boost REQUIRED)
 find_package(Eigen3 REQUIRED)
 find_package(MRPT 2.0 REQUIRED COMPONENTS bayes poses)
 
@@ -15,7 +16,7 @@ catkin_package(
   DEPENDS EIGEN3
 )
 
-include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${Boost_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: constraint model and structural analysis, the EKF (MRPT's Kalman filter
 # framework), hypothesis tests and fault isolation. MRPT headers stay in src/ekf.cpp.

@@ -9,6 +9,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>orchard_common</depend>
   <depend>orchard_map</depend>
+  <depend>boost</depend>
   <depend>eigen</depend>
   <depend>libmrpt-dev</depend>
   <test_depend>gtest</test_depend>
