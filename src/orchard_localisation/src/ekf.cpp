@@ -1,1 +1,512 @@
-// Implemented in a later commit.
+// LocalisationEkf on mrpt::bayes::CKalmanFilterCapable (see the header for the models).
+//
+// MRPT runs prediction and update in one call (runOneKalmanIteration) with a fixed
+// observation size, so the filter state (mean and covariance, kept here in Eigen) is handed
+// to a 2-D-observation instance (GPS, row line, predictions) or a 1-D one (heading) for
+// each call: a prediction is an iteration without observation, an update one whose
+// transition model asks MRPT to skip the prediction.
+#include "orchard_localisation/ekf.hpp"
+
+#include <mrpt/bayes/CKalmanFilterCapable.h>
+
+#include <Eigen/Cholesky>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+
+#include "orchard_common/geometry.hpp"
+
+// MRPT (libmrpt-math) instantiates MatrixVectorBase only for its own fixed sizes; the 1-D
+// observation of the heading update needs A -= B on 1x1 matrices (used by the base class).
+template <>
+void mrpt::math::MatrixVectorBase<double, mrpt::math::CMatrixFixed<double, 1, 1>>::impl_op_selfsubs(
+    const mrpt::math::CMatrixFixed<double, 1, 1>& m2) {
+  mvbDerived()(0, 0) -= m2(0, 0);
+}
+
+namespace orchard_localisation {
+
+namespace {
+
+constexpr size_t kState = 4;
+constexpr size_t kAction = 2;
+
+/// Symmetric (to a relative 1e-9) and positive definite.
+template <int N>
+bool symmetricPositiveDefinite(const Eigen::Matrix<double, N, N>& m) {
+  if (!m.allFinite()) return false;
+  const double scale = std::max(m.cwiseAbs().maxCoeff(), 1e-300);
+  if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) return false;
+  Eigen::LLT<Eigen::Matrix<double, N, N>> llt(0.5 * (m + m.transpose()));
+  return llt.info() == Eigen::Success;
+}
+
+/// sin(h)/h with h = d/2 and its derivative with respect to d (series near 0).
+void chordFactor(double d, double& c, double& dc) {
+  const double h = 0.5 * d;
+  if (std::abs(h) < 1e-4) {
+    c = 1.0 - h * h / 6.0;
+    dc = 0.5 * (-h / 3.0);
+  } else {
+    c = std::sin(h) / h;
+    dc = 0.5 * (h * std::cos(h) - std::sin(h)) / (h * h);
+  }
+}
+
+template <size_t O>
+class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, double> {
+  using Base = mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, double>;
+
+ public:
+  using ObsVector = Eigen::Matrix<double, static_cast<int>(O), 1>;
+  using ObsMatrix = Eigen::Matrix<double, static_cast<int>(O), static_cast<int>(O)>;
+  using ObsJacobian = Eigen::Matrix<double, static_cast<int>(O), static_cast<int>(kState)>;
+  using Model = std::function<void(const Eigen::Vector4d&, ObsVector&, ObsJacobian&)>;
+
+  Kf() {
+    this->KF_options.method = mrpt::bayes::kfEKFNaive;
+    this->KF_options.enable_profiler = false;
+    this->KF_options.use_analytic_transition_jacobian = true;
+    this->KF_options.use_analytic_observation_jacobian = true;
+    // MRPT's debug_verify_analytic_jacobians cannot be used here: with FEAT_SIZE = 0 its
+    // numeric Hy estimate asserts on the empty feature vector (the test checks F instead).
+    this->KF_options.debug_verify_analytic_jacobians = false;
+    this->setMinLoggingLevel(mrpt::system::LVL_ERROR);
+  }
+
+  // ---- the step to run
+  bool predict = false;
+  bool gyro_model = true;
+  double dt = 0.0;
+  double ds = 0.0;        ///< distance of the step
+  double dpsi_input = 0;  ///< gyro: omega dt (bias removed in the model); steering: dpsi
+  double var_ds = 0.0, var_dpsi = 0.0, var_bias = 0.0;
+
+  bool observe = false;
+  ObsVector z = ObsVector::Zero();
+  ObsMatrix R = ObsMatrix::Identity();
+  std::array<bool, O> angle{};
+  Model model;
+  double gate = std::numeric_limits<double>::infinity();
+
+  // ---- results of the update
+  EkfUpdateResult result;
+
+  void run(Eigen::Vector4d& x, Eigen::Matrix4d& P) {
+    this->m_xkk.resize(kState);
+    this->m_pkk.setSize(kState, kState);
+    for (size_t i = 0; i < kState; ++i) {
+      this->m_xkk[i] = x[static_cast<int>(i)];
+      for (size_t j = 0; j < kState; ++j)
+        this->m_pkk(i, j) = P(static_cast<int>(i), static_cast<int>(j));
+    }
+    result = EkfUpdateResult();
+    this->runOneKalmanIteration();
+    for (size_t i = 0; i < kState; ++i) {
+      x[static_cast<int>(i)] = this->m_xkk[i];
+      for (size_t j = 0; j < kState; ++j)
+        P(static_cast<int>(i), static_cast<int>(j)) = this->m_pkk(i, j);
+    }
+  }
+
+ protected:
+  // Input Jacobian G = d x' / d [ds, dpsi] and the chord geometry at x.
+  void stepJacobians(const Eigen::Vector4d& x, double dpsi, Eigen::Matrix<double, 4, 2>& G,
+                     double& c, double& mid) const {
+    double dc = 0.0;
+    chordFactor(dpsi, c, dc);
+    mid = x[2] + 0.5 * dpsi;
+    G.setZero();
+    G(0, 0) = c * std::cos(mid);
+    G(1, 0) = c * std::sin(mid);
+    G(0, 1) = ds * (dc * std::cos(mid) - 0.5 * c * std::sin(mid));
+    G(1, 1) = ds * (dc * std::sin(mid) + 0.5 * c * std::cos(mid));
+    G(2, 1) = 1.0;
+  }
+
+  double stepDpsi(double bias) const { return gyro_model ? dpsi_input - bias * dt : dpsi_input; }
+
+  void OnGetAction(typename Base::KFArray_ACT& out_u) const override {
+    out_u[0] = ds;
+    out_u[1] = dpsi_input;
+  }
+
+  void OnTransitionModel(const typename Base::KFArray_ACT& in_u,
+                         typename Base::KFArray_VEH& inout_x, bool& out_skip) const override {
+    if (!predict) {
+      out_skip = true;
+      return;
+    }
+    const double dpsi = gyro_model ? in_u[1] - inout_x[3] * dt : in_u[1];
+    double c = 1.0, dc = 0.0;
+    chordFactor(dpsi, c, dc);
+    const double mid = inout_x[2] + 0.5 * dpsi;
+    inout_x[0] += in_u[0] * c * std::cos(mid);
+    inout_x[1] += in_u[0] * c * std::sin(mid);
+    inout_x[2] += dpsi;
+    out_skip = false;
+  }
+
+  void OnTransitionJacobian(typename Base::KFMatrix_VxV& F) const override {
+    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
+    Eigen::Matrix<double, 4, 2> G;
+    double c = 1.0, mid = 0.0;
+    stepJacobians(x, stepDpsi(x[3]), G, c, mid);
+    F.setIdentity();
+    F(0, 2) = -ds * c * std::sin(mid);
+    F(1, 2) = ds * c * std::cos(mid);
+    if (gyro_model) {
+      // d dpsi / d b_g = -dt.
+      for (int r = 0; r < 3; ++r) F(r, 3) = -dt * G(r, 1);
+    }
+  }
+
+  void OnTransitionNoise(typename Base::KFMatrix_VxV& Q) const override {
+    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
+    Eigen::Matrix<double, 4, 2> G;
+    double c = 1.0, mid = 0.0;
+    stepJacobians(x, stepDpsi(x[3]), G, c, mid);
+    const Eigen::Matrix2d M = Eigen::Vector2d(var_ds, var_dpsi).asDiagonal();
+    Eigen::Matrix4d q = G * M * G.transpose();
+    q(3, 3) += var_bias;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) Q(i, j) = 0.5 * (q(i, j) + q(j, i));
+  }
+
+  void OnGetObservationNoise(typename Base::KFMatrix_OxO& out_R) const override {
+    for (size_t i = 0; i < O; ++i)
+      for (size_t j = 0; j < O; ++j) out_R(i, j) = R(static_cast<int>(i), static_cast<int>(j));
+  }
+
+  void OnGetObservationsAndDataAssociation(
+      typename Base::vector_KFArray_OBS& out_z, std::vector<int>& out_data_association,
+      const typename Base::vector_KFArray_OBS& in_all_predictions,
+      const typename Base::KFMatrix& in_S, const std::vector<size_t>& /*in_lm_indices_in_S*/,
+      const typename Base::KFMatrix_OxO& /*in_R*/) override {
+    out_z.clear();
+    out_data_association.clear();
+    if (!observe || in_all_predictions.empty()) return;
+    Eigen::VectorXd nu(static_cast<int>(O));
+    Eigen::MatrixXd S(static_cast<int>(O), static_cast<int>(O));
+    for (size_t i = 0; i < O; ++i) {
+      double d = z[static_cast<int>(i)] - in_all_predictions[0][i];
+      if (angle[i]) d = orchard_common::wrapAngle(d);
+      nu[static_cast<int>(i)] = d;
+      for (size_t j = 0; j < O; ++j) S(static_cast<int>(i), static_cast<int>(j)) = in_S(i, j);
+    }
+    S = 0.5 * (S + S.transpose());
+    result.innovation = nu;
+    result.S = S;
+    Eigen::LLT<Eigen::MatrixXd> llt(S);
+    if (llt.info() != Eigen::Success || !S.allFinite()) {
+      result.status = EkfStatus::InvalidCovariance;
+      return;
+    }
+    result.nis = nu.dot(llt.solve(nu));
+    if (!(result.nis <= gate)) {
+      result.status = EkfStatus::Gated;
+      return;
+    }
+    typename Base::KFArray_OBS zz;
+    for (size_t i = 0; i < O; ++i) zz[i] = z[static_cast<int>(i)];
+    out_z.push_back(zz);
+    result.status = EkfStatus::Ok;
+  }
+
+  void OnObservationModel(const std::vector<size_t>& /*idx*/,
+                          typename Base::vector_KFArray_OBS& out_predictions) const override {
+    out_predictions.resize(1);
+    if (!model) {
+      out_predictions[0].fill(0.0);
+      return;
+    }
+    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
+    ObsVector h;
+    ObsJacobian H;
+    model(x, h, H);
+    for (size_t i = 0; i < O; ++i) out_predictions[0][i] = h[static_cast<int>(i)];
+  }
+
+  void OnObservationJacobians(size_t /*idx*/, typename Base::KFMatrix_OxV& Hx,
+                              typename Base::KFMatrix_OxF& /*Hy*/) const override {
+    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
+    ObsVector h;
+    ObsJacobian H = ObsJacobian::Zero();
+    if (model) model(x, h, H);
+    for (size_t i = 0; i < O; ++i)
+      for (size_t j = 0; j < kState; ++j) Hx(i, j) = H(static_cast<int>(i), static_cast<int>(j));
+  }
+
+  void OnSubstractObservationVectors(typename Base::KFArray_OBS& A,
+                                     const typename Base::KFArray_OBS& B) const override {
+    for (size_t i = 0; i < O; ++i) {
+      A[i] -= B[i];
+      if (angle[i]) A[i] = orchard_common::wrapAngle(A[i]);
+    }
+  }
+
+  void OnNormalizeStateVector() override {
+    if (this->m_xkk.size() > 2) this->m_xkk[2] = orchard_common::wrapAngle(this->m_xkk[2]);
+  }
+
+  void OnPostIteration() override {
+    // (I - K H) P loses symmetry to rounding: keep P exactly symmetric.
+    for (size_t i = 0; i < kState; ++i)
+      for (size_t j = i + 1; j < kState; ++j) {
+        const double m = 0.5 * (this->m_pkk(i, j) + this->m_pkk(j, i));
+        this->m_pkk(i, j) = m;
+        this->m_pkk(j, i) = m;
+      }
+  }
+};
+
+void requirePositive(const char* name, double v, bool allow_zero) {
+  if (!std::isfinite(v) || v < 0.0 || (!allow_zero && v == 0.0)) {
+    std::ostringstream s;
+    s << "EkfParameters: " << name << " = " << v << " must be " << (allow_zero ? ">= 0" : "> 0")
+      << " and finite";
+    throw std::invalid_argument(s.str());
+  }
+}
+
+}  // namespace
+
+void EkfParameters::validate() const {
+  requirePositive("wheelbase", wheelbase, false);
+  requirePositive("sigma_distance", sigma_distance, true);
+  requirePositive("gyro_noise_density", gyro_noise_density, true);
+  requirePositive("gyro_bias_walk", gyro_bias_walk, true);
+  requirePositive("sigma_steering", sigma_steering, true);
+  requirePositive("sigma_heading_per_m", sigma_heading_per_m, true);
+}
+
+std::string toString(EkfStatus s) {
+  switch (s) {
+    case EkfStatus::Ok:
+      return "ok";
+    case EkfStatus::NotInitialised:
+      return "not-initialised";
+    case EkfStatus::NonFinite:
+      return "non-finite";
+    case EkfStatus::InvalidCovariance:
+      return "invalid-covariance";
+    case EkfStatus::Gated:
+      return "gated";
+  }
+  return "unknown";
+}
+
+struct LocalisationEkf::Impl {
+  explicit Impl(const EkfParameters& p) : params(p) {}
+  // The MRPT filter objects only hold the step being run: a copy starts with fresh ones.
+  Impl(const Impl& o) : params(o.params), initialised(o.initialised), x(o.x), P(o.P) {}
+
+  EkfParameters params;
+  bool initialised = false;
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  Eigen::Matrix4d P = Eigen::Matrix4d::Identity();
+  Kf<2> kf2;
+  Kf<1> kf1;
+
+  EkfStatus predict(double dt, double v, double rate_or_angle, bool gyro) {
+    if (!initialised) return EkfStatus::NotInitialised;
+    if (!std::isfinite(dt) || !std::isfinite(v) || !std::isfinite(rate_or_angle))
+      return EkfStatus::NonFinite;
+    if (dt < 0.0) return EkfStatus::InvalidCovariance;
+    if (dt == 0.0) return EkfStatus::Ok;
+    Kf<2>& kf = kf2;
+    kf.predict = true;
+    kf.observe = false;
+    kf.model = nullptr;
+    kf.gyro_model = gyro;
+    kf.dt = dt;
+    kf.ds = v * dt;
+    const double ads = std::abs(kf.ds);
+    kf.var_ds = params.sigma_distance * params.sigma_distance * ads;
+    if (gyro) {
+      kf.dpsi_input = rate_or_angle * dt;
+      kf.var_dpsi = params.gyro_noise_density * params.gyro_noise_density * dt;
+    } else {
+      const double c = std::cos(rate_or_angle);
+      kf.dpsi_input = kf.ds * std::tan(rate_or_angle) / params.wheelbase;
+      const double s = params.sigma_steering * ads / (c * c * params.wheelbase);
+      kf.var_dpsi = s * s + params.sigma_heading_per_m * params.sigma_heading_per_m * ads;
+    }
+    kf.var_bias = params.gyro_bias_walk * params.gyro_bias_walk * dt;
+    Eigen::Vector4d xn = x;
+    Eigen::Matrix4d Pn = P;
+    kf.run(xn, Pn);
+    if (!xn.allFinite() || !Pn.allFinite()) return EkfStatus::NonFinite;
+    x = xn;
+    P = Pn;
+    return EkfStatus::Ok;
+  }
+
+  template <size_t O>
+  EkfUpdateResult update(Kf<O>& kf, const typename Kf<O>::ObsVector& z,
+                         const typename Kf<O>::ObsMatrix& R, const std::array<bool, O>& angle,
+                         typename Kf<O>::Model model, double gate) {
+    EkfUpdateResult r;
+    if (!initialised) return r;
+    if (!z.allFinite() || !R.allFinite() || std::isnan(gate)) {
+      r.status = EkfStatus::NonFinite;
+      return r;
+    }
+    if (!symmetricPositiveDefinite<static_cast<int>(O)>(R)) {
+      r.status = EkfStatus::InvalidCovariance;
+      return r;
+    }
+    kf.predict = false;
+    kf.observe = true;
+    kf.z = z;
+    kf.R = 0.5 * (R + R.transpose());
+    kf.angle = angle;
+    kf.model = std::move(model);
+    kf.gate = gate;
+    Eigen::Vector4d xn = x;
+    Eigen::Matrix4d Pn = P;
+    kf.run(xn, Pn);
+    kf.model = nullptr;
+    r = kf.result;
+    if (r.status == EkfStatus::Ok) {
+      if (!xn.allFinite() || !symmetricPositiveDefinite<4>(Pn)) {
+        r.status = EkfStatus::InvalidCovariance;
+        return r;
+      }
+      x = xn;
+      P = Pn;
+    }
+    return r;
+  }
+};
+
+LocalisationEkf::LocalisationEkf(const EkfParameters& params) {
+  params.validate();
+  impl_ = std::make_unique<Impl>(params);
+}
+LocalisationEkf::~LocalisationEkf() = default;
+LocalisationEkf::LocalisationEkf(const LocalisationEkf& other)
+    : impl_(std::make_unique<Impl>(*other.impl_)) {}
+LocalisationEkf& LocalisationEkf::operator=(const LocalisationEkf& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  return *this;
+}
+LocalisationEkf::LocalisationEkf(LocalisationEkf&&) noexcept = default;
+LocalisationEkf& LocalisationEkf::operator=(LocalisationEkf&&) noexcept = default;
+
+void LocalisationEkf::reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance,
+                            double gyro_bias, double gyro_bias_sigma) {
+  if (!pose.allFinite() || !std::isfinite(gyro_bias)) {
+    std::ostringstream s;
+    s << "LocalisationEkf::reset: non-finite pose (" << pose.transpose() << ") or gyro_bias "
+      << gyro_bias;
+    throw std::invalid_argument(s.str());
+  }
+  if (!symmetricPositiveDefinite<3>(covariance)) {
+    std::ostringstream s;
+    s << "LocalisationEkf::reset: covariance is not symmetric positive definite:\n" << covariance;
+    throw std::invalid_argument(s.str());
+  }
+  if (!std::isfinite(gyro_bias_sigma) || gyro_bias_sigma <= 0.0) {
+    std::ostringstream s;
+    s << "LocalisationEkf::reset: gyro_bias_sigma = " << gyro_bias_sigma << " must be > 0";
+    throw std::invalid_argument(s.str());
+  }
+  impl_->x << pose[0], pose[1], orchard_common::wrapAngle(pose[2]), gyro_bias;
+  impl_->P.setZero();
+  impl_->P.topLeftCorner<3, 3>() = 0.5 * (covariance + covariance.transpose());
+  impl_->P(3, 3) = gyro_bias_sigma * gyro_bias_sigma;
+  impl_->initialised = true;
+}
+
+EkfStatus LocalisationEkf::predictWithGyro(double dt, double v, double gyro_yaw_rate) {
+  return impl_->predict(dt, v, gyro_yaw_rate, true);
+}
+
+EkfStatus LocalisationEkf::predictWithSteering(double dt, double v, double steering_angle) {
+  if (std::isfinite(steering_angle) && std::abs(steering_angle) >= 0.5 * M_PI - 1e-6)
+    return EkfStatus::InvalidCovariance;
+  return impl_->predict(dt, v, steering_angle, false);
+}
+
+EkfUpdateResult LocalisationEkf::updateGps(const Eigen::Vector2d& antenna_position,
+                                           const Eigen::Matrix2d& covariance,
+                                           const Eigen::Vector2d& lever_arm, double nis_gate) {
+  if (!lever_arm.allFinite()) {
+    EkfUpdateResult r;
+    r.status = impl_->initialised ? EkfStatus::NonFinite : EkfStatus::NotInitialised;
+    return r;
+  }
+  const Eigen::Vector2d l = lever_arm;
+  auto model = [l](const Eigen::Vector4d& x, Kf<2>::ObsVector& h, Kf<2>::ObsJacobian& H) {
+    const double c = std::cos(x[2]), s = std::sin(x[2]);
+    h << x[0] + c * l[0] - s * l[1], x[1] + s * l[0] + c * l[1];
+    H.setZero();
+    H(0, 0) = 1.0;
+    H(1, 1) = 1.0;
+    H(0, 2) = -s * l[0] - c * l[1];
+    H(1, 2) = c * l[0] - s * l[1];
+  };
+  return impl_->update<2>(impl_->kf2, antenna_position, covariance, {false, false}, model,
+                          nis_gate);
+}
+
+EkfUpdateResult LocalisationEkf::updateRowLine(const Eigen::Vector2d& line_point,
+                                               const Eigen::Vector2d& line_direction,
+                                               double lateral_offset, double relative_heading,
+                                               double var_offset, double var_heading,
+                                               double nis_gate) {
+  EkfUpdateResult r;
+  if (!impl_->initialised) return r;
+  if (!line_point.allFinite() || !line_direction.allFinite()) {
+    r.status = EkfStatus::NonFinite;
+    return r;
+  }
+  const double norm = line_direction.norm();
+  if (!(norm > 1e-9)) {
+    r.status = EkfStatus::InvalidCovariance;  // degenerate line
+    return r;
+  }
+  const Eigen::Vector2d d = line_direction / norm;
+  const Eigen::Vector2d n(-d[1], d[0]);
+  const double phi = std::atan2(d[1], d[0]);
+  const Eigen::Vector2d p0 = line_point;
+  auto model = [d, n, phi, p0](const Eigen::Vector4d& x, Kf<2>::ObsVector& h,
+                               Kf<2>::ObsJacobian& H) {
+    h << n.dot(x.head<2>() - p0), orchard_common::wrapAngle(x[2] - phi);
+    H.setZero();
+    H(0, 0) = n[0];
+    H(0, 1) = n[1];
+    H(1, 2) = 1.0;
+  };
+  const Kf<2>::ObsVector z(lateral_offset, relative_heading);
+  Kf<2>::ObsMatrix R = Kf<2>::ObsMatrix::Zero();
+  R(0, 0) = var_offset;
+  R(1, 1) = var_heading;
+  return impl_->update<2>(impl_->kf2, z, R, {false, true}, model, nis_gate);
+}
+
+EkfUpdateResult LocalisationEkf::updateHeading(double psi, double variance, double nis_gate) {
+  auto model = [](const Eigen::Vector4d& x, Kf<1>::ObsVector& h, Kf<1>::ObsJacobian& H) {
+    h[0] = orchard_common::wrapAngle(x[2]);
+    H.setZero();
+    H(0, 2) = 1.0;
+  };
+  Kf<1>::ObsVector z;
+  z[0] = psi;
+  Kf<1>::ObsMatrix R;
+  R(0, 0) = variance;
+  return impl_->update<1>(impl_->kf1, z, R, {true}, model, nis_gate);
+}
+
+bool LocalisationEkf::initialised() const { return impl_->initialised; }
+LocalisationEkf::Vector4 LocalisationEkf::state() const { return impl_->x; }
+LocalisationEkf::Matrix4 LocalisationEkf::covariance() const { return impl_->P; }
+Eigen::Vector3d LocalisationEkf::pose() const { return impl_->x.head<3>(); }
+Eigen::Matrix3d LocalisationEkf::poseCovariance() const { return impl_->P.topLeftCorner<3, 3>(); }
+double LocalisationEkf::gyroBias() const { return impl_->x[3]; }
+const EkfParameters& LocalisationEkf::params() const { return impl_->params; }
+
+}  // namespace orchard_localisation
