@@ -327,10 +327,10 @@ TEST(LocalisationEkf, ConsistentOnSimulatedDrive) {
   const double runs = static_cast<double>(mc.runs);
   const double lo_f = chi2Quantile(0.025, n * runs) / runs,
                hi_f = chi2Quantile(0.975, n * runs) / runs;
-  // Time-averaged NEES (every 1 s, all runs): chi2(4 K)/K bounds for K samples; the samples
-  // of one run are correlated (the bias error especially), so the bound is approximate.
-  const double K = static_cast<double>(mc.nees_samples);
-  const double lo = chi2Quantile(0.025, n * K) / K, hi = chi2Quantile(0.975, n * K) / K;
+  // Time-averaged NEES (every 1 s, all runs): the samples of one run are correlated (the bias
+  // error especially), so only the runs are independent. Conservatively, a run counts as one
+  // sample: chi2(4 runs)/runs bounds (the K-sample bound would be far too tight).
+  const double lo = lo_f, hi = hi_f;
   RecordProperty("mean_nees", std::to_string(mc.mean_nees));
   RecordProperty("mean_final_nees", std::to_string(mc.mean_final_nees));
   RecordProperty("lateral_rms_m", std::to_string(mc.lateral_rms));
