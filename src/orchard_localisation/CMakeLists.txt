@@ -7,15 +7,16 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
 find_package(Eigen3 REQUIRED)
 find_package(MRPT 2.0 REQUIRED COMPONENTS bayes poses)
+find_package(Boost REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core
   CATKIN_DEPENDS orchard_common orchard_map
-  DEPENDS EIGEN3
+  DEPENDS Boost EIGEN3
 )
 
-include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${Boost_INCLUDE_DIRS})
 
 # ROS-free core: constraint model and structural analysis, the EKF (MRPT's Kalman filter
 # framework), hypothesis tests and fault isolation. MRPT headers stay in src/ekf.cpp.
@@ -34,6 +35,8 @@ target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -We
 add_executable(structural_analysis tools/structural_analysis.cpp)
 target_link_libraries(structural_analysis ${PROJECT_NAME}_core)
 target_compile_options(structural_analysis PRIVATE -Wall -Wextra)
+target_compile_definitions(structural_analysis PRIVATE
+  ORCHARD_DEFAULT_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/config/tractor_model.yaml")
 
 install(TARGETS ${PROJECT_NAME}_core
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -54,4 +57,8 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
     ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  # The command-line tool's JSON (INTERFACES.md "Structural analysis tool"), pytest.
+  catkin_run_tests_target("pytest" "structural_analysis_tool" "pytest-structural_analysis_tool.xml"
+    COMMAND "/usr/bin/env STRUCTURAL_ANALYSIS=$<TARGET_FILE:structural_analysis> /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/test_structural_analysis_tool.py --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-structural_analysis_tool.xml"
+    DEPENDENCIES structural_analysis)
 endif()

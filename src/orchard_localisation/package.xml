@@ -11,5 +11,6 @@
   <depend>orchard_map</depend>
   <depend>eigen</depend>
   <depend>libmrpt-dev</depend>
+  <depend>boost</depend>
   <test_depend>gtest</test_depend>
 </package>
