@@ -72,54 +72,34 @@ class GnssNodelet : public nodelet::Nodelet {
     status_pub_ = nh.advertise<orchard_msgs::GnssStatus>("gps/status", 10);
     vel_pub_ = nh.advertise<geometry_msgs::TwistStamped>("gps/vel", 10);
     time_pub_ = nh.advertise<sensor_msgs::TimeReference>("gps/time_reference", 10);
+    link_ = std::make_unique<ReconnectingPort>(port_name_, baud_, reconnect_period_);
     running_ = true;
     thread_ = std::thread([this] { loop(); });
   }
 
  private:
   void loop() {
-    double last_try = -1e9;
     std::vector<std::uint8_t> buf;
     while (running_ && ros::ok()) {
-      const double now = steadyNow();
-      if (!port_.isOpen()) {
-        if (now - last_try < reconnect_period_) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(50));
-          continue;
-        }
-        last_try = now;
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (!port_.open(port_name_, baud_)) {
-          port_error_ = port_.error();
-          continue;
-        }
-        port_error_.clear();
-        splitter_.reset();
-        if (opened_once_) ++reconnects_;
-        opened_once_ = true;
-        NODELET_INFO_STREAM("GNSS: " << port_name_ << " open at " << baud_ << " baud");
-        continue;
-      }
       buf.clear();
-      const IoStatus st = port_.read(buf, 50);
+      const auto event = link_->poll(buf, 50, steadyNow());
       const ros::Time received = ros::Time::now();
       std::lock_guard<std::mutex> lock(mutex_);
-      if (st == IoStatus::kClosed || st == IoStatus::kError) {
-        NODELET_WARN_STREAM("GNSS: " << port_name_ << " lost (" << port_.error()
-                                     << "), reconnecting");
-        port_error_ = "device vanished: " + port_.error();
-        port_.close();
-        continue;
-      }
-      if (buf.empty()) continue;
-      for (const std::string& line :
-           splitter_.feed(reinterpret_cast<const char*>(buf.data()), buf.size())) {
-        const nmea::ParseResult r = parser_.parse(line);
-        if (!r.sentence) {
-          if (!r.error.empty()) last_bad_line_ = r.error;
-          continue;
+      if (event == ReconnectingPort::Event::kOpened) {
+        splitter_.reset();
+        NODELET_INFO_STREAM("GNSS: " << port_name_ << " open at " << baud_ << " baud");
+      } else if (event == ReconnectingPort::Event::kLost) {
+        NODELET_WARN_STREAM("GNSS: " << port_name_ << " " << link_->problem() << ", reconnecting");
+      } else if (event == ReconnectingPort::Event::kData) {
+        for (const std::string& line :
+             splitter_.feed(reinterpret_cast<const char*>(buf.data()), buf.size())) {
+          const nmea::ParseResult r = parser_.parse(line);
+          if (!r.sentence) {
+            if (!r.error.empty()) last_bad_line_ = r.error;
+            continue;
+          }
+          if (auto f = assembler_.onSentence(*r.sentence)) publish(*f, received);
         }
-        if (auto f = assembler_.onSentence(*r.sentence)) publish(*f, received);
       }
     }
   }
@@ -185,9 +165,9 @@ class GnssNodelet : public nodelet::Nodelet {
     if (stamps_.size() > 1 && ros::Time::now().toSec() - stamps_.back() < 3.0) {
       rate = (stamps_.size() - 1) / (stamps_.back() - stamps_.front());
     }
-    if (!port_.isOpen()) {
+    if (!link_->isOpen()) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR,
-                   "port " + port_name_ + " not open: " + port_error_);
+                   "port " + port_name_ + " not open: " + link_->problem());
     } else if (rate == 0.0) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no fixes");
     } else if (last_ && last_->status == gnss::NavStatus::kNoFix) {
@@ -210,13 +190,13 @@ class GnssNodelet : public nodelet::Nodelet {
     stat.add("overlong_lines", s.overlong_lines);
     stat.add("garbage_bytes", s.garbage_bytes);
     stat.add("last_bad_line", last_bad_line_);
-    stat.add("reconnects", reconnects_);
+    stat.add("reconnects", link_->reconnects());
   }
 
-  std::string port_name_, frame_id_, error_, port_error_, last_bad_line_;
+  std::string port_name_, frame_id_, error_, last_bad_line_;
   int baud_ = 115200;
   double reconnect_period_ = 1.0, time_offset_ = 0.0;
-  SerialPort port_;
+  std::unique_ptr<ReconnectingPort> link_;
   nmea::LineSplitter splitter_;
   nmea::Parser parser_;
   gnss::FixAssembler assembler_;
@@ -224,8 +204,7 @@ class GnssNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   std::atomic<bool> running_{false};
   std::thread thread_;
-  bool opened_once_ = false;
-  std::uint64_t reconnects_ = 0, fixes_ = 0;
+  std::uint64_t fixes_ = 0;
   std::deque<double> stamps_;
   ros::Publisher fix_pub_, status_pub_, vel_pub_, time_pub_;
   ros::WallTimer diag_timer_;

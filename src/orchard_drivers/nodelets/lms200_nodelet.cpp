@@ -69,6 +69,8 @@ class Lms200Nodelet : public nodelet::Nodelet {
     }
     driver_ = std::make_unique<lms200::Lms200Driver>(config_);
     scan_pub_ = nh.advertise<sensor_msgs::LaserScan>("scan", 10);
+    link_ = std::make_unique<ReconnectingPort>(port_name_, static_cast<int>(config_.baud),
+                                               reconnect_period_);
     running_ = true;
     thread_ = std::thread([this] { loop(); });
   }
@@ -77,51 +79,35 @@ class Lms200Nodelet : public nodelet::Nodelet {
   void execute(const std::vector<lms200::Action>& actions) {
     for (const auto& a : actions) {
       if (a.type == lms200::Action::Type::kSetBaud) {
-        port_.setBaud(static_cast<int>(a.baud));
-      } else if (port_.write(a.bytes, 200) != IoStatus::kOk) {
+        link_->port().setBaud(static_cast<int>(a.baud));
+      } else if (link_->port().write(a.bytes, 200) != IoStatus::kOk) {
         ++write_errors_;
       }
     }
   }
 
   void loop() {
-    double last_try = -1e9;
     std::vector<std::uint8_t> buf;
     std::vector<lms200::DecodedScan> scans;
     while (running_ && ros::ok()) {
-      const double now = steadyNow();
-      if (!port_.isOpen()) {
-        if (now - last_try < reconnect_period_) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(50));
-          continue;
-        }
-        last_try = now;
-        // Opened at the target rate; the driver switches the rate as its dialogue needs.
-        if (!port_.open(port_name_, static_cast<int>(config_.baud))) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          port_error_ = port_.error();
-          continue;
-        }
-        std::lock_guard<std::mutex> lock(mutex_);
-        port_error_.clear();
-        if (opened_once_) ++reconnects_;
-        opened_once_ = true;
-        NODELET_INFO_STREAM("LMS-200: " << port_name_ << " open");
-        execute(driver_->start(now));
-      }
       buf.clear();
-      const IoStatus st = port_.read(buf, 20);
+      // Opened at the target rate; the driver switches the rate as its dialogue needs.
+      const auto event = link_->poll(buf, 20, steadyNow());
       std::lock_guard<std::mutex> lock(mutex_);
-      if (st == IoStatus::kClosed || st == IoStatus::kError) {
-        NODELET_WARN_STREAM("LMS-200: " << port_name_ << " lost (" << port_.error()
-                                        << "), reconnecting");
-        port_error_ = "device vanished: " + port_.error();
-        port_.close();
+      if (event == ReconnectingPort::Event::kWaiting) continue;
+      if (event == ReconnectingPort::Event::kOpened) {
+        NODELET_INFO_STREAM("LMS-200: " << port_name_ << " open");
+        execute(driver_->start(steadyNow()));
         continue;
       }
-      if (!buf.empty()) {
+      if (event == ReconnectingPort::Event::kLost) {
+        NODELET_WARN_STREAM("LMS-200: " << port_name_ << " " << link_->problem()
+                                        << ", reconnecting");
+        continue;
+      }
+      if (event == ReconnectingPort::Event::kData) {
         scans.clear();
-        execute(driver_->onBytes(buf.data(), buf.size(), now, scans));
+        execute(driver_->onBytes(buf.data(), buf.size(), steadyNow(), scans));
         const ros::Time received = ros::Time::now();
         for (const auto& s : scans) publish(s, received);
       }
@@ -162,9 +148,9 @@ class Lms200Nodelet : public nodelet::Nodelet {
     if (stamps_.size() > 1 && ros::Time::now().toSec() - stamps_.back() < 2.0) {
       rate = (stamps_.size() - 1) / (stamps_.back() - stamps_.front());
     }
-    if (!port_.isOpen()) {
+    if (!link_->isOpen()) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR,
-                   "port " + port_name_ + " not open: " + port_error_);
+                   "port " + port_name_ + " not open: " + link_->problem());
     } else if (driver_->state() != lms200::DriverState::kStreaming || rate == 0.0) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    std::string("no scans: ") + lms200::stateName(driver_->state()));
@@ -184,20 +170,19 @@ class Lms200Nodelet : public nodelet::Nodelet {
     stat.add("timeouts", s.timeouts);
     stat.add("naks", s.naks);
     stat.add("dialogue_restarts", s.restarts);
-    stat.add("reconnects", reconnects_);
+    stat.add("reconnects", link_->reconnects());
     stat.add("write_errors", write_errors_);
   }
 
-  std::string port_name_, frame_id_, error_, port_error_;
+  std::string port_name_, frame_id_, error_;
   lms200::DriverConfig config_;
   double reconnect_period_ = 1.0, time_offset_ = 0.0;
   std::unique_ptr<lms200::Lms200Driver> driver_;
-  SerialPort port_;
+  std::unique_ptr<ReconnectingPort> link_;
   std::mutex mutex_;
   std::atomic<bool> running_{false};
   std::thread thread_;
-  bool opened_once_ = false;
-  std::uint64_t reconnects_ = 0, write_errors_ = 0;
+  std::uint64_t write_errors_ = 0;
   std::deque<double> stamps_;
   ros::Publisher scan_pub_;
   ros::WallTimer diag_timer_;

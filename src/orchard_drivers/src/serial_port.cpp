@@ -6,8 +6,10 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 
 namespace orchard_drivers {
 
@@ -159,6 +161,38 @@ IoStatus SerialPort::write(const std::uint8_t* data, std::size_t n, int timeout_
 
 void SerialPort::flushInput() {
   if (fd_ >= 0) tcflush(fd_, TCIFLUSH);
+}
+
+ReconnectingPort::Event ReconnectingPort::poll(std::vector<std::uint8_t>& out, int timeout_ms,
+                                               double now) {
+  if (!port_.isOpen()) {
+    if (now - last_try_ < period_) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(std::min(timeout_ms, 50)));
+      return Event::kWaiting;
+    }
+    last_try_ = now;
+    if (!port_.open(path_, baud_)) {
+      problem_ = port_.error();
+      return Event::kWaiting;
+    }
+    problem_.clear();
+    if (opened_once_) ++reconnects_;
+    opened_once_ = true;
+    return Event::kOpened;
+  }
+  const std::size_t before = out.size();
+  switch (port_.read(out, timeout_ms)) {
+    case IoStatus::kOk:
+      return out.size() > before ? Event::kData : Event::kTimeout;
+    case IoStatus::kTimeout:
+      return Event::kTimeout;
+    case IoStatus::kClosed:
+    case IoStatus::kError:
+      break;
+  }
+  problem_ = "device vanished: " + port_.error();
+  port_.close();
+  return Event::kLost;
 }
 
 PseudoTerminal::~PseudoTerminal() {

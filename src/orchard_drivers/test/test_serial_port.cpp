@@ -84,3 +84,30 @@ TEST(SerialPort, RejectsUnsupportedBaudAndMissingDevice) {
   EXPECT_FALSE(port.open("/nonexistent/ttyUSB9", 9600));
   EXPECT_NE(port.error().find("/nonexistent/ttyUSB9"), std::string::npos);
 }
+
+TEST(ReconnectingPort, WaitsOpensReadsLosesAndReconnects) {
+  const std::string link = tempLink("reconnecting");
+  ::unlink(link.c_str());
+  orchard_drivers::ReconnectingPort rp(link, 115200, 1.0);
+  using E = orchard_drivers::ReconnectingPort::Event;
+  std::vector<std::uint8_t> buf;
+  double now = 100.0;
+  EXPECT_EQ(rp.poll(buf, 10, now), E::kWaiting);  // no device yet
+  EXPECT_FALSE(rp.problem().empty());
+  auto pty = std::make_unique<PseudoTerminal>();
+  ASSERT_TRUE(pty->open(link));
+  EXPECT_EQ(rp.poll(buf, 10, now + 0.5), E::kWaiting);  // not yet time to retry
+  EXPECT_EQ(rp.poll(buf, 10, now + 1.1), E::kOpened);
+  EXPECT_EQ(rp.reconnects(), 0u);
+  ASSERT_EQ(pty->write(std::string("abc"), 100), IoStatus::kOk);
+  EXPECT_EQ(rp.poll(buf, 200, now + 1.2), E::kData);
+  EXPECT_EQ(std::string(buf.begin(), buf.end()), "abc");
+  pty.reset();  // unplug
+  E e = E::kTimeout;
+  for (int i = 0; i < 10 && e == E::kTimeout; ++i) e = rp.poll(buf, 20, now + 1.3);
+  EXPECT_EQ(e, E::kLost);
+  PseudoTerminal again;
+  ASSERT_TRUE(again.open(link));
+  EXPECT_EQ(rp.poll(buf, 10, now + 2.5), E::kOpened);
+  EXPECT_EQ(rp.reconnects(), 1u);
+}

@@ -51,6 +51,39 @@ class SerialPort {
   std::string error_;
 };
 
+/// A serial device that may vanish and come back (USB adapters): poll() opens it when it
+/// is closed, at most once per reconnect period, reads when it is open and closes it when
+/// the line is gone. The drivers' I/O threads are a loop over poll().
+class ReconnectingPort {
+ public:
+  enum class Event { kWaiting, kOpened, kData, kTimeout, kLost };
+
+  ReconnectingPort(std::string path, int baud, double reconnect_period_s)
+      : path_(std::move(path)), baud_(baud), period_(reconnect_period_s) {}
+
+  /// `now`: a monotonic clock in seconds. kOpened: just (re)opened (reconnects() counts all
+  /// but the first); kData: bytes appended to `out`; kLost: the device vanished (closed);
+  /// kWaiting: closed and not yet time to retry (returns after a short sleep).
+  Event poll(std::vector<std::uint8_t>& out, int timeout_ms, double now);
+
+  SerialPort& port() { return port_; }
+  bool isOpen() const { return port_.isOpen(); }
+  const std::string& path() const { return path_; }
+  /// Why the device is not open (empty while open).
+  const std::string& problem() const { return problem_; }
+  std::uint64_t reconnects() const { return reconnects_; }
+
+ private:
+  SerialPort port_;
+  std::string path_;
+  int baud_;
+  double period_;
+  double last_try_ = -1e300;
+  bool opened_once_ = false;
+  std::uint64_t reconnects_ = 0;
+  std::string problem_ = "not opened yet";
+};
+
 /// A pseudo-terminal pair: the master is ours, the slave path is what a driver opens.
 /// Optionally a stable symlink points at the slave (like a udev name), so a test can
 /// "unplug" (close) and "replug" (new pty, same link) the device.
