@@ -25,7 +25,9 @@ add_library(${PROJECT_NAME}_core
   src/ekf.cpp
   src/hypothesis_tests.cpp
   src/isolation.cpp
+  src/row_features.cpp
   src/structural_analysis.cpp
+  src/supervisor.cpp
 )
 target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
   ${MRPT_LIBRARIES})
@@ -51,7 +53,9 @@ if(CATKIN_ENABLE_TESTING)
     test/test_ekf.cpp
     test/test_hypothesis_tests.cpp
     test/test_isolation.cpp
+    test/test_row_features.cpp
     test/test_structural_analysis.cpp
+    test/test_supervisor.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
