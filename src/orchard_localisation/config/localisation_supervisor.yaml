@@ -1,0 +1,59 @@
+# Localisation supervisor automaton (SPEC.md section 3), read by
+# orchard_localisation::SupervisorModel (include/orchard_localisation/supervisor.hpp).
+# State: validity kappa_l of each sensor. A sensor is excluded on an isolated H1 event and
+# re-included after H0 has held for hold_time seconds.
+sensors:
+  gps: {hold_time: 5.0}
+  gyro: {hold_time: 2.0}
+  encoder: {hold_time: 2.0}
+  steering: {hold_time: 2.0}
+  laser_rows: {hold_time: 3.0}
+  stereo: {hold_time: 3.0}
+
+# Sensors a semantic state makes unavailable (no tree rows to see in headland/open field).
+semantic_states:
+  open_field: {unavailable: [laser_rows]}
+  headland: {unavailable: [laser_rows]}
+  dense_trees: {unavailable: []}
+  sparse_trees: {unavailable: []}
+  end_of_row: {unavailable: []}
+
+# A position can be computed while one of these groups is all usable.
+position_sources: [[gps], [encoder, gyro], [encoder, steering], [laser_rows]]
+
+# Priority order: the first mode whose condition holds on the usable vector (valid and
+# available) is the mode. Conditions: all (all usable), none (none usable), any (one of the
+# groups all usable). fuse is restricted to the usable sensors.
+modes:
+  - name: full
+    all: [gps, encoder]
+    any: [[gyro], [steering]]
+    fuse: [gps, gyro, encoder, steering, laser_rows, stereo]
+    residual_set: full
+    gives: pose
+  - name: no_gps
+    all: [encoder, laser_rows]
+    any: [[gyro], [steering]]
+    fuse: [gyro, encoder, steering, laser_rows, stereo]
+    residual_set: no_gps
+    gives: pose
+  - name: dead_reckoning
+    all: [encoder]
+    any: [[gyro], [steering]]
+    fuse: [gyro, encoder, steering, stereo]
+    residual_set: dead_reckoning
+    gives: pose
+  - name: gps_only
+    all: [gps]
+    fuse: [gps, gyro, steering, laser_rows, stereo]
+    residual_set: gps_only
+    gives: position
+  - name: position_only
+    all: [laser_rows]
+    fuse: [laser_rows, gyro, stereo]
+    residual_set: position_only
+    gives: position
+  - name: lost
+    fuse: []
+    residual_set: none
+    gives: none
