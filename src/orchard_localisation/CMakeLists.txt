@@ -8,6 +8,7 @@ find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
 find_package(Boost REQUIRED)
 find_package(Eigen3 REQUIRED)
 find_package(MRPT 2.0 REQUIRED COMPONENTS bayes poses)
+find_package(PCL REQUIRED COMPONENTS common sample_consensus)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -16,7 +17,8 @@ catkin_package(
   DEPENDS Boost EIGEN3
 )
 
-include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${Boost_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${Boost_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
+  ${PCL_INCLUDE_DIRS})
 
 # ROS-free core: constraint model and structural analysis, the EKF (MRPT's Kalman filter
 # framework), hypothesis tests and fault isolation. MRPT headers stay in src/ekf.cpp.
@@ -30,7 +32,9 @@ add_library(${PROJECT_NAME}_core
   src/supervisor.cpp
 )
 target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
-  ${MRPT_LIBRARIES})
+  ${MRPT_LIBRARIES} ${PCL_LIBRARIES})
+# PCL (sample consensus for the row lines) stays in src/row_features.cpp.
+target_compile_definitions(${PROJECT_NAME}_core PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
 # scripts/structural_analysis wraps this tool (INTERFACES.md "Structural analysis tool").

@@ -12,5 +12,6 @@
   <depend>boost</depend>
   <depend>eigen</depend>
   <depend>libmrpt-dev</depend>
+  <depend>libpcl-all-dev</depend>
   <test_depend>gtest</test_depend>
 </package>

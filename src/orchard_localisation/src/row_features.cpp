@@ -1,1 +1,185 @@
-// Implemented in a later commit.
+#include "orchard_localisation/row_features.hpp"
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_line.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace orchard_localisation {
+
+using orchard_common::Point2;
+
+namespace {
+
+Point2 rotate(double yaw, const Point2& p) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  return {c * p.x() - s * p.y(), s * p.x() + c * p.y()};
+}
+
+// Heading minus line direction folded to (-pi/2, pi/2] (as orchard_map::queryLine).
+double foldHalfPi(double a) {
+  a = orchard_common::wrapAngle(a);
+  if (a > M_PI / 2.0) a -= M_PI;
+  if (a <= -M_PI / 2.0) a += M_PI;
+  return a;
+}
+
+void check(bool ok, const char* field, double value) {
+  if (ok) return;
+  std::ostringstream os;
+  os << "RowFeatureParams: invalid " << field << " = " << value;
+  throw std::invalid_argument(os.str());
+}
+
+}  // namespace
+
+std::vector<Point2> scanToBase(const LaserScan2D& scan, const Pose2D& mount) {
+  std::vector<Point2> out;
+  out.reserve(scan.ranges.size());
+  const Point2 t(mount.x, mount.y);
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    const double r = scan.ranges[i];
+    if (!std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
+    const double a = scan.angle_min + static_cast<double>(i) * scan.angle_increment;
+    out.push_back(t + rotate(mount.yaw, Point2(r * std::cos(a), r * std::sin(a))));
+  }
+  return out;
+}
+
+RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, const Pose2D& estimate,
+                               const orchard_map::OrchardMap& map, const RowFeatureParams& params) {
+  check(params.group_distance > 0.0 && std::isfinite(params.group_distance), "group_distance",
+        params.group_distance);
+  check(params.min_points >= 3, "min_points", static_cast<double>(params.min_points));
+  check(params.ransac_threshold > 0.0 && std::isfinite(params.ransac_threshold), "ransac_threshold",
+        params.ransac_threshold);
+  check(params.ransac_iterations > 0, "ransac_iterations", params.ransac_iterations);
+  check(params.min_extent >= 0.0, "min_extent", params.min_extent);
+  check(params.max_angle > 0.0 && params.max_angle <= M_PI / 2.0, "max_angle", params.max_angle);
+
+  RowFeatures result;
+  const Point2 R(estimate.x, estimate.y);
+  // q_i = A_gb p_i + R.
+  for (const Point2& p : scanToBase(scan, mount))
+    result.points_map.push_back(R + rotate(estimate.yaw, p));
+  result.valid_returns = result.points_map.size();
+
+  const auto& rows = map.rows();
+  // Q_j: each return goes to the nearest row segment, if closer than D.
+  std::vector<std::vector<Point2>> groups(rows.size());
+  for (const Point2& q : result.points_map) {
+    double best = params.group_distance;
+    std::size_t best_j = rows.size();
+    for (std::size_t j = 0; j < rows.size(); ++j) {
+      const double d = orchard_common::distanceToSegment(q, rows[j].start, rows[j].end);
+      if (d < best) {
+        best = d;
+        best_j = j;
+      }
+    }
+    if (best_j < rows.size()) groups[best_j].push_back(q);
+  }
+
+  for (std::size_t j = 0; j < rows.size(); ++j) {
+    const auto& Q = groups[j];
+    if (Q.size() < params.min_points) continue;
+    const orchard_map::Row& row = rows[j];
+    const Point2 u_map = row.direction();
+    if (!std::isfinite(u_map.x()) || !std::isfinite(u_map.y())) continue;
+
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+    cloud->reserve(Q.size());
+    for (const Point2& q : Q)
+      cloud->push_back(pcl::PointXYZ(static_cast<float>(q.x() - R.x()),
+                                     static_cast<float>(q.y() - R.y()), 0.0f));
+    // Coordinates relative to R keep float precision in UTM-sized maps. PCL's models and
+    // RANSAC seed their generators with a fixed value (random = false): deterministic.
+    pcl::SampleConsensusModelLine<pcl::PointXYZ>::Ptr model(
+        new pcl::SampleConsensusModelLine<pcl::PointXYZ>(cloud, false));
+    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, params.ransac_threshold);
+    ransac.setMaxIterations(params.ransac_iterations);
+    if (!ransac.computeModel()) continue;
+    pcl::Indices inliers;
+    ransac.getInliers(inliers);
+    if (inliers.size() < params.min_points) continue;
+    Eigen::VectorXf coeffs, refined;
+    ransac.getModelCoefficients(coeffs);
+    model->optimizeModelCoefficients(inliers, coeffs, refined);  // least squares on inliers
+    if (refined.size() != 6) continue;
+
+    const Point2 c(refined[0], refined[1]);  // relative to R
+    Point2 u(refined[3], refined[4]);
+    if (u.norm() < 1e-6) continue;
+    u.normalize();
+    if (u.dot(u_map) < 0.0) u = -u;  // orient like the mapped row
+    const double dphi = std::atan2(u_map.x() * u.y() - u_map.y() * u.x(), u_map.dot(u));
+    if (std::abs(dphi) > params.max_angle) continue;
+
+    // Along-line coordinates and perpendicular residuals of the inliers.
+    const std::size_t n = inliers.size();
+    double s_mean = 0.0, s_min = std::numeric_limits<double>::infinity();
+    double s_max = -s_min, ss_res = 0.0;
+    std::vector<double> s(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& pt = (*cloud)[static_cast<std::size_t>(inliers[k])];
+      const Point2 rel = Point2(pt.x, pt.y) - c;
+      s[k] = rel.dot(u);
+      const double e = u.x() * rel.y() - u.y() * rel.x();
+      ss_res += e * e;
+      s_mean += s[k];
+      s_min = std::min(s_min, s[k]);
+      s_max = std::max(s_max, s[k]);
+    }
+    s_mean /= static_cast<double>(n);
+    if (s_max - s_min < params.min_extent) continue;
+    double sxx = 0.0;
+    for (double sk : s) sxx += (sk - s_mean) * (sk - s_mean);
+    const double sigma2 = ss_res / static_cast<double>(n - 2);
+
+    RowFeature f;
+    f.row = j;
+    f.points = Q.size();
+    f.inliers = n;
+    // base_link is the origin of the relative frame: its signed distance from the fitted
+    // line, + = left of the (row-oriented) direction u.
+    const Point2 rel0 = -c;
+    f.lateral_offset = u.x() * rel0.y() - u.y() * rel0.x();
+    f.heading = foldHalfPi(estimate.yaw - std::atan2(u.y(), u.x()));
+    const auto mapped = orchard_map::queryLine(row.start, row.end, R, estimate.yaw);
+    f.predicted_lateral_offset = mapped.lateral_offset;
+    f.predicted_heading = mapped.heading_error;
+    f.lateral_innovation = f.lateral_offset - f.predicted_lateral_offset;
+    f.heading_innovation = orchard_common::wrapAngle(f.heading - f.predicted_heading);
+    const double s0 = rel0.dot(u);
+    f.lateral_variance =
+        sigma2 * (1.0 / static_cast<double>(n) + (s0 - s_mean) * (s0 - s_mean) / sxx);
+    f.heading_variance = sigma2 / sxx;
+    f.residual_rms = std::sqrt(ss_res / static_cast<double>(n));
+
+    // Row-end cue: the farthest inlier ahead of the tractor in its driving direction.
+    const double dir = mapped.forward ? 1.0 : -1.0;
+    double far = std::numeric_limits<double>::quiet_NaN();
+    double far_ahead = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& pt = (*cloud)[static_cast<std::size_t>(inliers[k])];
+      const Point2 q = R + Point2(pt.x, pt.y);
+      const double along = (q - row.start).dot(u_map);
+      const double ahead = dir * (along - mapped.along);
+      if (ahead > far_ahead) {
+        far_ahead = ahead;
+        far = along;
+      }
+    }
+    f.row_end_along = far;
+    result.rows.push_back(f);
+  }
+  return result;
+}
+
+}  // namespace orchard_localisation

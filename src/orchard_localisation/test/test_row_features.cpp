@@ -1,1 +1,225 @@
-// Implemented in a later commit.
+#include "orchard_localisation/row_features.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+using orchard_common::Point2;
+using orchard_localisation::extractRowFeatures;
+using orchard_localisation::LaserScan2D;
+using orchard_localisation::Pose2D;
+using orchard_localisation::RowFeatureParams;
+using orchard_localisation::RowFeatures;
+using orchard_map::OrchardMap;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kTrunk = 0.08;   // trunk radius in the map below
+constexpr double kSpacing = 4.5;  // row to row
+constexpr double kRowLength = 30.0;
+
+// Two parallel rows along +x, 4.5 m apart, trees every 1.5 m (k = 0..20, last at x = 30).
+const char* kMap = R"(name: two_rows
+datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}
+rows:
+  - {id: a, start: [0.0, 0.0], end: [30.0, 0.0], tree_spacing: 1.5, trunk_radius: 0.08,
+     canopy_radius: 0.5, canopy_height: [0.5, 2.0]}
+  - {id: b, start: [0.0, 4.5], end: [30.0, 4.5], tree_spacing: 1.5, trunk_radius: 0.08,
+     canopy_radius: 0.5, canopy_height: [0.5, 2.0]}
+)";
+
+const Pose2D kMount{1.2, 0.0, 0.0};  // laser 1.2 m ahead of base_link, looking forward
+
+// A LMS-200-like scan: 181 deg field, 0.5 deg resolution, 30 m max range.
+LaserScan2D emptyScan() {
+  LaserScan2D s;
+  s.angle_min = -90.0 * kDeg;
+  s.angle_increment = 0.5 * kDeg;
+  s.range_max = 30.0;
+  s.ranges.assign(361, std::numeric_limits<double>::infinity());
+  return s;
+}
+
+// Sensor origin and beam direction in the map frame for base_link pose `truth`.
+void beam(const Pose2D& truth, const LaserScan2D& s, std::size_t i, Point2& o, Point2& d) {
+  const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
+  o = Point2(truth.x + c * kMount.x - sn * kMount.y, truth.y + sn * kMount.x + c * kMount.y);
+  const double a =
+      truth.yaw + kMount.yaw + s.angle_min + static_cast<double>(i) * s.angle_increment;
+  d = Point2(std::cos(a), std::sin(a));
+}
+
+// Analytic scan: each beam's range to the nearest trunk circle (ray-circle intersection).
+LaserScan2D simulate(const OrchardMap& map, const Pose2D& truth) {
+  LaserScan2D s = emptyScan();
+  for (std::size_t i = 0; i < s.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(truth, s, i, o, d);
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& t : map.trees()) {
+      const Point2 m = o - t.position;
+      const double b = m.dot(d), c = m.squaredNorm() - kTrunk * kTrunk;
+      const double disc = b * b - c;
+      if (disc < 0.0) continue;
+      const double r = -b - std::sqrt(disc);
+      if (r > 0.0 && r < best) best = r;
+    }
+    if (best < s.range_max) s.ranges[i] = best;
+  }
+  return s;
+}
+
+// The true pose: between the rows, 0.3 m left of the lane centre (2.55 m left of row a),
+// heading 2 deg to the left of the rows.
+Pose2D truthAt(double x) { return {x, 0.5 * kSpacing + 0.3, 2.0 * kDeg}; }
+
+const orchard_localisation::RowFeature* find(const RowFeatures& f, std::size_t row) {
+  for (const auto& r : f.rows)
+    if (r.row == row) return &r;
+  return nullptr;
+}
+
+// Tolerances. The returns lie on the facing half of each trunk, between 0 and one trunk
+// radius nearer to the tractor than the row line: the fitted line is biased toward the
+// tractor by at most kTrunk. The heading bias is that bias varying along the seen part of
+// the row (>= ~10 m): atan(kTrunk / 10 m) ~ 0.5 deg; we allow 1 deg.
+constexpr double kLatTol = kTrunk;
+constexpr double kHeadTol = 1.0 * kDeg;
+
+void expectTruth(const RowFeatures& f, const Pose2D& truth) {
+  ASSERT_EQ(f.rows.size(), 2u);
+  const auto* a = find(f, 0);
+  const auto* b = find(f, 1);
+  ASSERT_TRUE(a && b);
+  EXPECT_NEAR(a->lateral_offset, truth.y, kLatTol);
+  EXPECT_NEAR(b->lateral_offset, truth.y - kSpacing, kLatTol);
+  EXPECT_NEAR(a->heading, truth.yaw, kHeadTol);
+  EXPECT_NEAR(b->heading, truth.yaw, kHeadTol);
+  for (const auto* r : {a, b}) {
+    EXPECT_GE(r->inliers, 8u);
+    // Variances from residuals: positive and consistent with a fit to a few cm.
+    EXPECT_GT(r->lateral_variance, 0.0);
+    EXPECT_LT(std::sqrt(r->lateral_variance), kTrunk);
+    EXPECT_GT(r->heading_variance, 0.0);
+    EXPECT_LT(std::sqrt(r->heading_variance), kHeadTol);
+  }
+}
+
+}  // namespace
+
+TEST(RowFeatures, LateralOffsetAndHeadingFromBothRows) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  const Pose2D truth = truthAt(8.0);
+  const auto f = extractRowFeatures(simulate(map, truth), kMount, truth, map);
+  EXPECT_GT(f.valid_returns, 50u);  // 64 trunk hits with this geometry
+  expectTruth(f, truth);
+  // Correct pose estimate: innovations are the fit error only.
+  for (const auto& r : f.rows) {
+    EXPECT_NEAR(r.lateral_innovation, 0.0, kLatTol);
+    EXPECT_NEAR(r.heading_innovation, 0.0, kHeadTol);
+  }
+}
+
+TEST(RowFeatures, RobustToTwentyPercentOutliers) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  const Pose2D truth = truthAt(8.0);
+  LaserScan2D s = simulate(map, truth);
+  std::size_t valid = 0;
+  for (double r : s.ranges) valid += std::isfinite(r) ? 1 : 0;
+  // Branches: returns replaced by points 0.2-0.9 m in front of a row (inside the grouping
+  // distance D = 1 m, the hard case), on the same beam (range inverted from the point).
+  // A person: a few beams ahead returning at 3 m. Together 20 % of the valid returns.
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<std::size_t> pick(0, s.ranges.size() - 1);
+  std::uniform_real_distribution<double> off(0.2, 0.9);
+  std::size_t outliers = 0;
+  for (std::size_t i = 175; i < 186; ++i, ++outliers) s.ranges[i] = 3.0;  // person
+  while (outliers < valid / 5) {
+    const std::size_t i = pick(rng);
+    if (!std::isfinite(s.ranges[i])) continue;
+    Point2 o, d;
+    beam(truth, s, i, o, d);
+    if (std::abs(d.y()) < 0.05) continue;
+    const double y_target = d.y() < 0.0 ? off(rng) : kSpacing - off(rng);
+    const double r = (y_target - o.y()) / d.y();
+    if (r <= 0.0 || r >= s.ranges[i]) continue;
+    s.ranges[i] = r;
+    ++outliers;
+  }
+  const auto f = extractRowFeatures(s, kMount, truth, map);
+  expectTruth(f, truth);
+}
+
+TEST(RowFeatures, HeadlandSeesNoRows) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  // In the headland facing away from the rows; a hedge across at x = -20 returns points,
+  // none within D of a row segment.
+  const Pose2D pose{-8.0, 2.0, M_PI};
+  LaserScan2D s = emptyScan();
+  for (std::size_t i = 0; i < s.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(pose, s, i, o, d);
+    if (d.x() < -0.1) s.ranges[i] = (-20.0 - o.x()) / d.x();
+  }
+  const auto f = extractRowFeatures(s, kMount, pose, map);
+  EXPECT_GT(f.valid_returns, 50u);
+  EXPECT_TRUE(f.rows.empty());
+  // No returns at all (NaN and +Inf): no features either.
+  s.ranges.assign(s.ranges.size(), std::numeric_limits<double>::quiet_NaN());
+  EXPECT_TRUE(extractRowFeatures(s, kMount, pose, map).rows.empty());
+}
+
+TEST(RowFeatures, WrongPoseShowsInLateralInnovation) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  const Pose2D truth = truthAt(8.0);
+  Pose2D estimate = truth;
+  estimate.y += 0.4;  // 0.4 m to the left: the points shift 0.4 m, still within D = 1 m
+  const auto f = extractRowFeatures(simulate(map, truth), kMount, estimate, map);
+  expectTruth(f, truth);  // the measurement relative to the fitted line is the true offset
+  for (const auto& r : f.rows) {
+    EXPECT_NEAR(r.predicted_lateral_offset - r.lateral_offset, 0.4, kLatTol);
+    EXPECT_NEAR(r.lateral_innovation, -0.4, kLatTol);
+    EXPECT_NEAR(r.heading_innovation, 0.0, kHeadTol);
+  }
+}
+
+TEST(RowFeatures, HeadingErrorShowsInAngularInnovation) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  const Pose2D truth = truthAt(8.0);
+  Pose2D estimate = truth;
+  estimate.yaw -= 3.0 * kDeg;
+  const auto f = extractRowFeatures(simulate(map, truth), kMount, estimate, map);
+  ASSERT_EQ(f.rows.size(), 2u);
+  for (const auto& r : f.rows) {
+    EXPECT_NEAR(r.heading, truth.yaw, kHeadTol);
+    EXPECT_NEAR(r.heading_innovation, 3.0 * kDeg, kHeadTol);
+  }
+}
+
+TEST(RowFeatures, RowEndCueAtTheLastTree) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  const Pose2D truth = truthAt(20.0);  // the laser reaches past the row end (x = 30)
+  const auto f = extractRowFeatures(simulate(map, truth), kMount, truth, map);
+  ASSERT_EQ(f.rows.size(), 2u);
+  for (const auto& r : f.rows) {
+    // The farthest return lies on the facing side of the last trunk: within one trunk
+    // radius before its centre at 30 m.
+    EXPECT_NEAR(r.row_end_along, kRowLength, kTrunk) << r.row;
+    EXPECT_LE(r.row_end_along, kRowLength);
+  }
+}
+
+TEST(RowFeatures, InvalidParametersNameTheField) {
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  RowFeatureParams p;
+  p.group_distance = -1.0;
+  try {
+    extractRowFeatures(emptyScan(), kMount, truthAt(8.0), map, p);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("group_distance = -1"), std::string::npos) << e.what();
+  }
+}

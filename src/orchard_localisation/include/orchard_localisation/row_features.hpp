@@ -1,0 +1,88 @@
+// Row features from the laser (SPEC.md section 3 "Row features", constraints m5-m7): the
+// laser returns are transformed to the map frame with the pose estimate, grouped by
+// proximity to the mapped rows, a line is fitted robustly to each group (PCL sample
+// consensus, then least squares on the inliers) and expressed relative to the mapped row:
+// lateral offset and heading of the tractor measured from the fitted line, and their
+// innovations against what the pose estimate predicts from the mapped line.
+// ROS-free; PCL stays in src/row_features.cpp.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "orchard_common/geometry.hpp"
+#include "orchard_map/orchard_map.hpp"
+
+namespace orchard_localisation {
+
+/// A planar laser scan (sensor_msgs/LaserScan without the ROS type). Beam i has the angle
+/// angle_min + i * angle_increment in the laser frame. A range that is NaN, +Inf (no
+/// return), below range_min or at/above range_max is not a return.
+struct LaserScan2D {
+  std::vector<double> ranges;
+  double angle_min = 0.0;
+  double angle_increment = 0.0;
+  double range_min = 0.0;
+  double range_max = 80.0;
+};
+
+/// Planar pose (x, y, yaw): the laser mount on base_link, or base_link in the map frame.
+struct Pose2D {
+  double x = 0.0;
+  double y = 0.0;
+  double yaw = 0.0;
+};
+
+struct RowFeatureParams {
+  double group_distance = 1.0;     ///< D: a point belongs to row j if closer than D to its segment
+  std::size_t min_points = 8;      ///< points (and inliers) a row needs to be fitted
+  double ransac_threshold = 0.12;  ///< m, inlier distance to the RANSAC line (~trunk diameter)
+  int ransac_iterations = 200;
+  /// Minimum along-row spread of the inliers (m): one trunk alone does not define a line.
+  double min_extent = 1.0;
+  /// Fits whose direction differs more than this (rad) from the mapped row are rejected.
+  double max_angle = 0.35;
+};
+
+/// One fitted row. Conventions as orchard_map::LineQuery: offsets are signed distances of
+/// base_link from the row line, + = left of start->end; headings are the tractor heading
+/// minus the row direction, folded to (-pi/2, pi/2].
+struct RowFeature {
+  std::size_t row = 0;        ///< index into OrchardMap::rows()
+  std::size_t points = 0;     ///< returns grouped to the row (|Q_j|)
+  std::size_t inliers = 0;    ///< RANSAC inliers used in the least-squares refinement
+  double lateral_offset = 0;  ///< measured: base_link from the FITTED line (m)
+  double heading = 0;         ///< measured: tractor heading relative to the fitted line (rad)
+  double predicted_lateral_offset = 0;  ///< base_link from the MAPPED line, pose estimate
+  double predicted_heading = 0;         ///< pose-estimate heading relative to the mapped row
+  double lateral_innovation = 0;        ///< lateral_offset - predicted_lateral_offset
+  double heading_innovation = 0;        ///< heading - predicted_heading, wrapped
+  /// Variances from the fit residuals: with s the along-line coordinate of the inliers,
+  /// sigma^2 = sum(perpendicular residual^2) / (n - 2), the line's offset at base_link's
+  /// along-position s0 has var = sigma^2 (1/n + (s0 - mean s)^2 / Sxx) and its direction
+  /// var = sigma^2 / Sxx, Sxx = sum (s - mean s)^2 (ordinary least-squares line formulas).
+  double lateral_variance = 0;  ///< m^2
+  double heading_variance = 0;  ///< rad^2
+  double residual_rms = 0;      ///< m, RMS perpendicular residual of the inliers
+  /// Row-end cue: along-row coordinate (from the mapped start, m) of the farthest inlier
+  /// ahead of the tractor in its driving direction along this row (where the laser stops
+  /// seeing trees); NaN when no inlier lies ahead.
+  double row_end_along = 0;
+};
+
+struct RowFeatures {
+  std::size_t valid_returns = 0;
+  std::vector<orchard_common::Point2> points_map;  ///< the valid returns in the map frame
+  std::vector<RowFeature> rows;                    ///< fitted rows, by row index
+};
+
+/// Valid returns of the scan in base_link (mount applied).
+std::vector<orchard_common::Point2> scanToBase(const LaserScan2D& scan, const Pose2D& mount);
+
+/// The row features of one scan. Throws std::invalid_argument for invalid parameters
+/// (naming the field and value). No rows in view (headland) -> empty `rows`.
+RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, const Pose2D& estimate,
+                               const orchard_map::OrchardMap& map,
+                               const RowFeatureParams& params = {});
+
+}  // namespace orchard_localisation
