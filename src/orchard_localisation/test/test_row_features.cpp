@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -116,6 +117,13 @@ TEST(RowFeatures, LateralOffsetAndHeadingFromBothRows) {
   const auto f = extractRowFeatures(simulate(map, truth), kMount, truth, map);
   EXPECT_GT(f.valid_returns, 50u);  // 64 trunk hits with this geometry
   expectTruth(f, truth);
+  for (const auto& r : f.rows)
+    std::printf(
+        "clean: row %zu points %zu inliers %zu lat err %.4f m head err %.3f deg "
+        "sd_lat %.4f sd_head %.3f deg\n",
+        r.row, r.points, r.inliers, r.lateral_offset - (r.row == 0 ? truth.y : truth.y - kSpacing),
+        (r.heading - truth.yaw) / kDeg, std::sqrt(r.lateral_variance),
+        std::sqrt(r.heading_variance) / kDeg);
   // Correct pose estimate: innovations are the fit error only.
   for (const auto& r : f.rows) {
     EXPECT_NEAR(r.lateral_innovation, 0.0, kLatTol);
@@ -131,12 +139,11 @@ TEST(RowFeatures, RobustToTwentyPercentOutliers) {
   for (double r : s.ranges) valid += std::isfinite(r) ? 1 : 0;
   // Branches: returns replaced by points 0.2-0.9 m in front of a row (inside the grouping
   // distance D = 1 m, the hard case), on the same beam (range inverted from the point).
-  // A person: a few beams ahead returning at 3 m. Together 20 % of the valid returns.
+  // 20 % of the valid returns. Plus a person: 11 beams ahead returning at 3 m.
   std::mt19937 rng(7);
   std::uniform_int_distribution<std::size_t> pick(0, s.ranges.size() - 1);
   std::uniform_real_distribution<double> off(0.2, 0.9);
   std::size_t outliers = 0;
-  for (std::size_t i = 175; i < 186; ++i, ++outliers) s.ranges[i] = 3.0;  // person
   while (outliers < valid / 5) {
     const std::size_t i = pick(rng);
     if (!std::isfinite(s.ranges[i])) continue;
@@ -149,8 +156,20 @@ TEST(RowFeatures, RobustToTwentyPercentOutliers) {
     s.ranges[i] = r;
     ++outliers;
   }
+  for (std::size_t i = 175; i < 186; ++i) s.ranges[i] = 3.0;  // person, in the lane
   const auto f = extractRowFeatures(s, kMount, truth, map);
   expectTruth(f, truth);
+  // The branch returns were grouped to the rows (within D) and rejected by the consensus:
+  // at least half of the 0.2 * 64 branch returns lie in the groups but not among the inliers.
+  std::size_t rejected = 0;
+  for (const auto& r : f.rows) rejected += r.points - r.inliers;
+  EXPECT_GE(rejected, valid / 10);
+  for (const auto& r : f.rows)
+    std::printf(
+        "outliers: row %zu points %zu inliers %zu lat %.4f (true %.4f) head %.3f deg "
+        "sd_lat %.4f sd_head %.3f deg\n",
+        r.row, r.points, r.inliers, r.lateral_offset, r.row == 0 ? truth.y : truth.y - kSpacing,
+        r.heading / kDeg, std::sqrt(r.lateral_variance), std::sqrt(r.heading_variance) / kDeg);
 }
 
 TEST(RowFeatures, HeadlandSeesNoRows) {
