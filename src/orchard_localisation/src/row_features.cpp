@@ -62,6 +62,8 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
   check(params.ransac_iterations > 0, "ransac_iterations", params.ransac_iterations);
   check(params.min_extent >= 0.0, "min_extent", params.min_extent);
   check(params.max_angle > 0.0 && params.max_angle <= M_PI / 2.0, "max_angle", params.max_angle);
+  check(params.surface_offset_factor >= 0.0 && params.surface_offset_factor <= 1.0,
+        "surface_offset_factor", params.surface_offset_factor);
 
   RowFeatures result;
   const Point2 R(estimate.x, estimate.y);
@@ -149,7 +151,9 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     // base_link is the origin of the relative frame: its signed distance from the fitted
     // line, + = left of the (row-oriented) direction u.
     const Point2 rel0 = -c;
-    f.lateral_offset = u.x() * rel0.y() - u.y() * rel0.x();
+    const double fitted = u.x() * rel0.y() - u.y() * rel0.x();
+    const double surface = params.surface_offset_factor * row.trunk_radius;
+    f.lateral_offset = fitted + (fitted >= 0.0 ? surface : -surface);
     f.heading = foldHalfPi(estimate.yaw - std::atan2(u.y(), u.x()));
     const auto mapped = orchard_map::queryLine(row.start, row.end, R, estimate.yaw);
     f.predicted_lateral_offset = mapped.lateral_offset;

@@ -84,10 +84,13 @@ const orchard_localisation::RowFeature* find(const RowFeatures& f, std::size_t r
 }
 
 // Tolerances. The returns lie on the facing half of each trunk, between 0 and one trunk
-// radius nearer to the tractor than the row line: the fitted line is biased toward the
-// tractor by at most kTrunk. The heading bias is that bias varying along the seen part of
-// the row (>= ~10 m): atan(kTrunk / 10 m) ~ 0.5 deg; we allow 1 deg.
-constexpr double kLatTol = kTrunk;
+// radius nearer to the tractor than the row line; the core corrects by the mean depth
+// pi/4 * r of a side view. Oblique views (trunks far ahead) are shallower laterally, so the
+// remaining bias lies within [-pi/4 r, (1 - pi/4) r]: we allow half a radius (the
+// uncorrected bias, measured 0.05-0.06 m here, exceeds it, see SurfaceCorrection).
+// The heading bias is the lateral bias varying along the seen part of the row (>= ~10 m):
+// atan(kTrunk / 10 m) ~ 0.5 deg; we allow 1 deg.
+constexpr double kLatTol = 0.5 * kTrunk;
 constexpr double kHeadTol = 1.0 * kDeg;
 
 void expectTruth(const RowFeatures& f, const Pose2D& truth) {
@@ -240,5 +243,22 @@ TEST(RowFeatures, InvalidParametersNameTheField) {
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("group_distance = -1"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RowFeatures, SurfaceCorrection) {
+  // Without the trunk-surface correction the fitted line lies on the trunk faces, nearer
+  // to the tractor than the row line by ~0.6-0.8 r: both rows' |offset| come out short.
+  const auto map = OrchardMap::loadString(kMap, "two_rows.yaml");
+  const Pose2D truth = truthAt(8.0);
+  RowFeatureParams p;
+  p.surface_offset_factor = 0.0;
+  const auto f = extractRowFeatures(simulate(map, truth), kMount, truth, map, p);
+  ASSERT_EQ(f.rows.size(), 2u);
+  for (const auto& r : f.rows) {
+    const double true_offset = r.row == 0 ? truth.y : truth.y - kSpacing;
+    const double shortfall = std::abs(true_offset) - std::abs(r.lateral_offset);
+    EXPECT_GT(shortfall, 0.5 * kTrunk) << r.row;
+    EXPECT_LT(shortfall, kTrunk) << r.row;
   }
 }

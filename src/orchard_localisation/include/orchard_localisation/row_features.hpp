@@ -7,6 +7,7 @@
 // ROS-free; PCL stays in src/row_features.cpp.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -42,6 +43,11 @@ struct RowFeatureParams {
   double min_extent = 1.0;
   /// Fits whose direction differs more than this (rad) from the mapped row are rejected.
   double max_angle = 0.35;
+  /// The returns lie on the facing side of the trunks, nearer to the tractor than the row
+  /// line (trunk centres). The measured offset is corrected by this factor times the row's
+  /// trunk radius, away from the tractor: pi/4 is the mean depth of a hit on a circle for
+  /// beams spread evenly across it (E[sqrt(1 - b^2)], b uniform in [-1, 1]). 0 = none.
+  double surface_offset_factor = M_PI / 4.0;
 };
 
 /// One fitted row. Conventions as orchard_map::LineQuery: offsets are signed distances of
@@ -51,7 +57,8 @@ struct RowFeature {
   std::size_t row = 0;        ///< index into OrchardMap::rows()
   std::size_t points = 0;     ///< returns grouped to the row (|Q_j|)
   std::size_t inliers = 0;    ///< RANSAC inliers used in the least-squares refinement
-  double lateral_offset = 0;  ///< measured: base_link from the FITTED line (m)
+  double lateral_offset = 0;  ///< measured: base_link from the FITTED line (m), corrected
+                              ///< for the trunk surface (surface_offset_factor)
   double heading = 0;         ///< measured: tractor heading relative to the fitted line (rad)
   double predicted_lateral_offset = 0;  ///< base_link from the MAPPED line, pose estimate
   double predicted_heading = 0;         ///< pose-estimate heading relative to the mapped row
