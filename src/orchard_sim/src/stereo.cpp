@@ -8,25 +8,17 @@
 #include <stdexcept>
 
 #include "orchard_sim/sensors.hpp"
+#include "sensor_util.hpp"
 
 namespace orchard_sim {
 
 namespace {
 
 void require(bool ok, const std::string& field, double value, const std::string& what) {
-  if (ok) return;
-  std::ostringstream s;
-  s << "StereoParams." << field << " = " << value << ": " << what;
-  throw std::invalid_argument(s.str());
+  detail::requireParam("StereoParams", ok, field, value, what);
 }
 
-/// Rotation of a mount (roll, pitch, yaw; REP-103, pitch > 0 tilts x down) into base_link.
-Eigen::Matrix3d mountRotation(const Mount& m) {
-  return (Eigen::AngleAxisd(m.yaw, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(m.pitch, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(m.roll, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
+using detail::mountRotation;
 
 }  // namespace
 
