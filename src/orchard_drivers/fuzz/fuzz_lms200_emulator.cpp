@@ -25,6 +25,7 @@
 #include <tuple>
 #include <vector>
 
+#include "crc_repair.hpp"
 #include "orchard_drivers/lms200_emulator.hpp"
 
 using namespace orchard_drivers::lms200;
@@ -213,18 +214,6 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
                                                std::size_t max_size, unsigned int seed) {
   size = LLVMFuzzerMutate(data, size, max_size);
   if ((seed & 1u) == 0 || size <= kHeader) return size;
-  std::size_t i = kHeader;
-  while (i + kHeaderSize <= size) {
-    const std::size_t length = data[i + 2] | (data[i + 3] << 8);
-    const std::size_t end = i + kHeaderSize + length;
-    if (data[i] != kStx || length == 0 || length > kMaxLength || end + kCrcSize > size) {
-      ++i;
-      continue;
-    }
-    const std::uint16_t crc = crc16(data + i, kHeaderSize + length);
-    data[end] = static_cast<std::uint8_t>(crc & 0xFFu);
-    data[end + 1] = static_cast<std::uint8_t>(crc >> 8);
-    i = end + kCrcSize;
-  }
+  repairLms200Crcs(data, size, kHeader);
   return size;
 }
