@@ -1,0 +1,22 @@
+cmake_minimum_required(VERSION 3.10)
+project(orchard_evaluation)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS orchard_common orchard_localisation orchard_map orchard_sim)
+find_package(Eigen3 REQUIRED)
+
+catkin_package(CATKIN_DEPENDS orchard_common orchard_localisation orchard_map orchard_sim
+  DEPENDS EIGEN3)
+
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
+
+# Localisation benchmark (scripts/benchmark): simulator core -> localiser core in-process.
+add_executable(evaluate_localisation tools/evaluate_localisation.cpp)
+target_link_libraries(evaluate_localisation ${catkin_LIBRARIES})
+target_compile_options(evaluate_localisation PRIVATE -Wall -Wextra -Werror)
+target_compile_definitions(evaluate_localisation PRIVATE
+  ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
+
+install(TARGETS evaluate_localisation RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.10)
+project(orchard_mission)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
+find_package(Eigen3 REQUIRED)
+find_package(ompl REQUIRED)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES ${PROJECT_NAME}_core
+  CATKIN_DEPENDS orchard_common orchard_map
+  DEPENDS EIGEN3 OMPL
+)
+
+include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS})
+
+# ROS-free core. OMPL stays in src/planner.cpp.
+add_library(${PROJECT_NAME}_core
+  src/mission.cpp
+  src/mission_supervisor.cpp
+  src/planner.cpp
+  src/rules.cpp
+  src/tool_gate.cpp
+  src/tracker.cpp
+)
+target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
+  ${OMPL_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
+install(TARGETS ${PROJECT_NAME}_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY config/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/config)
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_${PROJECT_NAME}_core
+    test/test_mission.cpp
+    test/test_mission_supervisor.cpp
+    test/test_planner.cpp
+    test/test_rules.cpp
+    test/test_tool_gate.cpp
+    test/test_tracker.cpp
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
+  target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
+    ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
+    ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+endif()

@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>orchard_semantic</name>
+  <version>0.1.0</version>
+  <description>Semantic mapping: perception indicators from laser and stereo, optimised quantisation, a trained stochastic automaton and its observer, the semantic supervisor against the a-priori map, and the OctoMap obstacle grid.</description>
+  <maintainer email="dev@orchard-supervisor.invalid">Orchard Supervisor developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <depend>orchard_common</depend>
+  <depend>orchard_map</depend>
+  <depend>eigen</depend>
+  <depend>libpcl-all-dev</depend>
+  <depend>octomap</depend>
+  <test_depend>gtest</test_depend>
+</package>
