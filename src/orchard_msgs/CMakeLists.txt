@@ -10,7 +10,9 @@ add_message_files(FILES
   LocalisationSupervisorState.msg
   MissionState.msg
   Residuals.msg
+  SemanticIndicators.msg
   SemanticState.msg
+  SprayerState.msg
   SteeringAngle.msg
   WheelTicks.msg
 )

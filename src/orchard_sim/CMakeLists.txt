@@ -5,7 +5,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nav_msgs nodelet
-  orchard_common orchard_drivers orchard_map orchard_msgs pluginlib rosbag roscpp rosgraph_msgs sensor_msgs tf2
+  orchard_common orchard_drivers orchard_map orchard_msgs pluginlib rosbag roscpp rosgraph_msgs sensor_msgs std_msgs tf2
   tf2_msgs tf2_ros visualization_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(ompl REQUIRED)      # Dubins headland turns of the default route
@@ -16,7 +16,7 @@ catkin_package(
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   CATKIN_DEPENDS geometry_msgs nav_msgs nodelet orchard_common orchard_drivers orchard_map
     orchard_msgs roscpp
-    rosgraph_msgs sensor_msgs tf2_msgs visualization_msgs
+    rosgraph_msgs sensor_msgs std_msgs tf2_msgs visualization_msgs
   DEPENDS EIGEN3
 )
 

@@ -5,8 +5,10 @@
 #include <nav_msgs/Path.h>
 #include <nodelet/nodelet.h>
 #include <orchard_msgs/DriveCommand.h>
+#include <orchard_msgs/SprayerState.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
+#include <std_msgs/Bool.h>
 #include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -34,6 +36,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
     pnh.param("truth_tf", truth_tf_, true);
     pnh.param("shutdown_when_finished", shutdown_when_finished_, false);
     pnh.param("wait_for_subscriber", wait_for_subscriber_, false);
+    pnh.param("sprayer_timeout", sprayer_timeout_, 0.2);
     std::string lms200_pty, gnss_pty;
     pnh.param<std::string>("lms200_pty", lms200_pty, "");
     pnh.param<std::string>("gnss_pty", gnss_pty, "");
@@ -108,6 +111,8 @@ class SimulatorNodelet : public nodelet::Nodelet {
     if (closed_loop_) {
       cmd_sub_ = nh.subscribe(t.command, 10, &SimulatorNodelet::onCommand, this);
     }
+    sprayer_sub_ = nh.subscribe("implement/sprayer", 10, &SimulatorNodelet::onSprayer, this);
+    sprayer_pub_ = nh.advertise<orchard_msgs::SprayerState>("sim/sprayer", 50);
     t0_ = ros::Time(kSimEpoch);
     static_tf_.sendTransform(staticMounts(params_, frames_, t0_));
     wall_start_ = ros::WallTime::now();
@@ -117,6 +122,35 @@ class SimulatorNodelet : public nodelet::Nodelet {
   void onCommand(const orchard_msgs::DriveCommand::ConstPtr& c) {
     sim_->setCommand(c->speed, c->steering_angle, sim_->time());
     ++commands_;
+  }
+
+  void onSprayer(const std_msgs::Bool::ConstPtr& b) {
+    sprayer_commanded_ = b->data;
+    sprayer_received_ = sim_->time();
+  }
+
+  // The sprayer as a plant: a dead-man valve (open only while the last command said on and
+  // is younger than ~sprayer_timeout of simulated time), judged at the true pose.
+  void publishSprayer(const Outgoing& msgs) {
+    for (const auto& o : msgs.truth) {
+      const double t = (o.header.stamp - t0_).toSec();
+      orchard_msgs::SprayerState s;
+      s.header = o.header;
+      s.commanded = sprayer_commanded_;
+      s.on = sprayer_commanded_ && t - sprayer_received_ <= sprayer_timeout_;
+      const orchard_map::Point2 p(o.pose.pose.position.x, o.pose.pose.position.y);
+      const orchard_map::Label l = loaded_.map->labelAt(p);
+      s.allowed_here =
+          loaded_.map->toolAllowedAt(p, "sprayer") &&
+          (l == orchard_map::Label::kDenseTrees || l == orchard_map::Label::kSparseTrees ||
+           l == orchard_map::Label::kEndOfRow);
+      s.unsafe = s.on && !s.allowed_here;
+      if (s.unsafe && !sprayer_unsafe_) ++sprayer_unsafe_events_;
+      sprayer_unsafe_ = s.unsafe;
+      s.unsafe_events = sprayer_unsafe_events_;
+      sprayer_on_ = s.on;
+      sprayer_pub_.publish(s);
+    }
   }
 
   template <typename M>
@@ -193,6 +227,7 @@ class SimulatorNodelet : public nodelet::Nodelet {
     publishAll(truth_pub_, msgs.truth);
     publishAll(label_pub_, msgs.labels);
     publishAll(faults_pub_, msgs.faults);
+    publishSprayer(msgs);
     if (!msgs.tf.empty()) {
       tf2_msgs::TFMessage tf;
       tf.transforms = msgs.tf;
@@ -280,6 +315,8 @@ class SimulatorNodelet : public nodelet::Nodelet {
     stat.add("closed_loop", closed_loop_);
     stat.add("drive_commands", commands_);
     stat.add("overruns", overruns_);
+    stat.add("sprayer_on", sprayer_on_);
+    stat.add("sprayer_unsafe_events", sprayer_unsafe_events_);
     if (serial_) {
       stat.add("lms200_streaming", serial_->scanner().streaming());
       stat.add("lms200_baud", serial_->scanner().baud());
@@ -301,6 +338,11 @@ class SimulatorNodelet : public nodelet::Nodelet {
   bool wait_for_subscriber_ = false, started_ = false;
   ros::WallTime subscribed_at_;
   long commands_ = 0, overruns_ = 0;
+  double sprayer_timeout_ = 0.2, sprayer_received_ = -1e9;
+  bool sprayer_commanded_ = false, sprayer_on_ = false, sprayer_unsafe_ = false;
+  std::uint32_t sprayer_unsafe_events_ = 0;
+  ros::Subscriber sprayer_sub_;
+  ros::Publisher sprayer_pub_;
   ros::Time t0_;
   ros::WallTime wall_start_;
   ros::Publisher clock_pub_, scan_pub_, cloud_pub_, fix_pub_, status_pub_, ticks_pub_,
