@@ -90,13 +90,13 @@ ActorSpec readActor(const DataNode& n) {
   const DataNode type = n["type"];
   const std::string t = type.asString();
   if (t == "person") {
-    n.allowOnly({"type", "path", "speed", "start"});
+    n.allowOnly({"type", "path", "speed", "start", "end"});
     a.type = ActorSpec::Type::kPerson;
     a.path = n["path"].asPoints2(1);
     a.speed = positive(n["speed"]);
     if (auto s = n.optional("start")) a.start = nonNegative(*s);
   } else if (t == "box") {
-    n.allowOnly({"type", "position", "size", "start"});
+    n.allowOnly({"type", "position", "size", "start", "end"});
     a.type = ActorSpec::Type::kBox;
     a.position = n["position"].asPoint2();
     const DataNode size = n["size"];
@@ -105,6 +105,11 @@ ActorSpec readActor(const DataNode& n) {
     if (auto s = n.optional("start")) a.start = nonNegative(*s);
   } else {
     type.fail("unknown actor type (allowed: person, box)");
+  }
+  if (auto e = n.optional("end")) {
+    a.end = nonNegative(*e);
+    if (a.end <= a.start)
+      e->fail("must be after the actor's start (" + std::to_string(a.start) + " s)");
   }
   return a;
 }

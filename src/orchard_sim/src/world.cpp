@@ -414,7 +414,7 @@ void World::setTime(double t) {
     const ActorSpec& spec = m.actor_specs[i];
     ActorState& st = m.actors[i];
     st.type = spec.type;
-    st.present = t >= spec.start;
+    st.present = t >= spec.start && t < spec.end;
     Point2 p = spec.position;
     if (spec.type == ActorSpec::Type::kPerson) {
       // Walks the polyline from its first point at `speed`, then stays at the last point.

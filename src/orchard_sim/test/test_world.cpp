@@ -283,6 +283,24 @@ TEST(World, PeopleAppearAtTheirStartAndWalkTheirPath) {
   EXPECT_NEAR(hit.range, 8.0 - r, 1e-9);
 }
 
+TEST(World, ActorsAreGoneFromTheirEnd) {
+  Scenario s = scenario();
+  ActorSpec box;
+  box.type = ActorSpec::Type::kBox;
+  box.position = {4.0, 1.0};
+  box.size = {1.0, 2.0, 1.0};
+  box.start = 5.0;
+  box.end = 30.0;
+  s.actors.push_back(box);
+  World world(load(kFarRow), s);
+  Rng rng(9);
+  world.setTime(29.99);
+  EXPECT_EQ(world.castRay({0, 1, 0.5}, horizontal(0.0), 8.0, rng).kind, HitKind::kBox);
+  world.setTime(30.0);  // taken away: [start, end)
+  EXPECT_FALSE(world.actors()[0].present);
+  EXPECT_EQ(world.castRay({0, 1, 0.5}, horizontal(0.0), 8.0, rng).kind, HitKind::kNone);
+}
+
 TEST(World, BoxesArePresentFromTheirStart) {
   Scenario s = scenario();
   ActorSpec box;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,9 @@ struct ActorSpec {
   std::vector<Point2> path;
   double speed = 0.8;
   double start = 0.0;
+  /// Both kinds: gone from `end` on (s; infinity = stays). A person who waits and leaves, a
+  /// crate that is taken away.
+  double end = std::numeric_limits<double>::infinity();
   // box: present at `position` from `start` on; size = [x, y, z] in m.
   Point2 position{0.0, 0.0};
   Eigen::Vector3d size{0.5, 0.5, 1.0};
