@@ -4,7 +4,9 @@
 report.py BAG DIR [--map FILE] [--scenario FILE]
 writes DIR/index.html (plots), DIR/metrics.json and prints a summary on the terminal.
 Plots: trajectory over the map, semantic labels over time, injected faults, sensor health
-(message rates per topic and the GNSS fix quality), GNSS error against ground truth.
+(message rates per topic and the GNSS fix quality), GNSS error against ground truth, and
+(report_localisation.py) the localiser's estimate against truth, the residual tests and the
+sensor-validity timeline.
 """
 import argparse
 import html
@@ -21,6 +23,9 @@ import rosbag  # noqa: E402
 import yaml  # noqa: E402
 from pyproj import Transformer  # noqa: E402
 from tqdm import tqdm  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))
+import report_localisation  # noqa: E402
 
 LABELS = {1: 'open_field', 2: 'headland', 3: 'dense_trees', 4: 'sparse_trees', 5: 'end_of_row'}
 LABEL_COLOURS = {1: '#9e9e94', 2: '#d9b86b', 3: '#0d661f', 4: '#73cc4d', 5: '#e65a26'}
@@ -67,6 +72,8 @@ def read_bag(path):
             elif topic == '/sim/faults':
                 data['faults'].append((msg.header.stamp.to_sec(),
                                        tuple(zip(msg.sensors, msg.types))))
+            elif topic in report_localisation.TOPICS:
+                report_localisation.collect(topic, msg, data)
     return data
 
 
@@ -145,6 +152,9 @@ def main():
             ax_ = tx + lx * np.cos(tyaw) - ly * np.sin(tyaw)
             ay_ = ty + lx * np.sin(tyaw) + ly * np.cos(tyaw)
             gps_err = np.hypot(gx - ax_, gy - ay_)
+    if d.get('est'):
+        est = np.array(d['est'])
+        ax.plot(est[:, 1], est[:, 2], color='#ff6f00', lw=0.8, label='localiser estimate')
     ax.set_aspect('equal')
     ax.set_xlabel('x east (m, map)')
     ax.set_ylabel('y north (m, map)')
@@ -244,6 +254,10 @@ def main():
         figs.append(('gnss_error.png', 'GNSS horizontal error against ground truth'))
         metrics['gnss_error_rms_m'] = float(np.sqrt(np.mean(gps_err ** 2)))
 
+    windows_all = fault_windows(d['faults'])
+    loc_summary = report_localisation.section(plt, d, truth, t0, windows_all, a.dir, metrics,
+                                              figs)
+
     with open(os.path.join(a.dir, 'metrics.json'), 'w') as f:
         json.dump(metrics, f, indent=2, sort_keys=True)
     with open(os.path.join(a.dir, 'index.html'), 'w') as f:
@@ -270,6 +284,8 @@ def main():
     for w in metrics['faults']:
         print('  fault %-8s %-8s %6.1f .. %6.1f s' % (w['sensor'], w['type'], w['start_s'],
                                                      w['end_s']))
+    for line in loc_summary:
+        print(line)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,448 @@
+// Thin nodelet of the fault-tolerant localiser (orchard_localisation::Localiser): converts
+// the sensor messages into the core's inputs and its estimate, residuals and supervisor
+// state into messages. No maths here beyond frame bookkeeping (tf composition).
+//
+// Subscribes: wheel/ticks, steering/angle, imu/data, gps/fix (+ gps/status for the fix
+// quality), scan, semantic/state. Publishes: localisation/odometry (nav_msgs/Odometry of
+// base_link in map, with covariance), localisation/supervisor, localisation/residuals,
+// localisation/row_lines (markers), map -> odom on /tf, /diagnostics.
+// Parameters: see the README table "orchard_localisation/Localiser".
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <nav_msgs/Odometry.h>
+#include <nodelet/nodelet.h>
+#include <orchard_msgs/GnssStatus.h>
+#include <orchard_msgs/LocalisationSupervisorState.h>
+#include <orchard_msgs/Residuals.h>
+#include <orchard_msgs/SemanticState.h>
+#include <orchard_msgs/SteeringAngle.h>
+#include <orchard_msgs/WheelTicks.h>
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/LaserScan.h>
+#include <sensor_msgs/NavSatFix.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2/LinearMath/Transform.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <pluginlib/class_list_macros.hpp>
+
+#include "orchard_common/data_file.hpp"
+#include "orchard_drivers/odometry_model.hpp"
+#include "orchard_localisation/localiser.hpp"
+#include "orchard_map/orchard_map.hpp"
+
+namespace orchard_localisation {
+
+namespace {
+
+std::string semanticName(int state) {
+  return state >= 1 && state <= orchard_map::kNumLabels
+             ? orchard_map::labelName(static_cast<orchard_map::Label>(state))
+             : std::string();
+}
+
+}  // namespace
+
+class LocaliserNodelet : public nodelet::Nodelet {
+ public:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    nh_ = nh;
+    pnh.param<std::string>("map_frame", map_frame_, "map");
+    pnh.param<std::string>("odom_frame", odom_frame_, "odom");
+    pnh.param<std::string>("base_frame", base_frame_, "base_link");
+    pnh.param("publish_tf", publish_tf_, true);
+    pnh.param("publish_rate", publish_rate_, 50.0);
+    pnh.param("state_rate", state_rate_, 10.0);
+    pnh.param("transform_tolerance", transform_tolerance_, 0.1);
+    pnh.param("mount_timeout", mount_timeout_, 3.0);
+    pnh.param("use_semantic_state", use_semantic_, true);
+    pnh.param<std::string>("laser_frame", laser_frame_, "laser");
+    pnh.param<std::string>("gps_frame", gps_frame_, "gps_antenna");
+    updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    updater_->setHardwareID("orchard_localisation");
+    updater_->add("localiser", this, &LocaliserNodelet::diagnose);
+    diag_timer_ = nh.createWallTimer(
+        ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
+    try {
+      configure(pnh);
+    } catch (const std::exception& e) {
+      error_ = e.what();
+      NODELET_ERROR_STREAM("localiser not started: " << error_);
+      return;
+    }
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(10.0));
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+    odom_pub_ = nh.advertise<nav_msgs::Odometry>("localisation/odometry", 50);
+    state_pub_ = nh.advertise<orchard_msgs::LocalisationSupervisorState>("localisation/supervisor",
+                                                                         10, true);
+    residual_pub_ = nh.advertise<orchard_msgs::Residuals>("localisation/residuals", 20);
+    rows_pub_ = nh.advertise<visualization_msgs::MarkerArray>("localisation/row_lines", 5);
+    // The mounts come from /tf_static; the localiser starts when they are known (or, after
+    // ~mount_timeout, with the parameters' values).
+    mount_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &LocaliserNodelet::tryStart, this);
+    started_wall_ = ros::WallTime::now();
+  }
+
+ private:
+  void configure(ros::NodeHandle& pnh) {
+    std::string map_file;
+    if (!pnh.getParam("map_file", map_file) || map_file.empty())
+      throw std::invalid_argument("parameter ~map_file is not set (path to a map YAML file)");
+    map_ = std::make_shared<const orchard_map::OrchardMap>(
+        orchard_map::OrchardMap::loadFile(map_file));
+    const std::string config = ros::package::getPath("orchard_localisation") + "/config/";
+    pnh.param<std::string>("constraint_model", config_.constraint_model_file,
+                           config + "tractor_model.yaml");
+    pnh.param<std::string>("supervisor", config_.supervisor_file,
+                           config + "localisation_supervisor.yaml");
+    pnh.param<std::string>("residuals", config_.residuals_file, config + "residuals.yaml");
+    std::string variant;
+    pnh.param<std::string>("variant", variant, "supervised");
+    config_.variant = fusionVariantFromString(variant);
+    std::string calibration;
+    pnh.param<std::string>("odometry_calibration", calibration, "");
+    if (!calibration.empty()) {
+      const orchard_drivers::OdometryParameters p =
+          orchard_drivers::loadOdometryParameters(calibration);
+      config_.wheel_radius = p.wheel_radius;
+      config_.track_width = p.track_width;
+      config_.counts_per_rev = p.counts_per_rev;
+      config_.encoder_scale = p.encoder_scale;
+      config_.steering_offset = p.steering_offset;
+      config_.gyro_bias = p.gyro_bias;
+      config_.ekf.wheelbase = p.wheelbase;
+    }
+    std::vector<double> v;
+    if (pnh.getParam("laser_mount", v)) {
+      if (v.size() != 3) throw std::invalid_argument("parameter ~laser_mount must be [x, y, yaw]");
+      config_.laser_mount = {v[0], v[1], v[2]};
+    }
+    if (pnh.getParam("gps_lever_arm", v)) {
+      if (v.size() != 2) throw std::invalid_argument("parameter ~gps_lever_arm must be [x, y]");
+      config_.gps_lever_arm = {v[0], v[1]};
+    }
+    pnh.param("reorder_delay", config_.reorder_delay, config_.reorder_delay);
+    pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
+    pnh.param("gate_nis", config_.gate_nis, config_.gate_nis);
+    if (publish_rate_ <= 0.0 || state_rate_ <= 0.0)
+      throw std::invalid_argument("parameters ~publish_rate and ~state_rate must be > 0");
+    config_.validate();
+  }
+
+  bool lookupMount(const std::string& frame, tf2::Transform& out) {
+    if (frame.empty()) return false;
+    try {
+      const auto t = tf_buffer_->lookupTransform(base_frame_, frame, ros::Time(0));
+      tf2::fromMsg(t.transform, out);
+      return true;
+    } catch (const tf2::TransformException&) {
+      return false;
+    }
+  }
+
+  void tryStart(const ros::WallTimerEvent&) {
+    if (localiser_) return;
+    const bool timed_out = (ros::WallTime::now() - started_wall_).toSec() > mount_timeout_;
+    tf2::Transform laser, antenna;
+    const bool have_laser = lookupMount(laser_frame_, laser);
+    const bool have_gps = lookupMount(gps_frame_, antenna);
+    if (!(have_laser && have_gps) && !timed_out) return;
+    if (have_laser)
+      config_.laser_mount = {laser.getOrigin().x(), laser.getOrigin().y(),
+                             tf2::getYaw(laser.getRotation())};
+    if (have_gps) config_.gps_lever_arm = {antenna.getOrigin().x(), antenna.getOrigin().y()};
+    if (!have_laser || !have_gps)
+      NODELET_WARN_STREAM("localiser: mount of " << (have_laser ? gps_frame_ : laser_frame_)
+                                                 << " not on tf after " << mount_timeout_
+                                                 << " s; using the parameter values");
+    try {
+      localiser_ = std::make_unique<Localiser>(map_, config_);
+    } catch (const std::exception& e) {
+      error_ = e.what();
+      NODELET_ERROR_STREAM("localiser not started: " << error_);
+      mount_timer_.stop();
+      return;
+    }
+    mount_timer_.stop();
+    NODELET_INFO_STREAM("localiser started ("
+                        << toString(config_.variant) << "): laser at (" << config_.laser_mount.x
+                        << ", " << config_.laser_mount.y << "), antenna at ("
+                        << config_.gps_lever_arm.x() << ", " << config_.gps_lever_arm.y() << ")");
+    ros::NodeHandle& nh = nh_;
+    subs_.push_back(nh.subscribe("wheel/ticks", 100, &LocaliserNodelet::onTicks, this));
+    subs_.push_back(nh.subscribe("steering/angle", 100, &LocaliserNodelet::onSteering, this));
+    subs_.push_back(nh.subscribe("imu/data", 200, &LocaliserNodelet::onImu, this));
+    subs_.push_back(nh.subscribe("gps/fix", 20, &LocaliserNodelet::onFix, this));
+    subs_.push_back(nh.subscribe("gps/status", 20, &LocaliserNodelet::onStatus, this));
+    subs_.push_back(nh.subscribe("scan", 20, &LocaliserNodelet::onScan, this));
+    if (use_semantic_)
+      subs_.push_back(nh.subscribe("semantic/state", 20, &LocaliserNodelet::onSemantic, this));
+    state_timer_ =
+        nh.createTimer(ros::Duration(1.0 / state_rate_), &LocaliserNodelet::publishState, this);
+  }
+
+  // --- inputs ---------------------------------------------------------------------------
+  void onTicks(const orchard_msgs::WheelTicks::ConstPtr& m) {
+    localiser_->addEncoders(m->header.stamp.toSec(), m->left, m->right);
+    afterInput(m->header.stamp);
+  }
+  void onSteering(const orchard_msgs::SteeringAngle::ConstPtr& m) {
+    localiser_->addSteering(m->header.stamp.toSec(), m->angle);
+    afterInput(m->header.stamp);
+  }
+  void onImu(const sensor_msgs::Imu::ConstPtr& m) {
+    localiser_->addGyro(m->header.stamp.toSec(), m->angular_velocity.z);
+    afterInput(m->header.stamp);
+  }
+  void onStatus(const orchard_msgs::GnssStatus::ConstPtr& m) { quality_ = m->quality; }
+  void onFix(const sensor_msgs::NavSatFix::ConstPtr& m) {
+    if (m->status.status < sensor_msgs::NavSatStatus::STATUS_FIX || !std::isfinite(m->latitude) ||
+        !std::isfinite(m->longitude)) {
+      ++fixes_without_position_;
+      return;
+    }
+    const Eigen::Vector2d xy = map_->datum().wgs84ToMap({m->latitude, m->longitude});
+    Eigen::Matrix2d cov;
+    // NavSatFix covariance is ENU = the map's x, y (grid and true north differ by the
+    // meridian convergence, a few degrees at most: negligible for a covariance).
+    cov << m->position_covariance[0], m->position_covariance[1], m->position_covariance[3],
+        m->position_covariance[4];
+    int quality = quality_;
+    if (quality < 0) {  // no GnssStatus: take what NavSatStatus says
+      quality = m->status.status == sensor_msgs::NavSatStatus::STATUS_GBAS_FIX   ? 4
+                : m->status.status == sensor_msgs::NavSatStatus::STATUS_SBAS_FIX ? 2
+                                                                                 : 1;
+    }
+    localiser_->addGps(m->header.stamp.toSec(), xy, cov, quality);
+    afterInput(m->header.stamp);
+  }
+  void onScan(const sensor_msgs::LaserScan::ConstPtr& m) {
+    LaserScan2D scan;
+    scan.ranges.assign(m->ranges.begin(), m->ranges.end());
+    scan.angle_min = m->angle_min;
+    scan.angle_increment = m->angle_increment;
+    scan.range_min = m->range_min;
+    scan.range_max = m->range_max;
+    if (!use_semantic_) {
+      // No semantic observer in this launch: the map's label at the estimated pose.
+      const LocaliserEstimate e = localiser_->estimate();
+      if (e.valid)
+        localiser_->setSemanticState(m->header.stamp.toSec(),
+                                     orchard_map::labelName(map_->labelAt(e.pose.head<2>())));
+    }
+    localiser_->addScan(m->header.stamp.toSec(), scan);
+    afterInput(m->header.stamp);
+    publishRowLines(m->header.stamp);
+  }
+  void onSemantic(const orchard_msgs::SemanticState::ConstPtr& m) {
+    const std::string name = semanticName(m->state);
+    if (name.empty()) {
+      ++bad_semantic_;
+      return;
+    }
+    localiser_->setSemanticState(m->header.stamp.toSec(), name, m->consistent);
+  }
+
+  // --- outputs --------------------------------------------------------------------------
+  void afterInput(const ros::Time& stamp) {
+    if (!last_input_.isZero() && stamp + ros::Duration(config_.time_jump_reset) < last_input_) {
+      NODELET_WARN_STREAM("localiser: time jumped back from " << last_input_ << " to " << stamp
+                                                              << "; resetting tf");
+      tf_buffer_->clear();
+      last_published_ = ros::Time();
+    }
+    last_input_ = stamp;
+    const LocaliserEstimate e = localiser_->estimate();
+    if (!e.valid || e.stamp <= 0.0) return;
+    const ros::Time t(e.stamp);
+    if (!last_published_.isZero() && (t - last_published_).toSec() < 1.0 / publish_rate_) return;
+    last_published_ = t;
+    publishEstimate(e, t);
+  }
+
+  void publishEstimate(const LocaliserEstimate& e, const ros::Time& t) {
+    nav_msgs::Odometry o;
+    o.header.stamp = t;
+    o.header.frame_id = map_frame_;
+    o.child_frame_id = base_frame_;
+    o.pose.pose.position.x = e.pose.x();
+    o.pose.pose.position.y = e.pose.y();
+    tf2::Quaternion q;
+    q.setRPY(0.0, 0.0, e.pose.z());
+    o.pose.pose.orientation = tf2::toMsg(q);
+    // Pose covariance (x, y, z, roll, pitch, yaw): planar filter, z/roll/pitch unobserved.
+    const int idx[3] = {0, 1, 5};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) o.pose.covariance[idx[r] * 6 + idx[c]] = e.covariance(r, c);
+    o.pose.covariance[2 * 6 + 2] = o.pose.covariance[3 * 6 + 3] = o.pose.covariance[4 * 6 + 4] =
+        1e6;
+    if (e.gives != ModeGives::kPose) o.pose.covariance[5 * 6 + 5] = 1e6;  // heading not known
+    o.twist.twist.linear.x = e.speed;
+    o.twist.twist.angular.z = e.yaw_rate;
+    o.twist.covariance[0] = e.var_speed;
+    o.twist.covariance[35] = e.var_yaw_rate;
+    for (int i = 1; i < 5; ++i) o.twist.covariance[i * 6 + i] = 1e6;
+    odom_pub_.publish(o);
+    if (!publish_tf_) return;
+    // map -> odom = map_T_base * (odom_T_base)^-1 at the estimate's stamp.
+    geometry_msgs::TransformStamped odom_base;
+    try {
+      odom_base = tf_buffer_->lookupTransform(odom_frame_, base_frame_, t, ros::Duration(0.0));
+    } catch (const tf2::TransformException& ex) {
+      ++tf_misses_;
+      return;
+    }
+    tf2::Transform map_base, odom_base_tf;
+    map_base.setOrigin(tf2::Vector3(e.pose.x(), e.pose.y(), 0.0));
+    map_base.setRotation(q);
+    tf2::fromMsg(odom_base.transform, odom_base_tf);
+    geometry_msgs::TransformStamped out;
+    out.header.stamp = t + ros::Duration(transform_tolerance_);  // as amcl: valid a bit ahead
+    out.header.frame_id = map_frame_;
+    out.child_frame_id = odom_frame_;
+    out.transform = tf2::toMsg(map_base * odom_base_tf.inverse());
+    tf_broadcaster_->sendTransform(out);
+  }
+
+  void publishState(const ros::TimerEvent&) {
+    const ros::Time now = last_input_.isZero() ? ros::Time::now() : last_input_;
+    const Supervisor& s = localiser_->supervisor();
+    orchard_msgs::LocalisationSupervisorState st;
+    st.header.stamp = now;
+    st.header.frame_id = map_frame_;
+    st.sensors = s.model().sensors();
+    for (bool b : s.validity()) st.valid.push_back(b);
+    st.mode = s.mode();
+    if (!localiser_->initialised()) st.mode = "initialising";
+    state_pub_.publish(st);
+    orchard_msgs::Residuals r;
+    r.header = st.header;
+    for (const ResidualReport& rr : localiser_->residuals()) {
+      if (!rr.active) continue;
+      r.names.push_back(rr.name);
+      r.values.push_back(rr.statistic);
+      r.thresholds.push_back(rr.threshold);
+      r.alarm.push_back(rr.alarm);
+    }
+    residual_pub_.publish(r);
+  }
+
+  void publishRowLines(const ros::Time& stamp) {
+    if (rows_pub_.getNumSubscribers() == 0) return;
+    const LocaliserEstimate e = localiser_->estimate();
+    visualization_msgs::MarkerArray a;
+    visualization_msgs::Marker m;
+    m.header.stamp = stamp;
+    m.header.frame_id = map_frame_;
+    m.ns = "row_lines";
+    m.id = 0;
+    m.type = visualization_msgs::Marker::LINE_LIST;
+    m.action = visualization_msgs::Marker::ADD;
+    m.pose.orientation.w = 1.0;
+    m.scale.x = 0.08;
+    m.color.r = 1.0f;
+    m.color.g = 0.5f;
+    m.color.a = 1.0f;
+    m.lifetime = ros::Duration(0.5);
+    if (e.valid) {
+      for (const RowFeature& f : localiser_->lastRowFeatures()) {
+        // The fitted line seen from the estimate: direction psi - heading, base_link at the
+        // signed distance lateral_offset to its left.
+        const double a_line = e.pose.z() - f.heading;
+        const Eigen::Vector2d d(std::cos(a_line), std::sin(a_line));
+        const Eigen::Vector2d n(-d.y(), d.x());
+        const Eigen::Vector2d foot = e.pose.head<2>() - n * f.lateral_offset;
+        for (double s : {-4.0, 8.0}) {
+          geometry_msgs::Point p;
+          p.x = foot.x() + s * d.x();
+          p.y = foot.y() + s * d.y();
+          p.z = 0.3;
+          m.points.push_back(p);
+        }
+      }
+    }
+    if (m.points.empty()) m.action = visualization_msgs::Marker::DELETE;
+    a.markers.push_back(m);
+    rows_pub_.publish(a);
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    if (!error_.empty()) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, error_);
+      return;
+    }
+    if (!localiser_) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "waiting for the sensor mounts on tf");
+      return;
+    }
+    const Supervisor& s = localiser_->supervisor();
+    if (!localiser_->initialised()) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN,
+                   "not initialised (waiting for GPS and motion)");
+    } else if (s.lost()) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "lost: no position source usable");
+    } else if (s.mode() != s.model().modes().front().name) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "degraded mode " + s.mode());
+    } else {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mode " + s.mode());
+    }
+    stat.add("variant", toString(config_.variant));
+    stat.add("mode", s.mode());
+    std::string excluded;
+    for (std::size_t i = 0; i < s.validity().size(); ++i)
+      if (!s.validity()[i]) excluded += (excluded.empty() ? "" : ",") + s.model().sensors()[i];
+    stat.add("excluded sensors", excluded.empty() ? "none" : excluded);
+    stat.add("ambiguous alarm", s.ambiguous());
+    const LocaliserEstimate e = localiser_->estimate();
+    stat.add("position sigma (m)", std::sqrt(std::max(e.covariance(0, 0), e.covariance(1, 1))));
+    stat.add("heading sigma (deg)", std::sqrt(e.covariance(2, 2)) * 180.0 / M_PI);
+    stat.add("gyro bias (rad/s)", e.gyro_bias);
+    for (const char* input : {"encoder", "steering", "gyro", "gps", "laser"}) {
+      const InputCounters c = localiser_->counters(input);
+      stat.addf(std::string(input) + " received/fused/stale/nonfinite/gated/excluded",
+                "%ld/%ld/%ld/%ld/%ld/%ld", c.received, c.fused, c.stale, c.non_finite, c.gated,
+                c.excluded);
+    }
+    stat.add("fixes without position", fixes_without_position_);
+    stat.add("tf lookups missed", tf_misses_);
+    stat.add("bad semantic states", bad_semantic_);
+  }
+
+  ros::NodeHandle nh_;
+  std::string map_frame_, odom_frame_, base_frame_;
+  std::string laser_frame_ = "laser", gps_frame_ = "gps_antenna";
+  bool publish_tf_ = true, use_semantic_ = true;
+  double publish_rate_ = 50.0, state_rate_ = 10.0, transform_tolerance_ = 0.1, mount_timeout_ = 3.0;
+  std::shared_ptr<const orchard_map::OrchardMap> map_;
+  LocaliserConfig config_;
+  std::unique_ptr<Localiser> localiser_;
+  std::string error_;
+  int quality_ = -1;
+  long fixes_without_position_ = 0, tf_misses_ = 0, bad_semantic_ = 0;
+  ros::Time last_input_, last_published_;
+  ros::WallTime started_wall_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  ros::Publisher odom_pub_, state_pub_, residual_pub_, rows_pub_;
+  std::vector<ros::Subscriber> subs_;
+  ros::Timer state_timer_;
+  ros::WallTimer diag_timer_, mount_timer_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+};
+
+}  // namespace orchard_localisation
+
+PLUGINLIB_EXPORT_CLASS(orchard_localisation::LocaliserNodelet, nodelet::Nodelet)

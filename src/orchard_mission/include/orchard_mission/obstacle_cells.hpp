@@ -1,0 +1,48 @@
+// Obstacles the sensors see, as the set of occupied ground cells (the OctoMap grid's occupied
+// voxels projected to the ground, /obstacle_grid/occupied), for the planner's ObstacleQuery.
+// Cells belonging to the mapped orchard (inside a tree's canopy or trunk, or on a mapped
+// structure, within `map_margin`) are dropped: the planner checks the map itself, and the
+// mission must react only to what the map does not know (people, crates, fallen branches).
+// ROS-free.
+#pragma once
+
+#include <cstdint>
+#include <unordered_set>
+#include <vector>
+
+#include "orchard_map/orchard_map.hpp"
+#include "orchard_mission/planner.hpp"
+
+namespace orchard_mission {
+
+struct ObstacleCellParams {
+  double resolution = 0.2;  ///< m, cell size (the grid's)
+  double z_min = 0.15;      ///< m above ground: lower points are ground / grass
+  double z_max = 2.5;       ///< m: higher points cannot hit the tractor
+  double map_margin = 0.3;  ///< m around mapped canopies, trunks and structures
+  void validate() const;    ///< std::invalid_argument naming the field and value
+};
+
+class ObstacleCells : public ObstacleQuery {
+ public:
+  ObstacleCells(const orchard_map::OrchardMap& map, ObstacleCellParams params = {});
+  /// Replaces the cells with these points (map frame, z above ground). Returns the number of
+  /// cells kept (unmapped obstacles).
+  std::size_t update(const std::vector<Eigen::Vector3d>& points);
+  void clear() { cells_.clear(); }
+  bool occupied(double x, double y) const override;
+  double resolution() const override { return params_.resolution; }
+  std::size_t size() const { return cells_.size(); }
+  /// Centres of the kept cells (for rviz / tests).
+  std::vector<Point2> centres() const;
+  /// True if (x, y) is part of the mapped orchard (canopy, trunk, structure) + margin.
+  bool mapped(double x, double y) const;
+
+ private:
+  std::int64_t key(double x, double y) const;
+  const orchard_map::OrchardMap& map_;
+  ObstacleCellParams params_;
+  std::unordered_set<std::int64_t> cells_;
+};
+
+}  // namespace orchard_mission

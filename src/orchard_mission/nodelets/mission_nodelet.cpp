@@ -1,0 +1,428 @@
+// Thin nodelet of the mission level (orchard_mission cores): the mission (file or default),
+// its planned path (OMPL), the rule tables and the mission supervisor, the path tracker and
+// the tool gate, on a timer of the sim/bag clock. Messages in, messages out; the decisions
+// are the cores'.
+//
+// Subscribes: localisation/odometry, localisation/supervisor, semantic/state,
+// obstacle_grid/occupied (PointCloud2, map frame). Publishes: drive/command
+// (orchard_msgs/DriveCommand), cmd_vel (geometry_msgs/Twist, legacy stacks),
+// implement/sprayer (std_msgs/Bool, every tick), mission/state, mission/path (latched),
+// mission/avoidance_path, mission/driven_path, mission/heartbeat (for the watchdog),
+// /diagnostics. Parameters: see the README table "orchard_mission/Mission".
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <nodelet/nodelet.h>
+#include <orchard_msgs/DriveCommand.h>
+#include <orchard_msgs/LocalisationSupervisorState.h>
+#include <orchard_msgs/MissionState.h>
+#include <orchard_msgs/SemanticState.h>
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_msgs/Bool.h>
+#include <std_msgs/Header.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <pluginlib/class_list_macros.hpp>
+
+#include "orchard_map/orchard_map.hpp"
+#include "orchard_mission/mission.hpp"
+#include "orchard_mission/mission_supervisor.hpp"
+#include "orchard_mission/obstacle_cells.hpp"
+#include "orchard_mission/planner.hpp"
+#include "orchard_mission/rules.hpp"
+#include "orchard_mission/tool_gate.hpp"
+#include "orchard_mission/tracker.hpp"
+
+namespace orchard_mission {
+
+namespace {
+
+nav_msgs::Path toPathMsg(const Path& p, const std::string& frame, const ros::Time& stamp,
+                         double spacing) {
+  nav_msgs::Path out;
+  out.header.frame_id = frame;
+  out.header.stamp = stamp;
+  double last = -1e9;
+  for (const PathPoint& q : p.points) {
+    if (q.s - last < spacing && &q != &p.points.back()) continue;
+    last = q.s;
+    geometry_msgs::PoseStamped ps;
+    ps.header = out.header;
+    ps.pose.position.x = q.x;
+    ps.pose.position.y = q.y;
+    tf2::Quaternion o;
+    o.setRPY(0, 0, q.yaw);
+    ps.pose.orientation = tf2::toMsg(o);
+    out.poses.push_back(ps);
+  }
+  return out;
+}
+
+}  // namespace
+
+class MissionNodelet : public nodelet::Nodelet {
+ public:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    updater_->setHardwareID("orchard_mission");
+    updater_->add("mission", this, &MissionNodelet::diagnose);
+    diag_timer_ = nh.createWallTimer(
+        ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->force_update(); });
+    // Safe outputs exist before anything can fail: a supervisor that cannot start says so and
+    // commands stop, sprayer off.
+    cmd_pub_ = nh.advertise<orchard_msgs::DriveCommand>("drive/command", 10);
+    twist_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
+    sprayer_pub_ = nh.advertise<std_msgs::Bool>("implement/sprayer", 10);
+    state_pub_ = nh.advertise<orchard_msgs::MissionState>("mission/state", 10);
+    heartbeat_pub_ = nh.advertise<std_msgs::Header>("mission/heartbeat", 10);
+    path_pub_ = nh.advertise<nav_msgs::Path>("mission/path", 1, true);
+    avoid_pub_ = nh.advertise<nav_msgs::Path>("mission/avoidance_path", 1, true);
+    driven_pub_ = nh.advertise<nav_msgs::Path>("mission/driven_path", 1);
+    pnh.param<std::string>("map_frame", frame_, "map");
+    pnh.param("rate", rate_, 20.0);
+    pnh.param("input_timeout", input_timeout_, 0.5);
+    pnh.param("use_semantic_state", use_semantic_, true);
+    pnh.param("obstacle_max_age", obstacle_max_age_, 1.0);
+    pnh.param("replan_interval", replan_interval_, 1.0);
+    try {
+      configure(pnh);
+    } catch (const std::exception& e) {
+      error_ = e.what();
+      NODELET_ERROR_STREAM("mission supervisor not started (commanding stop): " << error_);
+    }
+    subs_.push_back(nh.subscribe("localisation/odometry", 20, &MissionNodelet::onPose, this));
+    subs_.push_back(
+        nh.subscribe("localisation/supervisor", 10, &MissionNodelet::onLocalisation, this));
+    if (use_semantic_)
+      subs_.push_back(nh.subscribe("semantic/state", 10, &MissionNodelet::onSemantic, this));
+    subs_.push_back(nh.subscribe("obstacle_grid/occupied", 2, &MissionNodelet::onObstacles, this));
+    timer_ =
+        nh.createTimer(ros::Duration(1.0 / std::max(rate_, 1.0)), &MissionNodelet::onTimer, this);
+  }
+
+ private:
+  void configure(ros::NodeHandle& pnh) {
+    std::string map_file, mission_file, rules_file;
+    if (!pnh.getParam("map_file", map_file) || map_file.empty())
+      throw std::invalid_argument("parameter ~map_file is not set (path to a map YAML file)");
+    map_ = std::make_shared<const orchard_map::OrchardMap>(
+        orchard_map::OrchardMap::loadFile(map_file));
+    pnh.param<std::string>("mission_file", mission_file, "");
+    pnh.param<std::string>("rules_file", rules_file,
+                           ros::package::getPath("orchard_mission") + "/config/mission_rules.yaml");
+    TractorSpec tractor;
+    pnh.param("trailer", tractor.trailer, false);
+    mission_ = mission_file.empty() ? defaultMission(*map_, tractor)
+                                    : loadMissionFile(mission_file, *map_);
+    Rules rules = Rules::loadFile(rules_file);
+    std::vector<std::string> modes{"full",     "no_gps",        "dead_reckoning",
+                                   "gps_only", "position_only", "lost"};
+    pnh.param("localisation_modes", modes, modes);
+    rules.requireModes(modes);
+    supervisor_ = std::make_unique<MissionSupervisor>(rules, mission_.tractor);
+    planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
+    ObstacleCellParams cp;
+    pnh.param("obstacle_resolution", cp.resolution, cp.resolution);
+    pnh.param("obstacle_z_min", cp.z_min, cp.z_min);
+    pnh.param("obstacle_z_max", cp.z_max, cp.z_max);
+    obstacles_ = std::make_unique<ObstacleCells>(*map_, cp);
+    planner_->setObstacles(obstacles_.get());
+    gate_ = std::make_unique<ToolGate>(*map_);
+    tracker_ = std::make_unique<PathTracker>(mission_.tractor);
+    const ros::WallTime t0 = ros::WallTime::now();
+    mission_path_ = planner_->missionPath(mission_, &task_start_s_);
+    NODELET_INFO_STREAM("mission " << mission_.source << ": " << mission_.tasks.size() << " tasks, "
+                                   << mission_path_.length() << " m planned in "
+                                   << (ros::WallTime::now() - t0).toSec() << " s");
+    tracker_->setPath(mission_path_);
+    path_pub_.publish(toPathMsg(mission_path_, frame_, ros::Time::now(), 0.5));
+  }
+
+  // --- inputs ---------------------------------------------------------------------------
+  void onPose(const nav_msgs::Odometry::ConstPtr& m) {
+    pose_ = Pose2{m->pose.pose.position.x, m->pose.pose.position.y,
+                  tf2::getYaw(m->pose.pose.orientation)};
+    speed_ = m->twist.twist.linear.x;
+    pose_stamp_ = m->header.stamp.toSec();
+    have_pose_ = true;
+    if (driven_.poses.empty() || std::hypot(pose_.x - driven_.poses.back().pose.position.x,
+                                            pose_.y - driven_.poses.back().pose.position.y) > 0.5) {
+      geometry_msgs::PoseStamped ps;
+      ps.header = m->header;
+      ps.pose = m->pose.pose;
+      driven_.poses.push_back(ps);
+    }
+  }
+  void onLocalisation(const orchard_msgs::LocalisationSupervisorState::ConstPtr& m) {
+    localisation_mode_ = m->mode;
+    localisation_stamp_ = m->header.stamp.toSec();
+  }
+  void onSemantic(const orchard_msgs::SemanticState::ConstPtr& m) {
+    if (m->state < 1 || m->state > orchard_map::kNumLabels || m->map_state < 1 ||
+        m->map_state > orchard_map::kNumLabels)
+      return;
+    detected_ = static_cast<Label>(m->state);
+    semantic_map_ = static_cast<Label>(m->map_state);
+    semantic_consistent_ = m->consistent;
+    semantic_stamp_ = m->header.stamp.toSec();
+  }
+  void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& m) {
+    if (!obstacles_) return;
+    std::vector<Eigen::Vector3d> pts;
+    pts.reserve(m->width * m->height);
+    for (sensor_msgs::PointCloud2ConstIterator<float> x(*m, "x"), y(*m, "y"), z(*m, "z");
+         x != x.end(); ++x, ++y, ++z)
+      pts.emplace_back(*x, *y, *z);
+    obstacles_->update(pts);
+    obstacle_stamp_ = m->header.stamp.toSec();
+  }
+
+  // --- the loop -------------------------------------------------------------------------
+  void stopAll(const ros::Time& now, const std::string& why) {
+    publishCommand(now, 0.0, last_steering_, true);
+    std_msgs::Bool off;
+    off.data = false;
+    sprayer_pub_.publish(off);
+    orchard_msgs::MissionState st;
+    st.header.stamp = now;
+    st.mode = "stopped";
+    st.task = why;
+    st.obstacle_behaviour = orchard_msgs::MissionState::OBSTACLE_HALT;
+    st.path_status = orchard_msgs::MissionState::PATH_NONE;
+    state_pub_.publish(st);
+  }
+
+  void publishCommand(const ros::Time& now, double speed, double steering, bool reduced_rpm) {
+    orchard_msgs::DriveCommand c;
+    c.header.stamp = now;
+    c.header.frame_id = "base_link";
+    c.speed = speed;
+    c.steering_angle = steering;
+    c.reduced_engine_rpm = reduced_rpm;
+    cmd_pub_.publish(c);
+    geometry_msgs::Twist tw;
+    tw.linear.x = speed;
+    tw.angular.z = speed * std::tan(steering) /
+                   (mission_.tractor.wheelbase > 0 ? mission_.tractor.wheelbase : 1.9);
+    twist_pub_.publish(tw);
+    last_steering_ = steering;
+  }
+
+  std::size_t taskAt(double s) const {
+    std::size_t i = 0;
+    while (i + 1 < task_start_s_.size() && task_start_s_[i + 1] <= s) ++i;
+    return i;
+  }
+
+  double missionS() const {
+    const double s = tracker_->progress();
+    if (!avoiding_) return s;
+    return s < avoid_length_ ? avoid_from_s_ + (avoid_goal_s_ - avoid_from_s_) * s / avoid_length_
+                             : avoid_goal_s_ + (s - avoid_length_);
+  }
+
+  void onTimer(const ros::TimerEvent&) {
+    const ros::Time now = ros::Time::now();
+    std_msgs::Header hb;
+    hb.stamp = now;
+    heartbeat_pub_.publish(hb);
+    if (!error_.empty()) {
+      stopAll(now, "not started: " + error_);
+      return;
+    }
+    const double t = now.toSec();
+    const bool pose_fresh = have_pose_ && t - pose_stamp_ <= input_timeout_;
+    SupervisorInput in;
+    in.stamp = t;
+    const double s_mission = missionS();
+    in.task_index = taskAt(s_mission);
+    in.task_name = mission_.tasks.empty() ? "" : mission_.tasks[in.task_index].name;
+    in.task_type = mission_.tasks.empty() ? TaskType::kLane : mission_.tasks[in.task_index].type;
+    in.finished = finished_;
+    in.localisation_mode =
+        pose_fresh && t - localisation_stamp_ <= input_timeout_ * 4
+            ? (localisation_mode_ == "initialising" ? "lost" : localisation_mode_)
+            : "lost";
+    in.map_state = have_pose_ ? map_->labelAt({pose_.x, pose_.y}) : Label::kOpenField;
+    const bool semantic_fresh = use_semantic_ && t - semantic_stamp_ <= input_timeout_ * 2;
+    if (semantic_fresh) {
+      in.detected_state = detected_;
+      in.semantic_consistent = semantic_consistent_;
+    } else {
+      // No semantic level: the map's state at the estimated pose (README).
+      in.detected_state = in.map_state;
+      in.semantic_consistent = !use_semantic_;
+    }
+    // Obstacles on the path ahead (unmapped ones; the grid's age bounded).
+    ObstacleStatus obs;
+    const bool obstacles_fresh = t - obstacle_stamp_ <= obstacle_max_age_;
+    if (!obstacles_fresh && obstacles_) obstacles_->clear();
+    const Path& current = tracker_->path();
+    const double s_now = tracker_->progress();
+    for (double ds = 0.0; obstacles_fresh && ds <= 12.0 && s_now + ds <= current.length();
+         ds += 0.5) {
+      if (obstacles_->footprintCollides(current.at(s_now + ds).pose(), planner_->footprint())) {
+        obs.on_path = true;
+        obs.distance = ds;
+        break;
+      }
+    }
+    if (obs.on_path && !avoiding_ && pose_fresh) {
+      if (t - last_plan_ >= replan_interval_) {
+        last_plan_ = t;
+        avoidance_ = planner_->avoid(current, s_now, pose_);
+      }
+      obs.avoidance_found = avoidance_ && avoidance_->status == AvoidanceResult::Status::kAvoidance;
+    }
+    in.obstacle = obs;
+    in.on_avoidance_path = avoiding_;
+    const SupervisorOutput out = supervisor_->step(in);
+    if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
+      startAvoidance(s_mission);
+
+    double speed = 0.0, steering = last_steering_;
+    if (pose_fresh && (out.command == Command::kContinue || out.command == Command::kAvoid)) {
+      const TrackerOutput tr = tracker_->update(pose_, speed_, out.state.max_speed);
+      speed = tr.speed;
+      steering = tr.steering_angle;
+      lateral_error_ = tr.lateral_error;
+      if (avoiding_ && tracker_->progress() > avoid_length_ + 1.0) avoiding_ = false;  // rejoined
+      if (tr.finished && !avoiding_) finished_ = true;
+    }
+    publishCommand(now, speed, steering, out.reduced_rpm);
+    last_command_ = commandName(out.command);
+
+    ToolGateInput g;
+    g.now = t;
+    g.rules_allow = out.tools_allowed;
+    g.rules_stamp = t;
+    const Task* task = mission_.tasks.empty() ? nullptr : &mission_.tasks[in.task_index];
+    g.mission_wants = task && task->type == TaskType::kLane &&
+                      task->tool_mode != Task::ToolMode::kNone && out.command != Command::kStop &&
+                      speed > 0.05;
+    g.pose = pose_;
+    g.pose_stamp = pose_stamp_;
+    g.localisation_lost = in.localisation_mode == "lost";
+    g.localisation_stamp = localisation_stamp_;
+    g.semantic_state = in.detected_state;
+    g.semantic_consistent = out.action.semantic_consistent && (semantic_fresh || !use_semantic_);
+    g.semantic_stamp = semantic_fresh ? semantic_stamp_ : t;
+    const ToolGateDecision d = gate_->evaluate(g);
+    std_msgs::Bool spray;
+    spray.data = d.on;
+    sprayer_pub_.publish(spray);
+    gate_reason_ = d.reason;
+
+    orchard_msgs::MissionState st;
+    st.header.stamp = now;
+    st.task = out.state.task;
+    st.task_index = out.state.task_index;
+    st.semantic_state = out.state.semantic_state;
+    st.mode = out.state.mode;
+    st.allowed_services = out.state.allowed_services;
+    st.max_speed = out.state.max_speed;
+    st.obstacle_behaviour = out.state.obstacle_behaviour;
+    st.path_status =
+        avoiding_ ? std::string(orchard_msgs::MissionState::PATH_AVOIDANCE) : out.state.path_status;
+    state_pub_.publish(st);
+    mode_ = st.mode;
+    if (t - last_driven_publish_ > 1.0) {
+      last_driven_publish_ = t;
+      driven_.header.frame_id = frame_;
+      driven_.header.stamp = now;
+      driven_pub_.publish(driven_);
+    }
+  }
+
+  void startAvoidance(double s_mission) {
+    // The tracker follows the avoidance route to the short-term destination, then the rest
+    // of the mission path from there.
+    Path spliced = avoidance_->path;
+    avoid_length_ = spliced.length();
+    Path rest;
+    const double from = avoidance_->goal_s;
+    for (const PathPoint& p : (avoiding_ ? tracker_->path() : mission_path_).points) {
+      if (p.s < from) continue;
+      PathPoint q = p;
+      q.s -= from;
+      rest.points.push_back(q);
+    }
+    spliced.append(rest);
+    avoid_from_s_ = s_mission;
+    avoid_goal_s_ = from;
+    tracker_->setPath(spliced);
+    avoiding_ = true;
+    ++avoidances_;
+    avoid_pub_.publish(toPathMsg(avoidance_->path, frame_, ros::Time::now(), 0.2));
+    NODELET_INFO_STREAM("mission: avoidance route of " << avoid_length_ << " m to s = " << from);
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    if (!error_.empty()) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, error_);
+      return;
+    }
+    if (finished_) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mission finished");
+    } else if (mode_ == "stopped" || mode_ == "halted") {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "mode " + mode_);
+    } else {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mode " + mode_);
+    }
+    stat.add("mission", mission_.source);
+    stat.add("tasks", mission_.tasks.size());
+    stat.add("path length (m)", mission_path_.length());
+    stat.add("progress (m)", missionS());
+    stat.add("command", last_command_);
+    stat.add("lateral error (m)", lateral_error_);
+    stat.add("sprayer gate", gate_reason_);
+    stat.add("avoidance routes", avoidances_);
+    stat.add("unmapped obstacle cells", obstacles_ ? obstacles_->size() : 0);
+  }
+
+  std::string frame_;
+  double rate_ = 20.0, input_timeout_ = 0.5, obstacle_max_age_ = 1.0, replan_interval_ = 1.0;
+  bool use_semantic_ = true;
+  std::shared_ptr<const orchard_map::OrchardMap> map_;
+  Mission mission_;
+  std::unique_ptr<MissionSupervisor> supervisor_;
+  std::unique_ptr<Planner> planner_;
+  std::unique_ptr<ObstacleCells> obstacles_;
+  std::unique_ptr<ToolGate> gate_;
+  std::unique_ptr<PathTracker> tracker_;
+  Path mission_path_;
+  std::vector<double> task_start_s_;
+  std::optional<AvoidanceResult> avoidance_;
+  bool avoiding_ = false, finished_ = false, have_pose_ = false;
+  double avoid_length_ = 0.0, avoid_from_s_ = 0.0, avoid_goal_s_ = 0.0, last_plan_ = -1e9;
+  long avoidances_ = 0;
+  Pose2 pose_;
+  double speed_ = 0.0, pose_stamp_ = -1e9, localisation_stamp_ = -1e9, semantic_stamp_ = -1e9,
+         obstacle_stamp_ = -1e9, last_steering_ = 0.0, lateral_error_ = 0.0,
+         last_driven_publish_ = -1e9;
+  std::string localisation_mode_ = "lost", mode_, last_command_ = "stop", gate_reason_, error_;
+  Label detected_ = Label::kOpenField, semantic_map_ = Label::kOpenField;
+  bool semantic_consistent_ = false;
+  nav_msgs::Path driven_;
+  ros::Publisher cmd_pub_, twist_pub_, sprayer_pub_, state_pub_, heartbeat_pub_, path_pub_,
+      avoid_pub_, driven_pub_;
+  std::vector<ros::Subscriber> subs_;
+  ros::Timer timer_;
+  ros::WallTimer diag_timer_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+};
+
+}  // namespace orchard_mission
+
+PLUGINLIB_EXPORT_CLASS(orchard_mission::MissionNodelet, nodelet::Nodelet)

@@ -1,0 +1,80 @@
+#include "orchard_mission/obstacle_cells.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "orchard_common/geometry.hpp"
+
+namespace orchard_mission {
+
+void ObstacleCellParams::validate() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw std::invalid_argument(std::string("obstacle cells: ") + name + " = " +
+                                  std::to_string(v) + " must be > 0");
+  };
+  positive(resolution, "resolution");
+  if (!std::isfinite(z_min) || !std::isfinite(z_max) || !(z_max > z_min))
+    throw std::invalid_argument("obstacle cells: z_max = " + std::to_string(z_max) +
+                                " must be above z_min = " + std::to_string(z_min));
+  if (!(map_margin >= 0.0) || !std::isfinite(map_margin))
+    throw std::invalid_argument("obstacle cells: map_margin = " + std::to_string(map_margin) +
+                                " must be >= 0");
+}
+
+ObstacleCells::ObstacleCells(const orchard_map::OrchardMap& map, ObstacleCellParams params)
+    : map_(map), params_(params) {
+  params_.validate();
+}
+
+std::int64_t ObstacleCells::key(double x, double y) const {
+  const auto ix = static_cast<std::int32_t>(std::floor(x / params_.resolution));
+  const auto iy = static_cast<std::int32_t>(std::floor(y / params_.resolution));
+  return static_cast<std::int64_t>(
+      (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix)) << 32) |
+      static_cast<std::uint32_t>(iy));
+}
+
+bool ObstacleCells::mapped(double x, double y) const {
+  const orchard_common::Point2 p(x, y);
+  for (const auto& r : map_.rows()) {
+    const double reach = std::max(r.canopy_radius, r.trunk_radius) + params_.map_margin;
+    if (orchard_common::distanceToSegment(p, r.start, r.end) < reach) return true;
+  }
+  for (const auto& s : map_.structures()) {
+    for (std::size_t i = 1; i < s.points.size(); ++i)
+      if (orchard_common::distanceToSegment(p, s.points[i - 1], s.points[i]) <
+          params_.map_margin + 0.5 * params_.resolution)
+        return true;
+  }
+  return false;
+}
+
+std::size_t ObstacleCells::update(const std::vector<Eigen::Vector3d>& points) {
+  cells_.clear();
+  for (const auto& q : points) {
+    if (!q.allFinite() || q.z() < params_.z_min || q.z() > params_.z_max) continue;
+    const std::int64_t k = key(q.x(), q.y());
+    if (cells_.count(k)) continue;
+    if (mapped(q.x(), q.y())) continue;
+    cells_.insert(k);
+  }
+  return cells_.size();
+}
+
+bool ObstacleCells::occupied(double x, double y) const { return cells_.count(key(x, y)) > 0; }
+
+std::vector<Point2> ObstacleCells::centres() const {
+  std::vector<Point2> out;
+  out.reserve(cells_.size());
+  for (std::int64_t k : cells_) {
+    const auto u = static_cast<std::uint64_t>(k);
+    const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
+    const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(u & 0xffffffffULL));
+    out.emplace_back((ix + 0.5) * params_.resolution, (iy + 0.5) * params_.resolution);
+  }
+  return out;
+}
+
+}  // namespace orchard_mission
