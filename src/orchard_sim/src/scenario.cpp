@@ -170,7 +170,8 @@ FaultSpec readFault(const DataNode& n) {
 
 Scenario loadScenario(const std::string& path, const std::string& repo_root) {
   const DataNode root = DataNode::loadFile(path);
-  root.allowOnly({"map", "mission", "duration", "seed", "season", "trailer", "actors", "faults"});
+  root.allowOnly(
+      {"map", "mission", "duration", "seed", "season", "trailer", "start", "actors", "faults"});
   Scenario s;
   s.file = path;
   s.map_file = resolveExisting(root["map"], path, repo_root);
@@ -189,6 +190,14 @@ Scenario loadScenario(const std::string& path, const std::string& repo_root) {
     }
   }
 
+  if (auto st = root.optional("start")) {
+    st->size(3, 3);
+    Eigen::Vector3d v;
+    v.x() = st->at(0).asDouble();
+    v.y() = st->at(1).asDouble();
+    v.z() = st->at(2).asDouble(-2.0 * M_PI, 2.0 * M_PI);  // yaw, rad
+    s.start = v;
+  }
   if (auto d = root.optional("duration")) s.duration = positive(*d);
   if (auto d = root.optional("seed"))
     s.seed = static_cast<std::uint64_t>(d->asInt(0, 0x7fffffffffffffffL));

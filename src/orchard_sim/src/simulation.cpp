@@ -62,7 +62,12 @@ struct Simulation::Impl {
     TractorParams tp = p.tractor;
     tp.trailer = tp.trailer || s.trailer;
     const Point2 a = route.points[0].p, b = route.points[1].p;
-    tractor = std::make_unique<Tractor>(tp, a.x(), a.y(), std::atan2(b.y() - a.y(), b.x() - a.x()));
+    if (s.start) {
+      tractor = std::make_unique<Tractor>(tp, s.start->x(), s.start->y(), s.start->z());
+    } else {
+      tractor =
+          std::make_unique<Tractor>(tp, a.x(), a.y(), std::atan2(b.y() - a.y(), b.x() - a.x()));
+    }
     follower = std::make_unique<RouteFollower>(route, tp.wheelbase);
   }
 

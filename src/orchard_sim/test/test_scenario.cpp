@@ -11,6 +11,7 @@
 
 #include "orchard_common/data_file.hpp"
 #include "orchard_sim/scenario.hpp"
+#include "orchard_sim/simulation.hpp"
 
 namespace orchard_sim {
 namespace {
@@ -128,6 +129,26 @@ TEST(Scenario, MissionAsPathOrInline) {
   ASSERT_EQ(m["tasks"].size(), 2u);
   EXPECT_EQ(m["tasks"][1]["lane"].as<std::string>(), "d03|d04");
   EXPECT_TRUE(m["tasks"][1]["spray"].as<bool>());
+}
+
+TEST(Scenario, StartPoseIsWhereTheTractorStands) {
+  TempDir tmp;
+  const std::string path =
+      tmp.write("start.yaml", "map: maps/default_orchard.yaml\nstart: [70.5, -6.0, 1.5707963]\n");
+  const Scenario s = loadScenario(path, kRepo);
+  ASSERT_TRUE(s.start.has_value());
+  auto map = std::make_shared<const orchard_map::OrchardMap>(
+      orchard_map::OrchardMap::loadFile(s.map_file));
+  Simulation sim(s, map, SimulationParams(), false);
+  EXPECT_DOUBLE_EQ(sim.truth().x, 70.5);
+  EXPECT_DOUBLE_EQ(sim.truth().y, -6.0);
+  EXPECT_NEAR(sim.truth().yaw, M_PI / 2, 1e-6);
+  // Without `start:` the tractor stands at the default route's start (lane d01|d02, south).
+  const Scenario d = loadScenario(tmp.write("d.yaml", "map: maps/default_orchard.yaml\n"), kRepo);
+  EXPECT_FALSE(d.start.has_value());
+  Simulation sd(d, map, SimulationParams(), false);
+  EXPECT_NEAR(sd.truth().x, sd.route().points[0].p.x(), 1e-9);
+  EXPECT_NEAR(sd.truth().y, sd.route().points[0].p.y(), 1e-9);
 }
 
 TEST(Scenario, ScalarMagnitudeIsAOneElementList) {
@@ -252,6 +273,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "actors[0].size[1]", "-0.5"},
         Mistake{"person_without_path", "actors:\n  - {type: person, speed: 1.0}\n",
                 "actors[0].path", ""},
+        Mistake{"start_pose_too_short", "start: [1, 2]\n", "start", ""},
+        Mistake{"start_yaw_in_degrees", "start: [1, 2, 90]\n", "start[2]", "90"},
         Mistake{"actor_end_before_start",
                 "actors:\n  - {type: box, position: [1, 2], size: [1, 1, 1], start: 5, end: 2}\n",
                 "actors[0].end", "2"},

@@ -62,6 +62,9 @@ struct Scenario {
   std::vector<ActorSpec> actors;
   std::vector<FaultSpec> faults;
   bool trailer = false;  ///< optional `trailer: true` (sprayer trailer: no reversing)
+  /// Optional `start: [x, y, yaw]` (map frame, yaw in rad): where the tractor stands at t = 0
+  /// (default: the start of the default route, the south end of the first lane).
+  std::optional<Eigen::Vector3d> start;
 };
 
 /// Loads a scenario. `repo_root` is used to resolve relative map/mission paths when the
