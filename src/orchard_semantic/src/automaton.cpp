@@ -348,9 +348,21 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
+// Shortest decimal text that reads back as exactly x (15 to 17 significant digits).
+std::string exact(double x) {
+  for (int digits = 15; digits < 17; ++digits) {
+    std::ostringstream os;
+    os << std::setprecision(digits) << x;
+    if (std::stod(os.str()) == x) return os.str();
+  }
+  std::ostringstream os;
+  os << std::setprecision(17) << x;
+  return os.str();
+}
+
 void writeList(std::ostream& os, const std::vector<double>& v) {
   os << "[";
-  for (std::size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
+  for (std::size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << exact(v[i]);
   os << "]";
 }
 }  // namespace
@@ -502,7 +514,6 @@ std::string SemanticModel::toYaml(const std::vector<std::string>& header) const 
     if (!kv.second.empty()) os << "  " << key << ": " << quoted(kv.second) << "\n";
   }
   if (provenance_.empty()) os << "  {}\n";
-  os << std::setprecision(17);
   os << "# w = l_0 + r_0 (l_1 + r_1 (l_2 + ...)), l_i = level of feature i (mixed radix in this\n"
      << "# order); level = number of boundaries <= value\n";
   os << "features:\n";
@@ -519,14 +530,14 @@ std::string SemanticModel::toYaml(const std::vector<std::string>& header) const 
   os << "}\n";
   os << "inputs: " << automaton_.inputs() << "\n";
   os << "outputs: " << automaton_.outputs() << "\n";
-  os << std::setprecision(15);
   os << "initial: ";
   writeList(os, automaton_.initial());
   os << "  # P(z0), index = state id - 1\n";
   os << "# [z, v, z_next, w, L(z_next, w | z, v)]; absent entries are 0\n";
   os << "behaviour:\n";
   for (const auto& e : automaton_.entries()) {
-    os << "  - [" << e.z << ", " << e.v << ", " << e.z_next << ", " << e.w << ", " << e.p << "]\n";
+    os << "  - [" << e.z << ", " << e.v << ", " << e.z_next << ", " << e.w << ", " << exact(e.p)
+       << "]\n";
   }
   return os.str();
 }

@@ -357,6 +357,28 @@ SemanticModel train(const SampleSet& set, const TrainerOptions& o, const Progres
   return model;
 }
 
+std::vector<std::string> trainingHeader(const SemanticModel& model) {
+  const auto& p = model.provenance();
+  auto get = [&](const std::string& k) {
+    const auto it = p.find(k);
+    return it == p.end() ? std::string("?") : it->second;
+  };
+  std::vector<std::string> h;
+  h.push_back("Trained by " + get("trainer"));
+  h.push_back("from " + get("source") + ": " + get("labelled") + " labelled of " + get("samples") +
+              " samples, " + get("transitions") + " transitions");
+  h.push_back("L estimator: " + get("estimator") + ", Lidstone a_T = " + get("transition_alpha") +
+              ", a_O = " + get("output_alpha"));
+  h.push_back("quantisers: " + get("quantiser"));
+  h.push_back("output symbols seen in training: " + get("seen_symbols") + " of " +
+              get("alphabet_size") + " (others are uninformative for the observer)");
+  return h;
+}
+
+void saveTrainedModel(const SemanticModel& model, const std::string& path) {
+  model.saveFile(path, trainingHeader(model));
+}
+
 std::vector<int> classifySequence(const SemanticModel& model, const SampleSet& set,
                                   ObserverOptions options, double max_gap) {
   const std::vector<std::size_t> idx = model.featureIndices(set.features);

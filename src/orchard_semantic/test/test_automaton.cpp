@@ -284,10 +284,10 @@ TEST(ModelFile, RoundTripThroughAFile) {
     EXPECT_EQ(ea[i].v, eb[i].v);
     EXPECT_EQ(ea[i].z_next, eb[i].z_next);
     EXPECT_EQ(ea[i].w, eb[i].w);
-    EXPECT_NEAR(ea[i].p, eb[i].p, 1e-14);  // written with 15 significant digits
+    EXPECT_EQ(ea[i].p, eb[i].p);  // written as the shortest exact decimal
   }
   for (std::size_t i = 0; i < 5; ++i) {
-    EXPECT_NEAR(r.automaton().initial()[i], a.initial()[i], 1e-15);
+    EXPECT_EQ(r.automaton().initial()[i], a.initial()[i]);
   }
   EXPECT_THROW(m.saveFile("/nonexistent/dir/model.yaml"), std::runtime_error);
 }

@@ -109,7 +109,16 @@ TEST(Trainer, ModelFileRoundTripClassifiesTheSame) {
   const SampleSet training = tour(3, 3), test = tour(4, 2);
   const SemanticModel m = train(training, TrainerOptions{});
   const std::string path = ::testing::TempDir() + "orchard_semantic_trained.yaml";
-  m.saveFile(path, {"trained on a synthetic tour by test_trainer"});
+  saveTrainedModel(m, path);
+  {
+    std::ifstream in(path);
+    std::string first, second;
+    std::getline(in, first);
+    std::getline(in, second);
+    EXPECT_EQ(first.rfind("# Trained by orchard_semantic::train", 0), 0u) << first;
+    EXPECT_NE(second.find(std::to_string(training.samples.size()) + " labelled"), std::string::npos)
+        << second;
+  }
   const SemanticModel r = SemanticModel::loadFile(path);
   EXPECT_EQ(classifySequence(r, test), classifySequence(m, test));
   EXPECT_EQ(r.provenance(), m.provenance());

@@ -84,6 +84,11 @@ struct TrainingReport {
 SemanticModel train(const SampleSet& samples, const TrainerOptions& options,
                     const ProgressCallback& progress = {}, TrainingReport* report = nullptr);
 
+/// Header lines saying how a trained model was made (from its provenance).
+std::vector<std::string> trainingHeader(const SemanticModel& model);
+/// model.saveFile(path, trainingHeader(model)).
+void saveTrainedModel(const SemanticModel& model, const std::string& path);
+
 /// The observer run over a sample set: the filtered most probable state P(z_k | k) per sample
 /// (restarting from P(z0) at each sequence start, same rule as training). Frames are mapped by
 /// feature name.
