@@ -305,12 +305,24 @@ SemanticModel train(const SampleSet& set, const TrainerOptions& o, const Progres
   std::vector<BehaviourEntry> entries;
   for (int z = 1; z <= kNumStates; ++z) {
     const std::size_t zi = static_cast<std::size_t>(z - 1);
+    // Pooled over the inputs: T0(z' | z) = (n(z, ., z') + a_T) / (n(z, .) + 5 a_T), the prior
+    // mean of the per-input estimate (an input never seen in z keeps T0, not a uniform jump).
+    std::vector<double> pooled(nz, 0.0);
+    double n_pooled = 0.0;
+    for (int vv = 0; vv < nv; ++vv) {
+      for (std::size_t j = 0; j < nz; ++j) {
+        pooled[j] += n_zvz[zi * static_cast<std::size_t>(nv) + static_cast<std::size_t>(vv)][j];
+      }
+    }
+    for (double c : pooled) n_pooled += c;
+    for (double& c : pooled) c = (c + aT) / (n_pooled + nz * aT);
     for (int vv = 0; vv < nv; ++vv) {
       const std::size_t r = zi * static_cast<std::size_t>(nv) + static_cast<std::size_t>(vv);
       double n_row = 0.0;
       for (double c : n_zvz[r]) n_row += c;
       for (int zn = 1; zn <= kNumStates; ++zn) {
-        const double t = (n_zvz[r][static_cast<std::size_t>(zn - 1)] + aT) / (n_row + nz * aT);
+        const std::size_t j = static_cast<std::size_t>(zn - 1);
+        const double t = (n_zvz[r][j] + nz * aT * pooled[j]) / (n_row + nz * aT);
         for (int ww : seen) {
           double p;
           if (o.estimator == LEstimator::kFactorised) {

@@ -94,6 +94,10 @@ TEST(Trainer, AutomatonBeatsThePerFrameBaselinesOnAliasedIndicators) {
   EXPECT_EQ(rep.quantisers.size(), 4u);
   EXPECT_EQ(rep.labelled, training.samples.size());
   EXPECT_EQ(rep.transitions, training.samples.size() - 1);
+  // The tractor never stands still in the tours (v = 0: |speed| < 0.2, no turn): that input
+  // keeps each state's pooled dynamics (dwell ~40 s at 4 Hz: self-transition ~0.99), instead of
+  // a uniform jump (0.2) that would destroy the belief at the first standstill.
+  EXPECT_GT(m.automaton().transition(3, 0)[2], 0.95);
   EXPECT_EQ(m.provenance().at("source"), "synthetic tour seed 1");
   EXPECT_EQ(m.provenance().at("labelled"), std::to_string(training.samples.size()));
 

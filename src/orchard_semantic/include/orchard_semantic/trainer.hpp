@@ -10,7 +10,10 @@
 //  3. L from frequency counts with additive (Lidstone) smoothing, over the output symbols seen
 //     in training (W_seen; a symbol never seen is uninformative for the observer):
 //     - kFactorised (default): L(z', w | z, v) = T(z' | z, v) O(w | z) with
-//       T = (n(z, v, z') + a_T) / (n(z, v) + 5 a_T),  O = (n(z, w) + a_O) / (n(z) + |W_seen| a_O)
+//       T = (n(z, v, z') + 5 a_T T0(z' | z)) / (n(z, v) + 5 a_T)   (additive smoothing towards
+//       T0(z' | z) = (n(z, ., z') + a_T) / (n(z, .) + 5 a_T), the counts pooled over v, so an
+//       input rarely or never seen in a state keeps that state's dynamics),
+//       O = (n(z, w) + a_O) / (n(z) + |W_seen| a_O)
 //       (the output at k depends on z_k only, the transition on z_k and v_k);
 //     - kJoint: L = (n(z, v, z', w) + a) / (n(z, v) + 5 |W_seen| a), a = a_O.
 //     P(z0) = the label frequencies, Lidstone-smoothed with a_T.
