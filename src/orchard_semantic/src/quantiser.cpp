@@ -220,13 +220,16 @@ std::vector<QuantiserLevel> mergeLevels(std::vector<QuantiserLevel> lv, double m
     mergeAt(lv, pair);
   }
   // (b) adjacent levels with the same best class (no loss for the Bayes decision).
-  for (std::size_t i = 0; i + 1 < lv.size();) {
-    if (lv[i].best_class == lv[i + 1].best_class) {
-      mergeAt(lv, i);
-    } else {
-      ++i;
+  auto mergeSameClass = [&lv] {
+    for (std::size_t i = 0; i + 1 < lv.size();) {
+      if (lv[i].best_class == lv[i + 1].best_class) {
+        mergeAt(lv, i);
+      } else {
+        ++i;
+      }
     }
-  }
+  };
+  mergeSameClass();
   // (c) the level cap: cheapest adjacent merge first (ties: the lighter pair).
   while (static_cast<int>(lv.size()) > max_levels) {
     std::size_t best = 0;
@@ -242,6 +245,7 @@ std::vector<QuantiserLevel> mergeLevels(std::vector<QuantiserLevel> lv, double m
     }
     mergeAt(lv, best);
   }
+  mergeSameClass();  // a capped merge may leave two neighbours of the same class
   return lv;
 }
 

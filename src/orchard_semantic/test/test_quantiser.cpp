@@ -207,6 +207,12 @@ TEST(MergeLevels, CapMergesTheCheapestAdjacentPairs) {
   EXPECT_EQ(m[1].lower, 0.0);
   EXPECT_EQ(m[1].upper, inf);
   EXPECT_EQ(m[1].best_class, 1);
+  // Classes 0, 1, 0 capped at 2: the cheaper merge (1 into its right neighbour, cost 2) leaves
+  // two class-0 levels, which are then merged too.
+  const auto one =
+      mergeLevels({level(-inf, 0, {50, 0}), level(0, 1, {1, 3}), level(1, inf, {40, 0})}, 0.0, 2);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].mass, (std::vector<double>{91, 3}));
   EXPECT_THROW(mergeLevels(lv, 0.0, 0), std::invalid_argument);
   std::vector<QuantiserLevel> gap{level(-inf, 0, {1, 0}), level(1, inf, {0, 1})};
   EXPECT_THROW(mergeLevels(gap, 0.0, 2), std::invalid_argument);

@@ -13,7 +13,8 @@
 //  3. merging: levels holding fewer than the minimum number of samples are merged into the
 //     neighbour that increases the (empirical) misclassification least, then adjacent levels with
 //     the same best class are merged, then, while there are more than max_levels levels, the
-//     adjacent pair whose merge increases the misclassification least is merged. This keeps the
+//     adjacent pair whose merge increases the misclassification least is merged (and same-class
+//     neighbours this leaves are merged again). This keeps the
 //     conditional distributions P(w | z) of the automaton small.
 // Quantising: level index = number of boundaries <= x (levels 0 .. boundaries.size()).
 #pragma once
