@@ -1,1 +1,488 @@
-// Implemented in a later commit.
+#include "orchard_semantic/indicators.hpp"
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_line.h>
+#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cstdint>
+#include <sstream>
+#include <stdexcept>
+
+#include "orchard_map/orchard_map.hpp"
+
+namespace orchard_semantic {
+
+namespace {
+
+void require(bool ok, const char* field, double value, const char* what) {
+  if (ok) return;
+  std::ostringstream os;
+  os << "IndicatorParams." << field << " = " << value << ": " << what;
+  throw std::invalid_argument(os.str());
+}
+
+bool finitePositive(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Packs integer cell coordinates (each within +-2^20) into one sortable key.
+constexpr std::int64_t kKeyBias = std::int64_t{1} << 20;
+std::int64_t packKey(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
+  return ((ix + kKeyBias) << 42) | ((iy + kKeyBias) << 21) | (iz + kKeyBias);
+}
+int unpackX(std::int64_t k) { return static_cast<int>((k >> 42) - kKeyBias); }
+int unpackY(std::int64_t k) { return static_cast<int>(((k >> 21) & ((1 << 21) - 1)) - kKeyBias); }
+
+std::int64_t cellIndex(float v, double cell) {
+  return static_cast<std::int64_t>(std::floor(static_cast<double>(v) / cell));
+}
+
+bool withinRange(const Eigen::Vector3f& q, double max_range) {
+  return std::isfinite(q.x()) && std::isfinite(q.y()) && std::isfinite(q.z()) &&
+         std::hypot(q.x(), q.y()) <= max_range;
+}
+
+// Area of a triangle with sides a, b, c by Heron's formula, arranged as Kahan's
+// numerically stable form: with a >= b >= c, A = sqrt((a+(b+c))(c-(a-b))(c+(a-b))(a+(b-c)))/4,
+// which is s(s-a)(s-b)(s-c) with s = (a+b+c)/2 expanded without cancellation.
+double heron(double a, double b, double c) {
+  if (a < b) std::swap(a, b);
+  if (a < c) std::swap(a, c);
+  if (b < c) std::swap(b, c);
+  const double prod = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+  return prod > 0.0 ? 0.25 * std::sqrt(prod) : 0.0;
+}
+
+}  // namespace
+
+void IndicatorParams::validate() const {
+  require(std::isfinite(laser_mount.x) && std::isfinite(laser_mount.y) &&
+              std::isfinite(laser_mount.z) && std::isfinite(laser_mount.yaw),
+          "laser_mount", laser_mount.x, "must be finite");
+  require(finitePositive(d_max), "d_max", d_max, "must be finite and > 0");
+  require(finitePositive(plane_threshold), "plane_threshold", plane_threshold,
+          "must be finite and > 0");
+  require(plane_max_iterations > 0, "plane_max_iterations", plane_max_iterations, "must be > 0");
+  require(std::isfinite(plane_max_tilt) && plane_max_tilt > 0.0 && plane_max_tilt < M_PI / 2.0,
+          "plane_max_tilt", plane_max_tilt, "must be in (0, pi/2)");
+  require(plane_min_inliers >= 3, "plane_min_inliers", static_cast<double>(plane_min_inliers),
+          "must be >= 3");
+  require(std::isfinite(fallback_ground_height), "fallback_ground_height", fallback_ground_height,
+          "must be finite");
+  require(finitePositive(ground_cell), "ground_cell", ground_cell, "must be finite and > 0");
+  require(finitePositive(obstacle_cell), "obstacle_cell", obstacle_cell, "must be finite and > 0");
+  require(finitePositive(max_height) && max_height > d_max, "max_height", max_height,
+          "must be finite and > d_max");
+  require(finitePositive(max_range) && max_range / std::min(ground_cell, obstacle_cell) < 1e6,
+          "max_range", max_range, "must be finite, > 0 and < 1e6 cells");
+  require(line_iterations > 0, "line_iterations", line_iterations, "must be > 0");
+  require(finitePositive(line_threshold_cells), "line_threshold_cells", line_threshold_cells,
+          "must be finite and > 0");
+  require(finitePositive(slice_length), "slice_length", slice_length, "must be finite and > 0");
+  require(std::isfinite(row_band_margin) && row_band_margin >= 0.0, "row_band_margin",
+          row_band_margin, "must be finite and >= 0");
+  require(std::isfinite(row_mu_min) && row_mu_min > 0.0 && row_mu_min < 0.5, "row_mu_min",
+          row_mu_min, "must be in (0, 0.5)");
+  require(std::isfinite(glr_reference_fraction) && glr_reference_fraction > 0.0 &&
+              glr_reference_fraction <= 1.0,
+          "glr_reference_fraction", glr_reference_fraction, "must be in (0, 1]");
+  require(finitePositive(side_window), "side_window", side_window, "must be finite and > 0");
+  require(finitePositive(side_lateral_max), "side_lateral_max", side_lateral_max,
+          "must be finite and > 0");
+  require(finitePositive(side_bin) && side_bin <= side_window, "side_bin", side_bin,
+          "must be finite, > 0 and <= side_window");
+}
+
+const std::vector<std::string>& IndicatorFrame::names() {
+  static const std::vector<std::string> kNames{"y_gp",      "y_fs",     "y_o",   "y_ls",
+                                               "y_re_dist", "y_re_glr", "y_gap", "y_sides"};
+  return kNames;
+}
+
+std::vector<double> IndicatorFrame::values() const {
+  return {y_gp, y_fs, y_o, y_ls, y_re_dist, y_re_glr, y_gap, y_sides};
+}
+
+// ------------------------------------------------------------------------------ y_fs
+
+double laserFreeSpace(const PlanarScan& scan) {
+  if (!(scan.angle_increment > 0.0 && scan.angle_increment < M_PI) ||
+      !std::isfinite(scan.range_max) || scan.range_max <= 0.0) {
+    std::ostringstream os;
+    os << "laserFreeSpace: angle_increment = " << scan.angle_increment
+       << " must be in (0, pi) and range_max = " << scan.range_max << " finite and > 0";
+    throw std::invalid_argument(os.str());
+  }
+  // Clamped range of beam i, or a negative value for an invalid beam.
+  auto range = [&](std::size_t i) -> double {
+    const double r = scan.ranges[i];
+    if (std::isnan(r) || r < scan.range_min) return -1.0;
+    return std::min(r, scan.range_max);  // +Inf and >= range_max -> range_max
+  };
+  // Law of cosines for the chord between adjacent beam ends.
+  const double cos_inc = std::cos(scan.angle_increment);
+  double area = 0.0;
+  for (std::size_t i = 0; i + 1 < scan.ranges.size(); ++i) {
+    const double l0 = range(i), l1 = range(i + 1);
+    if (l0 < 0.0 || l1 < 0.0) continue;
+    const double d = std::sqrt(std::max(0.0, l0 * l0 + l1 * l1 - 2.0 * l0 * l1 * cos_inc));
+    area += heron(l0, l1, d);
+  }
+  return area;
+}
+
+// ------------------------------------------------------------------------------ y_gp
+
+Plane fitGroundPlane(const std::vector<Eigen::Vector3f>& cloud, const IndicatorParams& p) {
+  Plane plane;
+  plane.normal = Eigen::Vector3f::UnitZ();
+  plane.offset = static_cast<float>(-p.fallback_ground_height);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
+  pc->reserve(cloud.size());
+  for (const auto& q : cloud) {
+    if (withinRange(q, p.max_range)) pc->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+  }
+  if (pc->size() < p.plane_min_inliers) return plane;
+  // The PCL plane model restricted to normals within plane_max_tilt of z; random = false
+  // seeds the model's generator with a fixed value: deterministic.
+  pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>::Ptr model(
+      new pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>(pc, false));
+  model->setAxis(Eigen::Vector3f::UnitZ());
+  model->setEpsAngle(p.plane_max_tilt);
+  pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, p.plane_threshold);
+  ransac.setMaxIterations(p.plane_max_iterations);
+  if (!ransac.computeModel()) return plane;
+  pcl::Indices inliers;
+  ransac.getInliers(inliers);
+  if (inliers.size() < p.plane_min_inliers) return plane;
+  Eigen::VectorXf coeff;
+  ransac.getModelCoefficients(coeff);
+  // Least-squares refinement on the inliers (PCL's optimiser: PCA of the inlier set).
+  Eigen::VectorXf refined;
+  model->optimizeModelCoefficients(inliers, coeff, refined);
+  if (refined.size() == 4 && refined.allFinite()) {
+    const float rn = refined.head<3>().norm();
+    if (rn > 0.0f && std::abs(refined[2]) / rn >= std::cos(p.plane_max_tilt)) coeff = refined;
+  }
+  Eigen::Vector3f n(coeff[0], coeff[1], coeff[2]);
+  const float norm = n.norm();
+  if (!(norm > 0.0f)) return plane;
+  float off = coeff[3] / norm;
+  n /= norm;
+  if (n.z() < 0.0f) {
+    n = -n;
+    off = -off;
+  }
+  plane.normal = n;
+  plane.offset = off;
+  plane.fitted = true;
+  std::vector<int> final_inliers;
+  model->selectWithinDistance(Eigen::Vector4f(n.x(), n.y(), n.z(), off), p.plane_threshold,
+                              final_inliers);
+  plane.inliers = final_inliers.size();
+  return plane;
+}
+
+std::size_t groundPlaneCells(const std::vector<Eigen::Vector3f>& cloud, const Plane& plane,
+                             const IndicatorParams& p) {
+  std::vector<std::int64_t> keys;
+  keys.reserve(cloud.size());
+  for (const auto& q : cloud) {
+    if (!withinRange(q, p.max_range)) continue;
+    if (std::abs(plane.height(q)) > p.d_max) continue;
+    keys.push_back(packKey(cellIndex(q.x(), p.ground_cell), cellIndex(q.y(), p.ground_cell), 0));
+  }
+  std::sort(keys.begin(), keys.end());
+  return static_cast<std::size_t>(std::unique(keys.begin(), keys.end()) - keys.begin());
+}
+
+// ------------------------------------------------------------------------------ y_o, y_ls
+
+std::vector<Eigen::Vector3f> laserPoints(const PlanarScan& scan, const LaserMount& mount) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(scan.ranges.size());
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    const double r = scan.ranges[i];
+    if (!std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
+    const double a = mount.yaw + scan.angle_min + static_cast<double>(i) * scan.angle_increment;
+    out.emplace_back(static_cast<float>(mount.x + r * std::cos(a)),
+                     static_cast<float>(mount.y + r * std::sin(a)), static_cast<float>(mount.z));
+  }
+  return out;
+}
+
+std::vector<ObstacleColumn> obstacleColumns(const std::vector<Eigen::Vector3f>& points,
+                                            const Plane& plane, const IndicatorParams& p) {
+  std::vector<std::int64_t> keys;
+  keys.reserve(points.size());
+  for (const auto& q : points) {
+    if (!withinRange(q, p.max_range)) continue;
+    const float h = plane.height(q);
+    if (h <= p.d_max || h > p.max_height) continue;
+    keys.push_back(packKey(cellIndex(q.x(), p.obstacle_cell), cellIndex(q.y(), p.obstacle_cell),
+                           cellIndex(h, p.obstacle_cell)));
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<ObstacleColumn> cols;
+  const float c = static_cast<float>(p.obstacle_cell);
+  for (const std::int64_t k : keys) {
+    const int ix = unpackX(k), iy = unpackY(k);
+    if (cols.empty() || cols.back().ix != ix || cols.back().iy != iy) {
+      ObstacleColumn col;
+      col.ix = ix;
+      col.iy = iy;
+      col.centre =
+          Eigen::Vector2f((static_cast<float>(ix) + 0.5f) * c, (static_cast<float>(iy) + 0.5f) * c);
+      cols.push_back(col);
+    }
+    ++cols.back().count;
+  }
+  return cols;
+}
+
+namespace {
+
+double lineScore(const std::vector<ObstacleColumn>& cols, const Line2& line, float thr) {
+  double s = 0.0;
+  for (const auto& c : cols) {
+    if (line.distance(c.centre) <= thr) s += c.count;
+  }
+  return s;
+}
+
+Line2 makeLine(const Eigen::Vector2f& point, Eigen::Vector2f dir) {
+  Line2 l;
+  dir.normalize();
+  if (dir.x() < 0.0f || (dir.x() == 0.0f && dir.y() < 0.0f)) dir = -dir;  // canonical sign
+  l.direction = dir;
+  l.point = point - dir * dir.dot(point);  // foot of the perpendicular from the origin
+  l.valid = true;
+  return l;
+}
+
+}  // namespace
+
+Line2 fitLineStructure(const std::vector<ObstacleColumn>& columns, const IndicatorParams& p,
+                       double& score) {
+  score = 0.0;
+  Line2 best;
+  if (columns.size() < 2) return best;
+  const float thr = static_cast<float>(p.line_threshold_cells * p.obstacle_cell);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
+  pc->reserve(columns.size());
+  for (const auto& c : columns) pc->push_back(pcl::PointXYZ(c.centre.x(), c.centre.y(), 0.0f));
+  // PCL's line model draws the 2-point hypotheses (fixed seed: random = false) and computes
+  // the line; the score is the summed column count within thr, not PCL's inlier count.
+  pcl::SampleConsensusModelLine<pcl::PointXYZ> model(pc, false);
+  pcl::Indices sample;
+  Eigen::VectorXf coeff;
+  for (int it = 0; it < p.line_iterations; ++it) {
+    int iterations = 0;
+    model.getSamples(iterations, sample);
+    if (sample.size() != 2 || !model.computeModelCoefficients(sample, coeff)) continue;
+    const Line2 cand =
+        makeLine(Eigen::Vector2f(coeff[0], coeff[1]), Eigen::Vector2f(coeff[3], coeff[4]));
+    const double s = lineScore(columns, cand, thr);
+    if (s > score) {
+      score = s;
+      best = cand;
+    }
+  }
+  if (!best.valid) return best;
+  // Weighted total least squares on the inlier columns (weights = counts); kept if it scores
+  // at least as well.
+  double w = 0.0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& c : columns) {
+    if (best.distance(c.centre) > thr) continue;
+    w += c.count;
+    mean += c.count * c.centre.cast<double>();
+  }
+  mean /= w;
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& c : columns) {
+    if (best.distance(c.centre) > thr) continue;
+    const Eigen::Vector2d d = c.centre.cast<double>() - mean;
+    cov += c.count * d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+  const Eigen::Vector2d dir = es.eigenvectors().col(1);
+  if (es.info() == Eigen::Success && es.eigenvalues()(1) > 0.0) {
+    const Line2 refined = makeLine(mean.cast<float>(), dir.cast<float>());
+    const double s = lineScore(columns, refined, thr);
+    if (s >= score) {
+      score = s;
+      best = refined;
+    }
+  }
+  return best;
+}
+
+// ------------------------------------------------------------------------------ y_re
+//
+// Slices i = 0..N-1 of slice_length along the row, ahead of the laser in the driving direction
+// (N = ceil(range_max / slice_length)). A beam observes one slice: a return within the row
+// band is a detection in the slice of the return's along-row position; otherwise a beam whose
+// ray crosses the row line within range_max without an earlier return observed the slice of the
+// crossing with no detection (an earlier return outside the band is an occluder: the beam saw
+// nothing of the row). rho_i = detections / looks.
+//
+// Change point: H_k: rho_i ~ N(mu, s_i^2) for i <= k (row), N(0, s_i^2) for i > k (after its
+// end). Against "mean 0 everywhere", log L(H_k) = sum_{i<=k} [rho_i^2 - (rho_i - mu)^2]/(2 s_i^2)
+// = sum_{i<=k} (mu / s_i^2)(rho_i - mu/2): the GLR sum of SPEC with reference mu/2 (SPEC writes
+// (rho_i - mu_row), whose zero drift inside the row makes the argmax wander inside the row; the
+// reference is glr_reference_fraction * mu, default 0.5). s_i^2 = mu (1 - mu) / looks_i, the
+// binomial variance of a detection fraction, so mu / s_i^2 = looks_i / (1 - mu). mu is the mean
+// of rho over the observed slices (an underestimate when the row ends inside the window, which
+// keeps the argmax at the change: the drift stays positive before it and negative after),
+// clamped to [row_mu_min, 1 - row_mu_min]. k = argmax (first) over k in {-1, ..., N-1}, g_{-1}=0;
+// the detected end is (k + 1) slices ahead of the laser; statistic = g_k - g_{N-1} >= 0, the
+// log-likelihood ratio of "the row ends at k" against "the row runs through the window".
+
+RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map::OrchardMap& map,
+                    const IndicatorParams& p) {
+  RowEnd out;
+  const auto query = map.nearestRow(orchard_common::Point2(pose.x, pose.y), pose.yaw);
+  if (!query) return out;
+  out.row = query->index;
+  const orchard_map::Row& row = map.rows()[query->index];
+  const Eigen::Vector2d u = row.direction();
+  const Eigen::Vector2d S = row.start;
+  const double sigma = query->forward ? 1.0 : -1.0;
+  const double band = std::max(row.canopy_radius, row.trunk_radius) + p.row_band_margin;
+  const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
+  const Eigen::Vector2d L(pose.x + cy * p.laser_mount.x - sy * p.laser_mount.y,
+                          pose.y + sy * p.laser_mount.x + cy * p.laser_mount.y);
+  auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() * b.y() - a.y() * b.x();
+  };
+  const double hL = cross(u, L - S);
+  const double sL = u.dot(L - S);  // along-row position of the laser
+  const std::size_t n = static_cast<std::size_t>(std::ceil(scan.range_max / p.slice_length - 1e-9));
+  std::vector<std::size_t> hits(n, 0), looks(n, 0);
+  auto sliceOf = [&](const Eigen::Vector2d& X, std::size_t& idx) {
+    const double q = sigma * (u.dot(X - S) - sL);
+    if (!(q >= 0.0)) return false;
+    const double f = std::floor(q / p.slice_length);
+    if (f >= static_cast<double>(n)) return false;
+    idx = static_cast<std::size_t>(f);
+    return true;
+  };
+  for (std::size_t j = 0; j < scan.ranges.size(); ++j) {
+    const double r = scan.ranges[j];
+    if (std::isnan(r)) continue;  // invalid measurement: observes nothing
+    const bool ret = std::isfinite(r) && r >= scan.range_min && r < scan.range_max;
+    const double a = pose.yaw + p.laser_mount.yaw + scan.angle_min +
+                     static_cast<double>(j) * scan.angle_increment;
+    const Eigen::Vector2d d(std::cos(a), std::sin(a));
+    std::size_t idx = 0;
+    if (ret) {
+      const Eigen::Vector2d P = L + r * d;
+      if (std::abs(cross(u, P - S)) <= band) {
+        if (sliceOf(P, idx)) {
+          ++looks[idx];
+          ++hits[idx];
+        }
+        continue;
+      }
+    }
+    const double c = cross(u, d);
+    if (std::abs(c) < 1e-9) continue;  // parallel to the row line
+    const double t = -hL / c;
+    if (!(t > 0.0) || t > scan.range_max) continue;
+    if (ret && r < t) continue;  // occluded before reaching the row
+    if (sliceOf(L + t * d, idx)) ++looks[idx];
+  }
+  out.density.assign(n, std::numeric_limits<double>::quiet_NaN());
+  out.looks = looks;
+  double sum = 0.0;
+  std::size_t observed = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (looks[i] == 0) continue;
+    out.density[i] = static_cast<double>(hits[i]) / static_cast<double>(looks[i]);
+    sum += out.density[i];
+    ++observed;
+  }
+  if (observed == 0) return out;
+  const double mu =
+      std::clamp(sum / static_cast<double>(observed), p.row_mu_min, 1.0 - p.row_mu_min);
+  out.mu_row = mu;
+  const double ref = p.glr_reference_fraction * mu;
+  double g = 0.0, g_best = 0.0;
+  long k_best = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (looks[i] > 0) g += static_cast<double>(looks[i]) * (out.density[i] - ref) / (1.0 - mu);
+    if (g > g_best) {
+      g_best = g;
+      k_best = static_cast<long>(i);
+    }
+  }
+  out.valid = true;
+  out.statistic = g_best - g;
+  out.distance = sigma * (sL - query->along) + static_cast<double>(k_best + 1) * p.slice_length;
+  return out;
+}
+
+// ------------------------------------------------------------------------------ corridor
+
+void corridorIndicators(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
+                        double& gap, double& sides) {
+  const double x0 = p.laser_mount.x;
+  const std::size_t nb = static_cast<std::size_t>(std::ceil(p.side_window / p.side_bin - 1e-9));
+  std::vector<char> left(nb, 0), right(nb, 0);
+  double lmin = p.side_lateral_max, rmin = p.side_lateral_max;
+  for (const auto& q : laser_base) {
+    const double dx = q.x() - x0;
+    if (!(dx >= 0.0 && dx < p.side_window)) continue;
+    const double y = q.y();
+    if (std::abs(y) > p.side_lateral_max) continue;
+    const std::size_t b = std::min(nb - 1, static_cast<std::size_t>(dx / p.side_bin));
+    if (y >= 0.0) {
+      lmin = std::min(lmin, y);
+      left[b] = 1;
+    } else {
+      rmin = std::min(rmin, -y);
+      right[b] = 1;
+    }
+  }
+  gap = lmin + rmin;
+  const double fl = static_cast<double>(std::count(left.begin(), left.end(), 1)) / nb;
+  const double fr = static_cast<double>(std::count(right.begin(), right.end(), 1)) / nb;
+  sides = std::min(fl, fr);
+}
+
+// ------------------------------------------------------------------------------ frame
+
+IndicatorFrame computeIndicators(const PlanarScan& scan,
+                                 const std::vector<Eigen::Vector3f>& cloud_base, const Pose2& pose,
+                                 const orchard_map::OrchardMap* map, const IndicatorParams& p) {
+  p.validate();
+  IndicatorFrame f;
+  f.y_fs = laserFreeSpace(scan);
+  f.ground = fitGroundPlane(cloud_base, p);
+  f.y_gp = static_cast<double>(groundPlaneCells(cloud_base, f.ground, p));
+  std::vector<Eigen::Vector3f> laser = laserPoints(scan, p.laser_mount);
+  std::vector<Eigen::Vector3f> all;
+  all.reserve(laser.size() + cloud_base.size());
+  all.insert(all.end(), laser.begin(), laser.end());
+  all.insert(all.end(), cloud_base.begin(), cloud_base.end());
+  const auto cols = obstacleColumns(all, f.ground, p);
+  double occupied = 0.0;
+  for (const auto& c : cols) occupied += c.count;
+  f.y_o = occupied;
+  f.line = fitLineStructure(cols, p, f.y_ls);
+  if (map != nullptr) {
+    f.row_end = detectRowEnd(scan, pose, *map, p);
+    if (f.row_end.valid) {
+      f.y_re_dist = f.row_end.distance;
+      f.y_re_glr = f.row_end.statistic;
+    }
+  }
+  corridorIndicators(laser, p, f.y_gap, f.y_sides);
+  return f;
+}
+
+}  // namespace orchard_semantic

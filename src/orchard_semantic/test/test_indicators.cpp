@@ -1,1 +1,618 @@
-// Implemented in a later commit.
+#include "orchard_semantic/indicators.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <limits>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "orchard_common/geometry.hpp"
+#include "orchard_map/orchard_map.hpp"
+
+using orchard_map::OrchardMap;
+using orchard_semantic::computeIndicators;
+using orchard_semantic::detectRowEnd;
+using orchard_semantic::fitGroundPlane;
+using orchard_semantic::fitLineStructure;
+using orchard_semantic::groundPlaneCells;
+using orchard_semantic::IndicatorFrame;
+using orchard_semantic::IndicatorParams;
+using orchard_semantic::laserFreeSpace;
+using orchard_semantic::ObstacleColumn;
+using orchard_semantic::obstacleColumns;
+using orchard_semantic::PlanarScan;
+using orchard_semantic::Plane;
+using orchard_semantic::Pose2;
+using orchard_semantic::RowEnd;
+using V3 = Eigen::Vector3f;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// LMS-200 in the chapter's configuration: 181 deg... here 361 beams at 0.5 deg over 180 deg,
+// 8 m max range.
+PlanarScan lmsScan(float range = static_cast<float>(kInf)) {
+  PlanarScan s;
+  s.angle_min = -M_PI / 2.0;
+  s.angle_increment = M_PI / 360.0;
+  s.range_max = 8.0;
+  s.ranges.assign(361, range);
+  return s;
+}
+
+// ----------------------------------------------------------------------- ray casting helpers
+// Laser origin and beam direction (map frame) of beam i for base_link pose `pose`.
+void beam(const Pose2& pose, const IndicatorParams& p, const PlanarScan& s, std::size_t i,
+          Eigen::Vector2d& o, Eigen::Vector2d& d) {
+  const double c = std::cos(pose.yaw), sn = std::sin(pose.yaw);
+  o = Eigen::Vector2d(pose.x + c * p.laser_mount.x - sn * p.laser_mount.y,
+                      pose.y + sn * p.laser_mount.x + c * p.laser_mount.y);
+  const double a =
+      pose.yaw + p.laser_mount.yaw + s.angle_min + static_cast<double>(i) * s.angle_increment;
+  d = Eigen::Vector2d(std::cos(a), std::sin(a));
+}
+
+// Range of the ray (o, d) to a circle (centre, radius), +Inf if missed.
+double rayCircle(const Eigen::Vector2d& o, const Eigen::Vector2d& d, const Eigen::Vector2d& c,
+                 double r) {
+  const Eigen::Vector2d oc = o - c;
+  const double b = oc.dot(d), cc = oc.squaredNorm() - r * r;
+  const double disc = b * b - cc;
+  if (disc < 0.0) return kInf;
+  const double t = -b - std::sqrt(disc);
+  return t > 0.0 ? t : kInf;
+}
+
+// Range of the ray to the segment y = y0, x in [x0, x1] (a thin hedge along x), +Inf if missed.
+double raySegmentX(const Eigen::Vector2d& o, const Eigen::Vector2d& d, double y0, double x0,
+                   double x1) {
+  if (std::abs(d.y()) < 1e-12) return kInf;
+  const double t = (y0 - o.y()) / d.y();
+  if (t <= 0.0) return kInf;
+  const double x = o.x() + t * d.x();
+  return (x >= x0 && x <= x1) ? t : kInf;
+}
+
+PlanarScan castScan(const Pose2& pose, const IndicatorParams& p,
+                    const std::vector<Eigen::Vector2d>& trunks, double trunk_r,
+                    const std::vector<std::array<double, 3>>& hedges) {
+  PlanarScan s = lmsScan();
+  for (std::size_t i = 0; i < s.ranges.size(); ++i) {
+    Eigen::Vector2d o, d;
+    beam(pose, p, s, i, o, d);
+    double r = kInf;
+    for (const auto& t : trunks) r = std::min(r, rayCircle(o, d, t, trunk_r));
+    for (const auto& h : hedges) r = std::min(r, raySegmentX(o, d, h[0], h[1], h[2]));
+    s.ranges[i] = r < s.range_max ? static_cast<float>(r) : static_cast<float>(kInf);
+  }
+  return s;
+}
+
+// One row along +x at y = 0 from x = 0 to `end`, trees every 1.5 m.
+OrchardMap rowMap(double end) {
+  std::ostringstream os;
+  os << "name: one_row\n"
+     << "datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}\n"
+     << "rows:\n"
+     << "  - {id: a, start: [0.0, 0.0], end: [" << end << ", 0.0], tree_spacing: 1.5,\n"
+     << "     trunk_radius: 0.08, canopy_radius: 0.5, canopy_height: [0.5, 2.0]}\n";
+  return OrchardMap::loadString(os.str(), "one_row.yaml");
+}
+
+std::vector<Eigen::Vector2d> trunksUpTo(double end) {
+  std::vector<Eigen::Vector2d> t;
+  for (int k = 0; 1.5 * k <= end + 1e-9; ++k) t.emplace_back(1.5 * k, 0.0);
+  return t;
+}
+
+}  // namespace
+
+// ----------------------------------------------------------------------- parameters
+
+TEST(IndicatorParams, DefaultsValidAndErrorsNameTheField) {
+  IndicatorParams p;
+  EXPECT_NO_THROW(p.validate());
+  p.d_max = -0.1;
+  try {
+    p.validate();
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("d_max = -0.1"), std::string::npos) << e.what();
+  }
+  p = IndicatorParams();
+  p.glr_reference_fraction = 0.0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = IndicatorParams();
+  p.side_bin = 10.0;  // larger than side_window
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+}
+
+TEST(IndicatorFrame, NamesMatchValues) {
+  IndicatorFrame f;
+  f.y_gp = 1;
+  f.y_fs = 2;
+  f.y_o = 3;
+  f.y_ls = 4;
+  f.y_re_dist = 5;
+  f.y_re_glr = 6;
+  f.y_gap = 7;
+  f.y_sides = 8;
+  const auto v = f.values();
+  ASSERT_EQ(v.size(), IndicatorFrame::names().size());
+  for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(v[i], static_cast<double>(i + 1));
+  EXPECT_EQ(IndicatorFrame::names()[0], "y_gp");
+  EXPECT_EQ(IndicatorFrame::names()[3], "y_ls");
+}
+
+// ----------------------------------------------------------------------- y_fs
+
+TEST(LaserFreeSpace, ConstantRangeFanIsTheChordApproximationOfTheSector) {
+  const double r = 5.0;
+  PlanarScan s = lmsScan(static_cast<float>(r));
+  const double inc = s.angle_increment;
+  // 360 triangles with two sides r and the angle inc between them: area r^2 sin(inc) / 2 each.
+  const double chords = 360.0 * 0.5 * r * r * std::sin(inc);
+  const double y = laserFreeSpace(s);
+  EXPECT_NEAR(y, chords, 1e-9 * chords);
+  // The half disc pi r^2 / 2 is larger by the factor inc / sin(inc) = 1 + inc^2/6 + ...
+  const double sector = 0.5 * M_PI * r * r;
+  EXPECT_NEAR(y / sector, 1.0 - inc * inc / 6.0, 1e-9);
+}
+
+TEST(LaserFreeSpace, NoReturnIsClampedAtRangeMaxAndNaNBeamsAreLeftOut) {
+  PlanarScan s = lmsScan();  // all +Inf
+  const double tri = 0.5 * 64.0 * std::sin(s.angle_increment);
+  EXPECT_NEAR(laserFreeSpace(s), 360.0 * tri, 1e-9 * 360.0 * tri);
+  s.ranges[100] = 20.0f;  // beyond range_max: clamped too
+  EXPECT_NEAR(laserFreeSpace(s), 360.0 * tri, 1e-9 * 360.0 * tri);
+  s.ranges[200] = std::numeric_limits<float>::quiet_NaN();  // removes its two triangles
+  EXPECT_NEAR(laserFreeSpace(s), 358.0 * tri, 1e-9 * 358.0 * tri);
+  s.angle_increment = 0.0;
+  EXPECT_THROW(laserFreeSpace(s), std::invalid_argument);
+}
+
+TEST(LaserFreeSpace, WallAtKnownDistanceGivesTheTrapezoidArea) {
+  // A wall x = 2 across the fan: every triangle's third side lies on the wall, so the area
+  // within +-60 deg is the triangle with apex at the laser: 2 * 2 tan(60 deg) / 2 * 2.
+  PlanarScan s = lmsScan();
+  for (std::size_t i = 0; i < s.ranges.size(); ++i) {
+    const double a = s.angle_min + static_cast<double>(i) * s.angle_increment;
+    if (std::abs(a) <= M_PI / 3.0 + 1e-9)
+      s.ranges[i] = static_cast<float>(2.0 / std::cos(a));
+    else
+      s.ranges[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  const double expected = 2.0 * 2.0 * std::tan(M_PI / 3.0);
+  // float ranges: relative error ~1e-7 per side.
+  EXPECT_NEAR(laserFreeSpace(s), expected, 1e-5 * expected);
+}
+
+// ----------------------------------------------------------------------- y_gp
+
+TEST(GroundPlane, RecoversATiltedPlaneAmongOutliersAndCountsItsCells) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0.0f, 0.01f);  // 1 cm, stereo-like at short range
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  // Plane through (0, 0, -0.1) with normal tilted 5 deg about x: z = -0.1 + y tan(5 deg).
+  const float tilt = 5.0f * static_cast<float>(M_PI) / 180.0f;
+  const V3 n_true(0.0f, -std::sin(tilt), std::cos(tilt));
+  const float off_true = 0.1f * std::cos(tilt);  // n . (0, 0, -0.1) + off = 0
+  IndicatorParams p;
+  std::vector<V3> cloud;
+  // One point per 0.25 m ground cell over x in [1, 6), y in [-2.5, 2.5): 20 x 20 = 400 cells,
+  // each point jittered within +-0.08 m of the cell centre (stays inside the cell).
+  for (int i = 0; i < 20; ++i) {
+    for (int j = 0; j < 20; ++j) {
+      for (int k = 0; k < 4; ++k) {
+        const float x = 1.0f + 0.25f * (i + 0.5f) + 0.16f * (u01(rng) - 0.5f);
+        const float y = -2.5f + 0.25f * (j + 0.5f) + 0.16f * (u01(rng) - 0.5f);
+        cloud.emplace_back(x, y, -0.1f + y * std::tan(tilt) + noise(rng));
+      }
+    }
+  }
+  // 800 outliers: canopy and bushes 0.4-3 m above the plane.
+  for (int k = 0; k < 800; ++k) {
+    const float x = 1.0f + 5.0f * u01(rng), y = -2.5f + 5.0f * u01(rng);
+    cloud.emplace_back(x, y, -0.1f + y * std::tan(tilt) + 0.4f + 2.6f * u01(rng));
+  }
+  const Plane pl = fitGroundPlane(cloud, p);
+  ASSERT_TRUE(pl.fitted);
+  // Least squares on 1600 inliers with 1 cm noise over a 5 m patch: the normal's error is of
+  // order 0.01 / (5 sqrt(1600)) rad; 0.005 rad (0.3 deg) is a generous bound.
+  EXPECT_LT(std::acos(std::min(1.0f, pl.normal.dot(n_true))), 0.005f);
+  EXPECT_NEAR(pl.offset, off_true, 0.01f);  // 1 cm = the noise sigma
+  EXPECT_GE(pl.inliers, 1550u);             // 1600 inliers, 5 cm = 5 sigma band
+  EXPECT_LE(pl.inliers, 1600u);
+  // Every ground cell holds points within D_max = 15 cm (15 sigma); outliers are >= 40 cm up.
+  EXPECT_EQ(groundPlaneCells(cloud, pl, p), 400u);
+}
+
+TEST(GroundPlane, ALargerVerticalWallIsNotTakenForTheGround) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  std::vector<V3> cloud;
+  for (int k = 0; k < 600; ++k) cloud.emplace_back(1 + 4 * u01(rng), -1 + 2 * u01(rng), 0.0f);
+  // A canopy wall twice as large at y = 2.
+  for (int k = 0; k < 1200; ++k) cloud.emplace_back(1 + 4 * u01(rng), 2.0f, 0.3f + 3 * u01(rng));
+  const Plane pl = fitGroundPlane(cloud, IndicatorParams());
+  ASSERT_TRUE(pl.fitted);
+  EXPECT_GT(pl.normal.z(), 0.999f);
+  EXPECT_NEAR(pl.offset, 0.0f, 1e-3f);
+  EXPECT_EQ(pl.inliers, 600u);
+}
+
+TEST(GroundPlane, EmptyCloudFallsBackToTheFlatGround) {
+  IndicatorParams p;
+  p.fallback_ground_height = -0.05;
+  const Plane pl = fitGroundPlane({}, p);
+  EXPECT_FALSE(pl.fitted);
+  EXPECT_FLOAT_EQ(pl.height(V3(3.0f, 1.0f, 0.0f)), 0.05f);
+  const IndicatorFrame f = computeIndicators(lmsScan(), {}, Pose2(), nullptr, p);
+  EXPECT_EQ(f.y_gp, 0.0);
+  EXPECT_EQ(f.y_o, 0.0);
+  EXPECT_EQ(f.y_ls, 0.0);
+  EXPECT_FALSE(f.line.valid);
+}
+
+// ----------------------------------------------------------------------- y_o
+
+TEST(Obstacles, ABoxCountsItsExactCellsAndTheGroundDoesNot) {
+  IndicatorParams p;  // 0.2 m cells, D_max 0.15
+  std::vector<V3> cloud;
+  // Ground 5 cm above z = 0 over x 1..7, y -3..3 (below D_max: ground).
+  for (float x = 1.05f; x < 7.0f; x += 0.1f) {
+    for (float y = -2.95f; y < 3.0f; y += 0.1f) cloud.emplace_back(x, y, 0.02f);
+  }
+  // A box x in [2.0, 2.6), y in [-0.4, 0.4), z in [0.4, 1.0): 3 x 4 x 3 = 36 cells; sampled at
+  // 5 cm inside the cells (never on a cell boundary).
+  for (float x = 2.025f; x < 2.6f; x += 0.05f) {
+    for (float y = -0.375f; y < 0.4f; y += 0.05f) {
+      for (float z = 0.425f; z < 1.0f; z += 0.05f) cloud.emplace_back(x, y, z);
+    }
+  }
+  const IndicatorFrame f = computeIndicators(lmsScan(), cloud, Pose2(), nullptr, p);
+  ASSERT_TRUE(f.ground.fitted);
+  EXPECT_EQ(f.y_o, 36.0);
+  const auto cols = obstacleColumns(cloud, f.ground, p);
+  ASSERT_EQ(cols.size(), 12u);
+  for (const auto& c : cols) EXPECT_EQ(c.count, 3);
+  // The ground grid: x 1..7, y -3..3 in 0.25 m cells = 24 x 24.
+  EXPECT_EQ(f.y_gp, 576.0);
+}
+
+TEST(Obstacles, LaserReturnsAreObstaclesAtTheMountHeight) {
+  IndicatorParams p;
+  PlanarScan s = lmsScan();
+  s.ranges[180] = 3.05f;  // straight ahead: x = 1.9 + 3.05 = 4.95, z = 0.55
+  const IndicatorFrame f = computeIndicators(s, {}, Pose2(), nullptr, p);
+  EXPECT_EQ(f.y_o, 1.0);
+  p.laser_mount.z = 0.1;  // below D_max: the return would be ground
+  EXPECT_EQ(computeIndicators(s, {}, Pose2(), nullptr, p).y_o, 0.0);
+}
+
+// ----------------------------------------------------------------------- y_ls
+
+TEST(LineStructure, APointLineGivesTheKnownLine) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  IndicatorParams p;
+  std::vector<V3> pts;
+  // A fence y = 0.5 x - 1 from x = 0 to 8, 0.3 .. 1.1 m high (4 cells), points every 2 cm.
+  for (float x = 0.0f; x < 8.0f; x += 0.02f) {
+    for (float z = 0.31f; z < 1.1f; z += 0.2f) pts.emplace_back(x, 0.5f * x - 1.0f, z);
+  }
+  // 150 clutter points (bushes).
+  for (int k = 0; k < 150; ++k) pts.emplace_back(8 * u01(rng), 6 * u01(rng) - 3, 0.3f + u01(rng));
+  const Plane flat;
+  const auto cols = obstacleColumns(pts, flat, p);
+  double score = 0.0;
+  const auto line = fitLineStructure(cols, p, score);
+  ASSERT_TRUE(line.valid);
+  // Direction within 1 deg: the fit spans 9 m, cell quantisation 0.2 m gives ~0.2/9 rad scatter
+  // of single cells, least squares over ~45 columns reduces it well below 1 deg.
+  const Eigen::Vector2f d_true = Eigen::Vector2f(1.0f, 0.5f).normalized();
+  EXPECT_GT(std::abs(line.direction.dot(d_true)), std::cos(1.0f * M_PI / 180.0f));
+  // Distance of the origin to the line: |-1| / sqrt(1.25) = 0.894 m; within half a cell.
+  EXPECT_NEAR(line.point.norm(), 1.0f / std::sqrt(1.25f), 0.1f);
+  // The fence alone: columns within 0.75 cells of the line, 4 cells high each.
+  std::vector<V3> fence(pts.begin(), pts.end() - 150);
+  const auto fcols = obstacleColumns(fence, flat, p);
+  double fence_total = 0.0;
+  for (const auto& c : fcols) fence_total += c.count;
+  EXPECT_GE(score, 0.9 * fence_total);  // the whole fence is on the line (clutter may add)
+  EXPECT_LE(score, fence_total + 150.0 * 1.0);
+}
+
+TEST(LineStructure, ScoreSumsColumnHeightsNotColumns) {
+  IndicatorParams p;
+  std::vector<ObstacleColumn> cols;
+  auto add = [&](float x, float y, int count) {
+    ObstacleColumn c;
+    c.centre = Eigen::Vector2f(x, y);
+    c.count = count;
+    cols.push_back(c);
+  };
+  // 12 low columns (1 cell) along y = -2 and 8 tall ones (5 cells, a hedge) along y = +2.
+  for (int i = 0; i < 12; ++i) add(0.1f + 0.2f * i, -2.1f, 1);
+  for (int i = 0; i < 8; ++i) add(0.1f + 0.2f * i, 2.1f, 5);
+  double score = 0.0;
+  const auto line = fitLineStructure(cols, p, score);
+  ASSERT_TRUE(line.valid);
+  EXPECT_EQ(score, 40.0);  // 8 x 5 beats 12 x 1
+  EXPECT_NEAR(line.point.y(), 2.1f, 1e-4f);
+  double none = -1.0;
+  EXPECT_FALSE(fitLineStructure({}, p, none).valid);
+  EXPECT_EQ(none, 0.0);
+}
+
+// ----------------------------------------------------------------------- y_re
+
+TEST(RowEnd, HedgeEndingAtAKnownDistanceIsFoundWithinOneSlice) {
+  IndicatorParams p;
+  const OrchardMap map = rowMap(15.0);
+  // Tractor in the lane 2 m left of the row, at x = 10, driving +x: the end is 5 m ahead.
+  const Pose2 pose{10.0, 2.0, 0.0};
+  const PlanarScan s = castScan(pose, p, {}, 0.0, {{0.0, 0.0, 15.0}});
+  const RowEnd re = detectRowEnd(s, pose, map, p);
+  ASSERT_TRUE(re.valid);
+  EXPECT_EQ(re.row, 0u);
+  // The last slice with detections contains x = 15: the detected end lies in (5, 5 + slice].
+  EXPECT_GT(re.distance, 5.0 - 1e-9);
+  EXPECT_LE(re.distance, 5.0 + p.slice_length + 1e-9);
+  // The statistic is the GLR sum over the slices after the end, where rho = 0:
+  // sum looks_i * (mu/2 - 0) / (1 - mu) (src/indicators.cpp).
+  const long k = std::lround((re.distance - p.laser_mount.x) / p.slice_length) - 1;
+  double expected = 0.0;
+  for (std::size_t i = static_cast<std::size_t>(k + 1); i < re.looks.size(); ++i) {
+    if (re.looks[i] == 0) continue;
+    EXPECT_EQ(re.density[i], 0.0) << i;
+    expected += re.looks[i] * 0.5 * re.mu_row / (1.0 - re.mu_row);
+  }
+  EXPECT_GT(expected, 1.0);
+  EXPECT_NEAR(re.statistic, expected, 1e-9 * expected);
+  // In-row density: every beam that reaches the hedge returns from it -> rho = 1 before the
+  // end, 0 after, so mu_row = the observed fraction of the window that is hedge.
+  EXPECT_GT(re.mu_row, 0.2);
+
+  // The same hedge running on to x = 40: no end inside the window, which reaches
+  // 1.9 + sqrt(8^2 - 2^2) = 9.65 m ahead of base_link; the last observed slice ends there.
+  const PlanarScan s2 = castScan(pose, p, {}, 0.0, {{0.0, 0.0, 40.0}});
+  const RowEnd through = detectRowEnd(s2, pose, rowMap(40.0), p);
+  ASSERT_TRUE(through.valid);
+  EXPECT_GT(through.distance, 9.65 - p.slice_length - 1e-9);
+  EXPECT_LT(through.statistic, 1e-9);  // rho = 1 in every observed slice: g never drops
+}
+
+TEST(RowEnd, TrunkRowEndsAtTheLastTreeAndReverseDrivingLooksTheOtherWay) {
+  IndicatorParams p;
+  const OrchardMap map = rowMap(15.0);
+  const auto trunks = trunksUpTo(15.0);  // last tree at x = 15
+  const Pose2 pose{10.0, 2.0, 0.0};
+  const RowEnd re = detectRowEnd(castScan(pose, p, trunks, 0.08, {}), pose, map, p);
+  ASSERT_TRUE(re.valid);
+  // Returns lie on the last trunk's facing surface, x in [15 - r, 15 + r]: within one slice
+  // plus the trunk radius of the last tree.
+  EXPECT_NEAR(re.distance, 5.0, p.slice_length + 0.08);
+
+  // Driving -x at x = 6: the row's start (x = 0) is the end ahead, 6 m from base_link.
+  const Pose2 back{6.0, 2.0, M_PI};
+  const RowEnd rb = detectRowEnd(castScan(back, p, trunks, 0.08, {}), back, map, p);
+  ASSERT_TRUE(rb.valid);
+  EXPECT_NEAR(rb.distance, 6.0, p.slice_length + 0.08);
+
+  // Past the end (x = 25, the headland): nothing ahead of the laser, the end is at the laser.
+  const Pose2 past{25.0, 2.0, 0.0};
+  const RowEnd rp = detectRowEnd(castScan(past, p, trunks, 0.08, {}), past, map, p);
+  ASSERT_TRUE(rp.valid);
+  EXPECT_NEAR(rp.distance, p.laser_mount.x, 1e-9);
+  EXPECT_GT(rp.statistic, 0.0);
+  EXPECT_NEAR(rp.mu_row, p.row_mu_min, 1e-12);
+}
+
+TEST(RowEnd, SpecLiteralReferenceStillFindsAnEndButNotAContinuingRow) {
+  // glr_reference_fraction = 1 (SPEC's literal sum of (rho - mu_row)): with mu_row estimated
+  // over a window that holds an end, the drift is positive before it and the end is found;
+  // with a hedge through the window the sum has zero drift (documented weakness).
+  IndicatorParams p;
+  p.glr_reference_fraction = 1.0;
+  const Pose2 pose{10.0, 2.0, 0.0};
+  const RowEnd re =
+      detectRowEnd(castScan(pose, p, {}, 0.0, {{0.0, 0.0, 15.0}}), pose, rowMap(15.0), p);
+  EXPECT_GT(re.distance, 5.0 - 1e-9);
+  EXPECT_LE(re.distance, 5.0 + p.slice_length + 1e-9);
+}
+
+// ----------------------------------------------------------------------- corridor
+
+TEST(Corridor, GapAndSidesInALaneAndAtAHeadland) {
+  IndicatorParams p;
+  // Lane: hedges 1.5 m right and 2.5 m left over x 0..20.
+  const Pose2 pose{0.0, 0.0, 0.0};
+  const PlanarScan lane = castScan(pose, p, {}, 0.0, {{-1.5, -5.0, 20.0}, {2.5, -5.0, 20.0}});
+  const IndicatorFrame f = computeIndicators(lane, {}, pose, nullptr, p);
+  // The nearest return left is the beam at 90 deg: 2.5 m (0.5 deg beams hit it within mm).
+  EXPECT_NEAR(f.y_gap, 4.0, 1e-3);
+  EXPECT_DOUBLE_EQ(f.y_sides, 1.0);  // every 2 m bin of the 6 m window sees both hedges
+  // Headland: structure on the right only.
+  const PlanarScan one = castScan(pose, p, {}, 0.0, {{-1.5, -5.0, 20.0}});
+  const IndicatorFrame h = computeIndicators(one, {}, pose, nullptr, p);
+  EXPECT_NEAR(h.y_gap, 1.5 + p.side_lateral_max, 1e-3);
+  EXPECT_DOUBLE_EQ(h.y_sides, 0.0);
+}
+
+// ----------------------------------------------------------------------- a whole frame
+
+namespace {
+
+// An orchard-like frame: tractor in a lane 4.5 m wide, trunk rows at y = +-2.25 with trees
+// every 1.5 m, plus a 4800-point stereo cloud (80 x 60 rays) of ground and canopy walls.
+void orchardFrame(const IndicatorParams& p, PlanarScan& scan, std::vector<V3>& cloud,
+                  const Pose2& pose) {
+  std::vector<Eigen::Vector2d> trunks;
+  for (int k = -10; k < 40; ++k) {
+    trunks.emplace_back(1.5 * k, 2.25);
+    trunks.emplace_back(1.5 * k, -2.25);
+  }
+  scan = castScan(pose, p, trunks, 0.09, {});
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.03f);
+  cloud.clear();
+  for (int i = 0; i < 80; ++i) {
+    for (int j = 0; j < 60; ++j) {
+      const float x = 2.0f + 0.1f * static_cast<float>(i);
+      const float y = -2.9f + 0.1f * static_cast<float>(j);
+      if (std::abs(y) < 1.6f)
+        cloud.emplace_back(x, y, noise(rng));  // ground
+      else
+        cloud.emplace_back(x, y > 0 ? 1.7f : -1.7f, 0.6f + 0.05f * (j % 40));  // canopy
+    }
+  }
+}
+
+}  // namespace
+
+TEST(Frame, OrchardFrameIsPlausibleAndFastEnough) {
+  IndicatorParams p;
+  const OrchardMap map = OrchardMap::loadString(
+      "name: lane\n"
+      "datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}\n"
+      "rows:\n"
+      "  - {id: a, start: [-15.0, 2.25], end: [58.5, 2.25], tree_spacing: 1.5,\n"
+      "     trunk_radius: 0.09, canopy_radius: 0.5, canopy_height: [0.6, 3.0]}\n"
+      "  - {id: b, start: [-15.0, -2.25], end: [58.5, -2.25], tree_spacing: 1.5,\n"
+      "     trunk_radius: 0.09, canopy_radius: 0.5, canopy_height: [0.6, 3.0]}\n",
+      "lane.yaml");
+  const Pose2 pose{0.3, 0.2, 0.0};
+  PlanarScan scan;
+  std::vector<V3> cloud;
+  orchardFrame(p, scan, cloud, pose);
+  ASSERT_EQ(scan.ranges.size(), 361u);
+  ASSERT_EQ(cloud.size(), 4800u);
+  // Median CPU time (std::clock: immune to other processes on the shared machine) of 15 frames.
+  std::vector<double> ms;
+  IndicatorFrame f;
+  for (int k = 0; k < 15; ++k) {
+    const std::clock_t t0 = std::clock();
+    f = computeIndicators(scan, cloud, pose, &map, p);
+    ms.push_back(1e3 * static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC);
+  }
+  std::sort(ms.begin(), ms.end());
+  std::printf("[ timing ] indicators per frame (361 beams + 4800 points): median %.2f ms CPU\n",
+              ms[ms.size() / 2]);
+  RecordProperty("frame_ms", std::to_string(ms[ms.size() / 2]));
+  EXPECT_LT(ms[ms.size() / 2], 25.0);  // the sensor-rate target of the brief
+  EXPECT_TRUE(f.ground.fitted);
+  EXPECT_GT(f.ground.normal.z(), 0.999f);
+  EXPECT_GT(f.y_gp, 100.0);
+  EXPECT_GT(f.y_o, 100.0);
+  // The strongest line is a canopy wall (x direction, 1.7 m off the centre line).
+  ASSERT_TRUE(f.line.valid);
+  EXPECT_GT(std::abs(f.line.direction.x()), 0.99f);
+  EXPECT_NEAR(std::abs(f.line.point.y()), 1.7f, 0.2f);
+  // Inside a row that runs on: the end is beyond the window.
+  EXPECT_GT(f.y_re_dist, 8.0);
+  EXPECT_GT(f.y_sides, 0.6);  // trunks every 1.5 m fill (nearly) every 2 m bin on both sides
+  EXPECT_LT(f.y_gap, 4.5);
+}
+
+// ----------------------------------------------------------------------- real laser logs
+
+namespace {
+
+// CARMEN FLASER lines of a gzip'ed log (read through gzip -dc: no copy of the data).
+std::vector<PlanarScan> readCarmen(const std::string& path, double range_max) {
+  std::vector<PlanarScan> scans;
+  const std::string cmd = "gzip -dc '" + path + "'";
+  std::unique_ptr<FILE, int (*)(FILE*)> f(popen(cmd.c_str(), "r"), pclose);
+  if (!f) return scans;
+  std::string line;
+  char buf[8192];
+  while (std::fgets(buf, sizeof buf, f.get()) != nullptr) {
+    line = buf;
+    if (line.rfind("FLASER ", 0) != 0) continue;
+    std::istringstream is(line);
+    std::string tag;
+    int n = 0;
+    is >> tag >> n;
+    if (n <= 1) continue;
+    PlanarScan s;
+    s.angle_min = -M_PI / 2.0;
+    s.angle_increment = M_PI / n;  // n beams over 180 deg, first at -90 deg (CARMEN FLASER)
+    s.range_max = range_max;
+    for (int i = 0; i < n; ++i) {
+      double r = 0.0;
+      is >> r;
+      s.ranges.push_back(r >= range_max ? std::numeric_limits<float>::infinity()
+                                        : static_cast<float>(r));
+    }
+    if (is) scans.push_back(s);
+  }
+  return scans;
+}
+
+}  // namespace
+
+TEST(RealLaserLogs, FreeSpaceEqualsTheFanPolygonAreaAndLinesAreBounded) {
+  for (const char* name : {"intel-corrected.log.gz", "aces-corrected.log.gz"}) {
+    // Our configuration: 8 m max range (longer readings are no return, clamped).
+    const auto scans = readCarmen(std::string(ORCHARD_SHARED_DATA) + "/laser/" + name, 8.0);
+    ASSERT_GT(scans.size(), 400u) << name;  // README: 910 and 440 FLASER scans
+    IndicatorParams p;
+    p.laser_mount = {0.0, 0.0, 0.55, 0.0};
+    std::size_t long_lines = 0;
+    std::vector<double> rot_err;
+    for (const auto& s : scans) {
+      // y_fs against an independent formula: the shoelace area of the polygon laser origin ->
+      // beam ends (clamped at range_max); a fan with increments < pi is star-shaped from the
+      // origin, so both are the same sum of triangles. Float ranges: 1e-6 relative.
+      orchard_common::Polygon2 poly{orchard_common::Point2(0.0, 0.0)};
+      for (std::size_t i = 0; i < s.ranges.size(); ++i) {
+        const double r = std::min<double>(s.ranges[i], s.range_max);
+        const double a = s.angle_min + static_cast<double>(i) * s.angle_increment;
+        poly.emplace_back(r * std::cos(a), r * std::sin(a));
+      }
+      const double fs = laserFreeSpace(s);
+      ASSERT_NEAR(fs, orchard_common::signedArea(poly), 1e-6 * fs + 1e-9) << name;
+      // Bounded by the all-max-range fan (each triangle <= r_max^2 sin(inc) / 2).
+      ASSERT_LE(fs, (s.ranges.size() - 1) * 0.5 * 64.0 * std::sin(s.angle_increment) + 1e-9);
+      ASSERT_GT(fs, 0.0);
+      // Laser only: every column has one cell, so the line score is a cell count <= y_o, and
+      // a line of 0.3 m width (2 x 0.75 cells) through a 16 m disc covers < 16 / 0.2 * 2 cells.
+      const IndicatorFrame f = computeIndicators(s, {}, Pose2(), nullptr, p);
+      ASSERT_LE(f.y_ls, f.y_o);
+      ASSERT_LT(f.y_ls, 160.0);
+      if (f.y_o >= 2.0) ASSERT_GE(f.y_ls, 2.0);
+      if (f.y_ls >= 10.0) ++long_lines;  // >= 2 m of straight wall
+      // Rotating the scan by 30 deg (mount yaw) rotates the line by 30 deg.
+      if (f.y_ls >= 20.0) {
+        IndicatorParams q = p;
+        q.laser_mount.yaw = M_PI / 6.0;
+        const IndicatorFrame g = computeIndicators(s, {}, Pose2(), nullptr, q);
+        const double a0 = std::atan2(f.line.direction.y(), f.line.direction.x());
+        const double a1 = std::atan2(g.line.direction.y(), g.line.direction.x());
+        double e = std::remainder(a1 - a0 - M_PI / 6.0, M_PI);
+        rot_err.push_back(std::abs(e));
+      }
+    }
+    // Buildings are made of walls: in most frames the laser sees >= 2 m of one within 8 m.
+    EXPECT_GT(static_cast<double>(long_lines) / scans.size(), 0.8) << name;
+    ASSERT_GT(rot_err.size(), 50u) << name;
+    std::sort(rot_err.begin(), rot_err.end());
+    // Median error: a >= 4 m line quantised in 0.2 m cells is good to ~0.2/4 rad = 3 deg.
+    EXPECT_LT(rot_err[rot_err.size() / 2], 3.0 * M_PI / 180.0) << name;
+    std::printf(
+        "[ data   ] %s: %zu scans, %.0f%% with a >= 2 m line, median rotation error "
+        "%.2f deg\n",
+        name, scans.size(), 100.0 * long_lines / scans.size(),
+        rot_err[rot_err.size() / 2] * 180.0 / M_PI);
+  }
+}

@@ -1,0 +1,224 @@
+// Perception indicators of the semantic observer (SPEC.md section 4), computed per frame from
+// one planar laser scan and one stereo point cloud. ROS-free; PCL stays in src/indicators.cpp.
+//
+// Frames:
+//  - the laser scan is in the laser frame (beam i at angle_min + i * angle_increment, CCW);
+//    IndicatorParams::laser_mount places the (level) laser on base_link;
+//  - the stereo cloud is in base_link (x forward, y left, z up, origin on the ground under the
+//    tractor reference point). The CALLER transforms it from stereo_link with tf;
+//  - the pose estimate (base_link in `map`) and the map are used only by the row-end test.
+//
+// Indicators (IndicatorFrame::names() gives the order of values()):
+//  y_gp       ground plane: cells of a 2D grid (x, y) holding a cloud point within d_max of the
+//             RANSAC ground plane (pcl::SampleConsensusModelPerpendicularPlane, i.e. the PCL
+//             plane model restricted to planes within plane_max_tilt of level, under
+//             pcl::RandomSampleConsensus);
+//  y_fs       laser free space (m^2): sum over adjacent beams of the triangle area (Heron);
+//  y_o        obstacles: occupied cells of a 3D grid of laser + stereo points higher than d_max
+//             above the ground plane;
+//  y_ls       linear structures: y_o collapsed to 2D by summing the occupied cells along z; the
+//             best RANSAC line's summed cell count (weights = column heights);
+//  y_re_dist  row end: distance ahead along the nearest mapped row to the detected end (m);
+//  y_re_glr   row end: log-likelihood ratio "the row ends inside the window" vs "it goes on";
+//  y_gap      free corridor width (m): nearest laser return left + nearest right in a window
+//             ahead (each side clamped at side_lateral_max);
+//  y_sides    two-sided structure: min over left/right of the fraction of along-bins ahead that
+//             hold a laser return within side_lateral_max.
+// y_gap and y_sides are additions to the chapter's list: inside a lane both sides are walls of
+// trees (y_sides high) and the gap is the free lane width between canopies (narrow in dense
+// trees, wide in sparse trees); a headland has structure at most on one side (row ends or a
+// fence), open field on none. They separate dense/sparse and lane/headland, where y_fs and y_o
+// alias (a dense canopy far away and a sparse row close give similar free space).
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace orchard_map {
+class OrchardMap;
+}
+
+namespace orchard_semantic {
+
+/// A planar laser scan (sensor_msgs/LaserScan without the ROS type). REP-117: +Inf = no
+/// return within range_max, NaN = invalid measurement.
+struct PlanarScan {
+  std::vector<float> ranges;
+  double angle_min = -M_PI / 2.0;
+  double angle_increment = M_PI / 360.0;
+  double range_min = 0.0;
+  double range_max = 8.0;
+};
+
+/// Planar pose: base_link in `map` (x, y, yaw).
+struct Pose2 {
+  double x = 0.0;
+  double y = 0.0;
+  double yaw = 0.0;
+};
+
+/// Level laser on base_link (the LMS-200 mount; the scan plane is horizontal).
+struct LaserMount {
+  double x = 1.9;
+  double y = 0.0;
+  double z = 0.55;
+  double yaw = 0.0;
+};
+
+/// A plane in Hessian normal form: normal . p + offset = signed height of p above the plane
+/// (normal unit length, pointing up: normal.z() > 0).
+struct Plane {
+  Eigen::Vector3f normal{0.0f, 0.0f, 1.0f};
+  float offset = 0.0f;
+  bool fitted = false;      ///< false: the fallback plane (too few points / no level plane)
+  std::size_t inliers = 0;  ///< RANSAC inliers of the fitted plane
+  float height(const Eigen::Vector3f& p) const { return normal.dot(p) + offset; }
+};
+
+/// A line in the base_link ground plane: point (closest to the base_link origin) + unit
+/// direction.
+struct Line2 {
+  Eigen::Vector2f point{0.0f, 0.0f};
+  Eigen::Vector2f direction{1.0f, 0.0f};
+  bool valid = false;
+  float distance(const Eigen::Vector2f& p) const {
+    const Eigen::Vector2f d = p - point;
+    return std::abs(d.x() * direction.y() - d.y() * direction.x());
+  }
+};
+
+struct IndicatorParams {
+  LaserMount laser_mount;
+
+  // --- ground plane (y_gp) and height reference
+  /// D_max (m): a point within d_max of the ground plane is ground; higher is an obstacle.
+  /// 0.15 m: twice the ~5-7 cm depth noise of the stereo cloud at 5 m, below a bush or trunk.
+  double d_max = 0.15;
+  double plane_threshold = 0.05;        ///< m, RANSAC inlier distance (stereo depth noise)
+  int plane_max_iterations = 200;       ///< RANSAC stops earlier at 99 % confidence
+  double plane_max_tilt = 0.26;         ///< rad (15 deg): steeper planes are not ground
+  std::size_t plane_min_inliers = 30;   ///< fewer: fall back to z = fallback_ground_height
+  double fallback_ground_height = 0.0;  ///< m in base_link (base_link sits on the ground)
+  double ground_cell = 0.25;            ///< m, 2D grid cell of y_gp
+
+  // --- obstacles (y_o) and line structure (y_ls)
+  double obstacle_cell = 0.2;  ///< m, 3D grid cell (x, y, height above the plane)
+  double max_height = 4.0;     ///< m above the plane; higher points are ignored (sky noise)
+  double max_range = 10.0;     ///< m, horizontal distance from base_link; farther ignored
+  int line_iterations = 200;   ///< RANSAC hypotheses (2 cells each)
+  /// Inlier distance of a cell centre to the line, in cells: a straight structure quantised
+  /// into the grid has its cell centres within sqrt(2)/2 = 0.71 cell of the line (45 deg);
+  /// 0.75 keeps them all while excluding the neighbouring row of cells (1 cell off).
+  double line_threshold_cells = 0.75;
+
+  // --- row end (y_re)
+  double slice_length = 0.16;  ///< m (SPEC)
+  /// A laser return within the row's canopy radius (at least its trunk radius) plus this margin
+  /// of the mapped row line counts as a detection of the row.
+  double row_band_margin = 0.3;
+  /// Floor of the in-row detection density mu_row (fraction of beams): below it the view
+  /// ahead is taken as treeless.
+  double row_mu_min = 0.02;
+  /// The GLR reference level as a fraction of mu_row: 0.5 is the log-likelihood ratio of a
+  /// mean change mu_row -> 0 (derivation in src/indicators.cpp); 1.0 is SPEC's literal form.
+  double glr_reference_fraction = 0.5;
+
+  // --- corridor (y_gap, y_sides)
+  double side_window = 6.0;       ///< m ahead of the laser (x in base_link from the laser on)
+  double side_lateral_max = 4.0;  ///< m, lateral search distance per side
+  /// m, along-bins of y_sides: longer than the tree spacing of dense rows (1.25-1.5 m), so
+  /// every bin beside a planted row holds a trunk; sparse rows (3 m, gaps) fill fewer.
+  double side_bin = 2.0;
+
+  /// Throws std::invalid_argument naming the field and value.
+  void validate() const;
+};
+
+/// The row-end detector's details.
+struct RowEnd {
+  bool valid = false;              ///< a mapped row and observed slices exist
+  std::size_t row = 0;             ///< index into OrchardMap::rows()
+  double distance = 0.0;           ///< m ahead of base_link along the row to the detected end
+  double statistic = 0.0;          ///< GLR: max_k g_k - g_last (>= 0)
+  double mu_row = 0.0;             ///< in-row detection density used
+  std::vector<double> density;     ///< rho per slice (NaN: slice not observed)
+  std::vector<std::size_t> looks;  ///< beams observing each slice
+};
+
+/// Everything computed for one frame.
+struct IndicatorFrame {
+  double y_gp = 0.0;
+  double y_fs = 0.0;
+  double y_o = 0.0;
+  double y_ls = 0.0;
+  double y_re_dist = 0.0;
+  double y_re_glr = 0.0;
+  double y_gap = 0.0;
+  double y_sides = 0.0;
+
+  Plane ground;  ///< in base_link
+  Line2 line;    ///< the y_ls line in base_link
+  RowEnd row_end;
+
+  /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides"}.
+  static const std::vector<std::string>& names();
+  /// Values in the order of names().
+  std::vector<double> values() const;
+};
+
+// ------------------------------------------------------------------ the single indicators
+
+/// y_fs: sum of the triangle areas (Heron's formula, in the numerically stable ordering) of
+/// adjacent beams. +Inf and ranges >= range_max are clamped to range_max (the scanner saw free
+/// space at least that far); NaN or < range_min beams are invalid and the two triangles touching
+/// them are left out. Requires 0 < angle_increment < pi.
+double laserFreeSpace(const PlanarScan& scan);
+
+/// RANSAC ground plane of a base_link cloud; the fallback plane z = fallback_ground_height
+/// (fitted = false) when there are fewer than plane_min_inliers inliers.
+Plane fitGroundPlane(const std::vector<Eigen::Vector3f>& cloud, const IndicatorParams& p);
+
+/// y_gp: number of ground_cell x ground_cell cells (x, y) holding a point within d_max of plane.
+std::size_t groundPlaneCells(const std::vector<Eigen::Vector3f>& cloud, const Plane& plane,
+                             const IndicatorParams& p);
+
+/// Valid laser returns (range_min <= r < range_max, finite) in base_link.
+std::vector<Eigen::Vector3f> laserPoints(const PlanarScan& scan, const LaserMount& mount);
+
+/// A column of the collapsed obstacle grid: cell (ix, iy), centre, occupied cells along z.
+struct ObstacleColumn {
+  int ix = 0, iy = 0;
+  Eigen::Vector2f centre{0.0f, 0.0f};
+  int count = 0;
+};
+
+/// y_o grid: occupied 3D cells of `points` (base_link) higher than d_max above `plane`, within
+/// max_height and max_range. Returns the columns (sorted by ix, iy); occupied = sum of counts.
+std::vector<ObstacleColumn> obstacleColumns(const std::vector<Eigen::Vector3f>& points,
+                                            const Plane& plane, const IndicatorParams& p);
+
+/// y_ls: RANSAC line over the column centres, scored by the summed counts of the columns within
+/// line_threshold_cells of it (PCL SampleConsensusModelLine draws the hypotheses and gives the
+/// distances; the weighted score is ours). `score` = the best summed count (0 with < 2 columns).
+Line2 fitLineStructure(const std::vector<ObstacleColumn>& columns, const IndicatorParams& p,
+                       double& score);
+
+/// y_re: row-end detection along the nearest mapped row, ahead in the driving direction.
+RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map::OrchardMap& map,
+                    const IndicatorParams& p);
+
+/// y_gap and y_sides from the laser returns (base_link).
+void corridorIndicators(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
+                        double& gap, double& sides);
+
+/// All indicators of a frame. `cloud_base` may be empty (stereo dropout: y_gp = 0, the fallback
+/// plane). `map` may be null (no row-end test: y_re_dist = y_re_glr = 0).
+IndicatorFrame computeIndicators(const PlanarScan& scan,
+                                 const std::vector<Eigen::Vector3f>& cloud_base, const Pose2& pose,
+                                 const orchard_map::OrchardMap* map, const IndicatorParams& p);
+
+}  // namespace orchard_semantic
