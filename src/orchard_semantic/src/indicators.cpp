@@ -345,6 +345,21 @@ Line2 fitLineStructure(const std::vector<ObstacleColumn>& columns, const Indicat
 RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map::OrchardMap& map,
                     const IndicatorParams& p) {
   RowEnd out;
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw)) {
+    std::ostringstream os;
+    os << "detectRowEnd: pose (" << pose.x << ", " << pose.y << ", " << pose.yaw
+       << ") is not finite";
+    throw std::invalid_argument(os.str());
+  }
+  if (!std::isfinite(scan.range_max) || scan.range_max <= 0.0 ||
+      scan.range_max / p.slice_length > 1e5 || !std::isfinite(scan.angle_min) ||
+      !std::isfinite(scan.angle_increment)) {
+    std::ostringstream os;
+    os << "detectRowEnd: scan range_max = " << scan.range_max
+       << " must be finite, > 0 and at most 1e5 slices; angle_min = " << scan.angle_min
+       << ", angle_increment = " << scan.angle_increment << " must be finite";
+    throw std::invalid_argument(os.str());
+  }
   const auto query = map.nearestRow(orchard_common::Point2(pose.x, pose.y), pose.yaw);
   if (!query) return out;
   out.row = query->index;

@@ -169,6 +169,13 @@ void ObstacleGrid::insert(const std::vector<Eigen::Vector3d>& points, const Eige
     os << "ObstacleGrid::insert: sensor origin (" << origin.transpose() << ") is not finite";
     throw std::invalid_argument(os.str());
   }
+  octomap::OcTreeKey origin_key;
+  if (!tree_->coordToKeyChecked(origin.x(), origin.y(), origin.z(), origin_key)) {
+    std::ostringstream os;
+    os << "ObstacleGrid::insert: sensor origin (" << origin.transpose()
+       << ") is outside the octree's extent (+-" << 32768.0 * params_.resolution << " m)";
+    throw std::invalid_argument(os.str());
+  }
   const Eigen::Vector3d n = ground.head<3>();
   if (!ground.allFinite() || std::abs(n.norm() - 1.0) > 1e-3 || n.z() <= 0.0) {
     std::ostringstream os;

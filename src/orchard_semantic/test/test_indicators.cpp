@@ -416,6 +416,13 @@ TEST(RowEnd, TrunkRowEndsAtTheLastTreeAndReverseDrivingLooksTheOtherWay) {
   EXPECT_NEAR(rp.distance, p.laser_mount.x, 1e-9);
   EXPECT_GT(rp.statistic, 0.0);
   EXPECT_NEAR(rp.mu_row, p.row_mu_min, 1e-12);
+
+  // Bad input is an error naming the value, not a crash or a giant allocation.
+  EXPECT_THROW(detectRowEnd(lmsScan(), Pose2{std::nan(""), 0.0, 0.0}, map, p),
+               std::invalid_argument);
+  PlanarScan huge = lmsScan();
+  huge.range_max = 1e12;
+  EXPECT_THROW(detectRowEnd(huge, pose, map, p), std::invalid_argument);
 }
 
 TEST(RowEnd, SpecLiteralReferenceStillFindsAnEndButNotAContinuingRow) {

@@ -58,6 +58,10 @@ TEST(ObstacleGridParams, DefaultsValidAndErrorsNameTheField) {
   EXPECT_THROW(g.insert({V3(1, 0, 1)}, V3(0, 0, std::nan(""))), std::invalid_argument);
   EXPECT_THROW(g.insert({V3(1, 0, 1)}, kSensor, Eigen::Vector4d(0, 0, 2, 0)),
                std::invalid_argument);
+  EXPECT_THROW(g.insert({V3(1, 0, 1)}, V3(1e5, 0, 0)), std::invalid_argument);  // > 6.5 km
+  // Non-finite points are skipped.
+  g.insert({V3(std::nan(""), 0, 1), V3(centre(10), centre(0), centre(3))}, kSensor);
+  EXPECT_EQ(g.occupiedCentres().size(), 1u);
 }
 
 TEST(ObstacleGrid, InsertedBoxIsOccupiedCellByCell) {
