@@ -9,8 +9,24 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>orchard_common</depend>
   <depend>orchard_map</depend>
+  <depend>orchard_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>nav_msgs</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>roscpp</depend>
+  <depend>roslib</depend>
+  <depend>sensor_msgs</depend>
+  <depend>tf2</depend>
+  <depend>tf2_eigen</depend>
+  <depend>tf2_ros</depend>
+  <depend>visualization_msgs</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>
   <depend>octomap</depend>
   <test_depend>gtest</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>
