@@ -21,6 +21,7 @@ include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
 add_library(${PROJECT_NAME}_core
   src/mission.cpp
   src/mission_supervisor.cpp
+  src/path.cpp
   src/planner.cpp
   src/rules.cpp
   src/tool_gate.cpp

@@ -1,1 +1,106 @@
-// Implemented in a later commit.
+// Mission supervisor automaton.
+#include "orchard_mission/mission_supervisor.hpp"
+
+#include <utility>
+
+namespace orchard_mission {
+
+const char* commandName(Command c) {
+  switch (c) {
+    case Command::kContinue:
+      return "continue";
+    case Command::kAvoid:
+      return "avoid";
+    case Command::kHalt:
+      return "halt";
+    case Command::kStop:
+      return "stop";
+  }
+  return "?";
+}
+
+MissionSupervisor::MissionSupervisor(Rules rules, TractorSpec tractor, SupervisorParams params)
+    : rules_(std::move(rules)), tractor_(tractor), params_(params) {}
+
+TaskState MissionSupervisor::taskState(const SupervisorInput& in) {
+  if (in.finished) return TaskState::kFinished;
+  if (in.paused) return TaskState::kPaused;
+  switch (in.task_type) {
+    case TaskType::kLane:
+      return TaskState::kDrivingLane;
+    case TaskType::kTurn:
+      return TaskState::kTurning;
+    case TaskType::kGoTo:
+      return TaskState::kTransit;
+  }
+  return TaskState::kTransit;
+}
+
+SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
+  SupervisorOutput out;
+  out.task_state = taskState(in);
+  out.action =
+      rules_.evaluate(out.task_state, in.map_state, in.detected_state, in.semantic_consistent,
+                      in.localisation_mode, tractor_.treatment_speed, tractor_.max_speed);
+  const Action& a = out.action;
+  if (in.obstacle.on_path) last_obstacle_stamp_ = in.stamp;
+  const bool obstacle_recent = in.stamp - last_obstacle_stamp_ < params_.clear_time;
+
+  std::string path = "direct";
+  if (out.task_state == TaskState::kFinished) {
+    mode_ = "finished";
+    out.command = Command::kStop;
+    path = "none";
+  } else if (a.stop) {
+    mode_ = "stopped";
+    out.command = Command::kStop;
+    path = "none";
+  } else if (out.task_state == TaskState::kPaused) {
+    mode_ = "paused";
+    out.command = Command::kHalt;
+    path = "none";
+  } else if (in.obstacle.on_path || (mode_ == "halted" && obstacle_recent)) {
+    // Obstacle on the path followed (or a halt not yet released).
+    if (a.obstacle == ObstacleBehaviour::kAvoid && in.obstacle.on_path &&
+        in.obstacle.avoidance_found) {
+      mode_ = "avoiding";
+      out.command = Command::kAvoid;
+      path = "avoidance";
+    } else {
+      // halt (dense trees: never avoid), or avoid without a path, or `none`: stop safely.
+      mode_ = "halted";
+      out.command = Command::kHalt;
+      path = "none";
+    }
+  } else if (in.on_avoidance_path && a.obstacle == ObstacleBehaviour::kAvoid) {
+    mode_ = "avoiding";
+    out.command = Command::kContinue;
+    path = "avoidance";
+  } else if (in.on_avoidance_path) {
+    // Avoidance no longer allowed here (e.g. drove into trees, mode degraded): halt.
+    mode_ = "halted";
+    out.command = Command::kHalt;
+    path = "none";
+  } else {
+    mode_ = "running";
+    out.command = Command::kContinue;
+  }
+
+  const bool moving = out.command == Command::kContinue || out.command == Command::kAvoid;
+  out.reduced_rpm = !moving && a.reduced_rpm;
+  out.tools_allowed = a.tools_allowed && moving;
+  MissionStateData& s = out.state;
+  s.task = in.task_name;
+  s.task_index = static_cast<std::uint32_t>(in.task_index);
+  s.semantic_state = static_cast<std::uint8_t>(a.semantic);
+  s.mode = mode_;
+  s.max_speed = moving ? a.max_speed : 0.0;
+  s.obstacle_behaviour = obstacleBehaviourName(a.obstacle);
+  s.path_status = path;
+  if (moving && s.max_speed > 0.0) s.allowed_services.push_back("drive");
+  if (out.tools_allowed) s.allowed_services.push_back("spray");
+  if (a.obstacle == ObstacleBehaviour::kAvoid) s.allowed_services.push_back("avoid");
+  return out;
+}
+
+}  // namespace orchard_mission

@@ -1,1 +1,1 @@
-// Implemented in a later commit.
+#include <gtest/gtest.h>

@@ -1,0 +1,54 @@
+# Mission supervisor rule tables (SPEC.md section 5), read by orchard_mission::Rules
+# (include/orchard_mission/rules.hpp). Validated at load: every semantic state x task state
+# combination must be given exactly once; unknown names and keys are errors.
+#
+# table: rows of {semantic, task, max_speed, obstacle, tools, reduced_rpm}
+#   semantic: open_field | headland | dense_trees | sparse_trees | end_of_row, a list, or all
+#   task:     driving_lane | turning | transit | paused | finished, a list, or all
+#   max_speed: m/s, or `treatment` (the mission's tractor.treatment_speed) or `max`
+#              (tractor.max_speed); the tractor's max speed is never exceeded
+#   obstacle: none | avoid (avoidance manoeuvres allowed) | halt (stop until it is gone)
+#   tools:    tool engagement allowed (the tool gate still checks the treatment area)
+#   reduced_rpm: engine at reduced rpm while stopped here (halt or pause)
+table:
+  # Headland and open field: avoidance allowed, higher speed (SPEC.md).
+  - {semantic: [open_field, headland], task: [turning, transit], max_speed: 2.5, obstacle: avoid, tools: false, reduced_rpm: false}
+  # Lead-in/out of a lane in the headland: no spraying there (a fault to prevent).
+  - {semantic: [open_field, headland], task: driving_lane, max_speed: 2.0, obstacle: avoid, tools: false, reduced_rpm: false}
+  # Dense trees: never avoid; on an obstacle halt at reduced rpm; speed <= treatment speed.
+  - {semantic: dense_trees, task: driving_lane, max_speed: treatment, obstacle: halt, tools: true, reduced_rpm: true}
+  - {semantic: dense_trees, task: [turning, transit], max_speed: treatment, obstacle: halt, tools: false, reduced_rpm: true}
+  # Sparse trees: gaps in the rows are no room for manoeuvres either; treatment speed.
+  - {semantic: sparse_trees, task: driving_lane, max_speed: treatment, obstacle: halt, tools: true, reduced_rpm: true}
+  - {semantic: sparse_trees, task: [turning, transit], max_speed: treatment, obstacle: halt, tools: false, reduced_rpm: true}
+  # Row ends: still next to the trees; slow, no manoeuvres.
+  - {semantic: end_of_row, task: driving_lane, max_speed: treatment, obstacle: halt, tools: true, reduced_rpm: true}
+  - {semantic: end_of_row, task: [turning, transit], max_speed: 1.5, obstacle: halt, tools: false, reduced_rpm: true}
+  # Paused by the operator / mission finished: stand still at idle.
+  - {semantic: all, task: [paused, finished], max_speed: 0.0, obstacle: halt, tools: false, reduced_rpm: true}
+
+# Overlays by the localisation supervisor's mode (orchard_localisation
+# config/localisation_supervisor.yaml names): max_speed cap (m/s, treatment, max or none),
+# tools (may stay allowed), avoid (avoidance manoeuvres allowed, else halt), stop.
+# An unknown mode at run time is treated as `lost`; `lost` must exist and stop.
+localisation_modes:
+  full:           {max_speed: none, tools: true, avoid: true}
+  no_gps:         {max_speed: 2.0, tools: true, avoid: false}    # rows + odometry: fine in rows
+  dead_reckoning: {max_speed: 1.0, tools: false, avoid: false}   # drifting pose
+  gps_only:       {max_speed: 1.5, tools: true, avoid: true}     # position without heading aid
+  position_only:  {max_speed: 0.8, tools: false, avoid: false}   # rows only
+  lost:           {max_speed: 0.0, tools: false, avoid: false, stop: true}
+
+# Semantic supervisor: [map state, detected state] pairs that are NOT a fault for the mission
+# (dense trees detected as sparse trees: spraying still allowed, SPEC.md). Any other
+# disagreement is inconsistent: the stricter of both states' rows applies, no tools
+# (map dense trees but sensors headland: no spraying).
+semantic_supervisor:
+  compatible:
+    - [dense_trees, sparse_trees]
+    - [sparse_trees, dense_trees]
+    - [dense_trees, end_of_row]
+    - [sparse_trees, end_of_row]
+    - [end_of_row, dense_trees]
+    - [end_of_row, sparse_trees]
+  inconsistent: {max_speed: treatment, tools: false, avoid: false}

@@ -1,0 +1,99 @@
+// Mission files and the default mission (SPEC.md section 5, INTERFACES.md "Scenario file").
+// A mission is the tractor/implement description plus an ordered list of tasks: drive a lane
+// (between two adjacent rows, in a direction, with the segments where a tool is wanted),
+// headland turns between lanes, and go-to-point transits. ROS-free; every error is an
+// orchard_common::DataFileError naming file, field and value.
+//
+// The serpentine lane ordering with row skipping (coverageOrder) lives here; the simulator's
+// open-loop route (orchard_sim/route.cpp) used the same algorithm and can call this instead
+// (dependency direction: orchard_sim -> orchard_mission, never the reverse).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "orchard_map/orchard_map.hpp"
+#include "orchard_mission/path.hpp"
+
+namespace orchard_common {
+class DataNode;
+}
+
+namespace orchard_mission {
+
+/// An interval along a lane, in m from the lane's ENTRY end (where the task starts driving).
+struct Segment {
+  double from = 0.0;
+  double to = 0.0;
+};
+
+enum class TaskType { kLane, kTurn, kGoTo };
+const char* taskTypeName(TaskType t);  ///< "lane", "turn", "goto"
+
+struct Task {
+  TaskType type = TaskType::kLane;
+  std::string name;  ///< "lane d01|d02", "turn d01|d02 -> d03|d04", "goto 10.0 -20.0"
+  // kLane:
+  std::size_t lane = 0;  ///< index into OrchardMap::lanes()
+  bool forward = true;   ///< driven from Lane::start to Lane::end
+  /// Where `tool` is wanted: `auto` = along the whole rows' extent (the tool gate still
+  /// restricts it to treatment areas listing the tool); explicit segments; or none.
+  enum class ToolMode { kNone, kAuto, kSegments };
+  ToolMode tool_mode = ToolMode::kAuto;
+  std::string tool = "sprayer";
+  std::vector<Segment> segments;
+  // kTurn: lane tasks it joins (indices into Mission::tasks).
+  std::size_t from_task = 0;
+  std::size_t to_task = 0;
+  // kGoTo:
+  Pose2 goal;
+  bool goal_has_heading = false;
+};
+
+struct Mission {
+  std::string source;  ///< file (or "default mission of <map>")
+  TractorSpec tractor;
+  double lead_in = 4.0;  ///< m driven straight beyond the row ends before a turn
+  std::vector<Task> tasks;
+  /// True when lane task `t` wants its tool `along` m past the entry end of the rows (the
+  /// lead-in excluded: 0 = first row end reached, lane length = last).
+  bool toolWanted(const Task& t, const orchard_map::OrchardMap& map, double along) const;
+};
+
+/// One lane in a coverage order: lane index and driving direction.
+struct LaneDrive {
+  std::size_t lane = 0;
+  bool forward = true;  ///< Lane::start -> Lane::end
+};
+
+/// Serpentine coverage of every lane of the map (block by block, west to east), starting at
+/// the south end of the westernmost lane. Within a block of adjacent, parallel lanes of the
+/// same extent the order is the Hamiltonian path (Held-Karp) minimising the lateral headland
+/// distance such that consecutive lanes are at least 2 * turning_radius apart (a U-turn
+/// fits); the skipped lanes are covered on the way back (0, 2, 4, 1, 3 for five lanes at
+/// half the turn diameter). Only when no such order exists two closer lanes are joined (the
+/// turn needs an omega/bulb manoeuvre, which the planner plans).
+std::vector<LaneDrive> coverageOrder(const orchard_map::OrchardMap& map, double turning_radius);
+
+/// The default mission: coverageOrder() as lane tasks (tool `sprayer`, mode auto) joined by
+/// headland turn tasks.
+Mission defaultMission(const orchard_map::OrchardMap& map, const TractorSpec& tractor = {},
+                       double lead_in = 4.0);
+
+/// Parses a mission (see config/example_mission.yaml for the format). Lanes are checked
+/// against the map (lane "X|Y" must be two adjacent rows of the map, in either order).
+Mission loadMission(const orchard_common::DataNode& root, const orchard_map::OrchardMap& map);
+Mission loadMissionFile(const std::string& path, const orchard_map::OrchardMap& map);
+Mission loadMissionString(const std::string& yaml, const std::string& source,
+                          const orchard_map::OrchardMap& map);
+
+/// Index of the lane between rows a and b (either order), or throws std::out_of_range.
+std::size_t laneIndex(const orchard_map::OrchardMap& map, const std::string& a,
+                      const std::string& b);
+
+/// Entry / exit pose of a lane task: on the centre line, lead_in beyond the row ends.
+Pose2 laneEntry(const orchard_map::Lane& lane, bool forward, double lead_in);
+Pose2 laneExit(const orchard_map::Lane& lane, bool forward, double lead_in);
+
+}  // namespace orchard_mission

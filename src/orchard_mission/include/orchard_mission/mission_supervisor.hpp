@@ -1,0 +1,85 @@
+// Mission supervisor (SPEC.md section 5): combines mission progress, the rule tables, the
+// localisation and semantic supervisors and the obstacle status into the MissionState
+// fields and a command for the drive control: continue / avoid / halt / stop. ROS-free; time
+// only from the input stamps.
+//
+// Automaton modes (MissionState.mode): running, avoiding, halted (obstacle: wait until it has
+// been gone for clear_time), stopped (localisation lost or an unknown mode), paused, finished.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "orchard_mission/mission.hpp"
+#include "orchard_mission/rules.hpp"
+
+namespace orchard_mission {
+
+struct ObstacleStatus {
+  bool on_path = false;  ///< an obstacle on the path being followed within the look-ahead
+  double distance = std::numeric_limits<double>::infinity();  ///< along the path, m
+  bool avoidance_found = false;  ///< the planner found an avoidance path (Planner::avoid)
+};
+
+struct SupervisorInput {
+  double stamp = 0.0;  ///< s
+  std::size_t task_index = 0;
+  std::string task_name;
+  TaskType task_type = TaskType::kLane;
+  bool paused = false;                  ///< operator pause
+  bool finished = false;                ///< the mission's last task is done
+  Label map_state = Label::kOpenField;  ///< the a-priori map at the estimated pose
+  Label detected_state = Label::kOpenField;
+  bool semantic_consistent = true;  ///< as the semantic supervisor reports it
+  std::string localisation_mode = "full";
+  ObstacleStatus obstacle;
+  bool on_avoidance_path = false;  ///< currently following an avoidance path
+};
+
+enum class Command { kContinue, kAvoid, kHalt, kStop };
+const char* commandName(Command c);  ///< "continue", "avoid", "halt", "stop"
+
+/// The fields of orchard_msgs/MissionState (strings as its constants).
+struct MissionStateData {
+  std::string task;
+  std::uint32_t task_index = 0;
+  std::uint8_t semantic_state = 1;
+  std::string mode;
+  std::vector<std::string> allowed_services;  ///< drive, spray, avoid
+  double max_speed = 0.0;
+  std::string obstacle_behaviour = "halt";  ///< none | avoid | halt
+  std::string path_status = "none";         ///< direct | avoidance | none
+};
+
+struct SupervisorOutput {
+  MissionStateData state;
+  Command command = Command::kStop;
+  bool reduced_rpm = false;
+  bool tools_allowed = false;  ///< rules allow the tool (input to the ToolGate)
+  TaskState task_state = TaskState::kDrivingLane;
+  Action action;
+};
+
+struct SupervisorParams {
+  double clear_time = 1.0;  ///< s an obstacle must be gone before a halt is released
+};
+
+class MissionSupervisor {
+ public:
+  MissionSupervisor(Rules rules, TractorSpec tractor, SupervisorParams params = {});
+  SupervisorOutput step(const SupervisorInput& in);
+  const std::string& mode() const { return mode_; }
+  const Rules& rules() const { return rules_; }
+  static TaskState taskState(const SupervisorInput& in);
+
+ private:
+  Rules rules_;
+  TractorSpec tractor_;
+  SupervisorParams params_;
+  std::string mode_ = "running";
+  double last_obstacle_stamp_ = -std::numeric_limits<double>::infinity();
+};
+
+}  // namespace orchard_mission
