@@ -1,1 +1,108 @@
+// Tool gate truth table: on iff every condition holds.
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "orchard_mission/tool_gate.hpp"
+
+namespace om = orchard_mission;
+using orchard_map::Label;
+using orchard_map::OrchardMap;
+
+namespace {
+
+const OrchardMap& defaultMap() {
+  static const OrchardMap map =
+      OrchardMap::loadFile(std::string(ORCHARD_REPO_DIR) + "/maps/default_orchard.yaml");
+  return map;
+}
+
+// Inside the cherry block (treatment area with the sprayer), lane c02|c03, and in the dense
+// apple block (no treatment area).
+const om::Pose2 kInArea{70.5, 35.0, M_PI / 2};
+const om::Pose2 kOutside{6.75, 45.0, M_PI / 2};
+
+om::ToolGateInput allGood(double now) {
+  om::ToolGateInput in;
+  in.now = now;
+  in.rules_allow = true;
+  in.mission_wants = true;
+  in.rules_stamp = now;
+  in.pose = kInArea;
+  in.pose_stamp = now - 0.1;
+  in.localisation_lost = false;
+  in.localisation_stamp = now - 0.2;
+  in.semantic_state = Label::kDenseTrees;
+  in.semantic_consistent = true;
+  in.semantic_stamp = now - 0.25;
+  return in;
+}
+
+}  // namespace
+
+TEST(ToolGate, TruthTable) {
+  ASSERT_TRUE(defaultMap().toolAllowedAt(kInArea.p(), "sprayer"));
+  ASSERT_FALSE(defaultMap().toolAllowedAt(kOutside.p(), "sprayer"));
+  const om::ToolGate gate(defaultMap());
+  constexpr int kConditions = 7;
+  int on_count = 0;
+  for (int mask = 0; mask < (1 << kConditions); ++mask) {
+    auto in = allGood(100.0);
+    auto bit = [&](int i) { return (mask >> i) & 1; };
+    in.rules_allow = bit(0);
+    in.mission_wants = bit(1);
+    in.pose = bit(2) ? kInArea : kOutside;
+    in.semantic_state = bit(3) ? Label::kDenseTrees : Label::kHeadland;
+    in.localisation_lost = !bit(4);
+    in.semantic_consistent = bit(5);
+    if (!bit(6)) in.pose_stamp = 100.0 - 0.6;  // older than the 0.5 s timeout
+    const auto d = gate.evaluate(in);
+    const bool expected = mask == (1 << kConditions) - 1;
+    EXPECT_EQ(d.on, expected) << "mask " << mask << ": " << d.reason;
+    on_count += d.on;
+  }
+  EXPECT_EQ(on_count, 1);
+}
+
+TEST(ToolGate, FreshnessRowStatesAndReasons) {
+  const om::ToolGate gate(defaultMap());
+  auto in = allGood(50.0);
+  EXPECT_EQ(gate.evaluate(in).reason, "on");
+  // Each stamp alone, just inside / outside the timeout, and from the future.
+  for (double* stamp :
+       {&in.rules_stamp, &in.pose_stamp, &in.localisation_stamp, &in.semantic_stamp}) {
+    const double keep = *stamp;
+    *stamp = 50.0 - 0.5;
+    EXPECT_TRUE(gate.evaluate(in).on);
+    *stamp = 50.0 - 0.51;
+    EXPECT_FALSE(gate.evaluate(in).on);
+    *stamp = 50.0 + 0.6;
+    EXPECT_FALSE(gate.evaluate(in).on);
+    *stamp = std::nan("");
+    EXPECT_FALSE(gate.evaluate(in).on);
+    *stamp = keep;
+  }
+  // Row states: dense, sparse, end of row; never open field or headland.
+  for (Label l : {Label::kDenseTrees, Label::kSparseTrees, Label::kEndOfRow}) {
+    in.semantic_state = l;
+    EXPECT_TRUE(gate.evaluate(in).on);
+  }
+  for (Label l : {Label::kOpenField, Label::kHeadland}) {
+    in.semantic_state = l;
+    const auto d = gate.evaluate(in);
+    EXPECT_FALSE(d.on);
+    EXPECT_EQ(d.reason, "not next to tree rows");
+  }
+  in = allGood(50.0);
+  in.pose.x = std::nan("");
+  EXPECT_FALSE(gate.evaluate(in).on);
+  // Another tool than the area lists: off.
+  om::ToolGateParams mower;
+  mower.tool = "mower";
+  EXPECT_FALSE(om::ToolGate(defaultMap(), mower).evaluate(allGood(50.0)).on);
+  // Lost localisation names the reason.
+  in = allGood(50.0);
+  in.localisation_lost = true;
+  EXPECT_EQ(gate.evaluate(in).reason, "localisation lost");
+}
