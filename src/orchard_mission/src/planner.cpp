@@ -4,10 +4,11 @@
 // Curves: OMPL's DubinsStateSpace::dubins / ReedsSheppStateSpace::reedsShepp give the segment
 // types and lengths of the shortest curve; they are sampled analytically (PathBuilder), so
 // every path point carries the exact curvature (0 or +-1/R) and driving direction.
-// Sampling planner: RRT* in the same state space (the steering function is the curve), inside
-// the start/goal box grown by bounds_margin and clipped to the map bounds, stopped at the
-// first exact solution, max_iterations or time_limit; the solution is shortcut
-// (PathSimplifier) and re-sampled as curves between its vertices, then re-checked.
+// Sampling planner: RRT (Dubins) / RRT-Connect (Reeds-Shepp) in the same state space (the steering
+// function is the curve), inside the start/goal box grown by bounds_margin and clipped to the map
+// bounds, each run stopped at its first exact solution or max_iterations, all runs within
+// time_limit (the only wall-clock use); every solution is simplified (PathSimplifier), re-sampled
+// as curves between its vertices and re-checked; the shortest of `restarts` runs is returned.
 #include "orchard_mission/planner.hpp"
 
 #include <ompl/base/PlannerTerminationCondition.h>
@@ -18,11 +19,12 @@
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/rrt/RRT.h>
-#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -174,7 +176,7 @@ bool DiscObstacles::footprintCollides(const Pose2& pose, const Footprint& f) con
 Planner::Planner(const OrchardMap& map, const TractorSpec& tractor, PlannerParams params)
     : map_(map), tractor_(tractor), params_(params), footprint_(Footprint::of(tractor)) {
   if (!(params_.step > 0.0) || !(params_.check_step > 0.0) || params_.clearance < 0.0 ||
-      !(params_.time_limit > 0.0) || params_.max_iterations == 0 ||
+      !(params_.time_limit > 0.0) || params_.max_iterations == 0 || params_.restarts == 0 ||
       !(params_.avoid_min_ahead > 0.0) || params_.avoid_max_ahead < params_.avoid_min_ahead ||
       params_.avoid_return < 0.0) {
     throw std::invalid_argument(
@@ -291,47 +293,54 @@ std::optional<Path> Planner::sample(const Pose2& a, const Pose2& b) const {
   sb->setXY(b.x, b.y);
   sb->setYaw(b.yaw);
   ss.setStartAndGoalStates(sa, sb);
-  // Dubins distances are asymmetric, which RRT* does not support (OMPL warns and its rewiring
-  // would be wrong): RRT there, then shortcutting. Reeds-Shepp is symmetric: RRT*, whose
-  // first solution is returned (the exact-solution condition below) unless it is improved
-  // within the same iteration budget.
-  ob::PlannerPtr planner;
+  // Dubins: RRT. Its distances are asymmetric, which RRT* and bidirectional planners do not
+  // support (OMPL warns; rewiring assumes a metric, a goal tree would be driven backwards).
+  // Reeds-Shepp curves are symmetric (a reversed curve is a curve): RRT-Connect, which joins
+  // the exact goal far more reliably than RRT/RRT* that only sample it (measured: RRT* missed
+  // it within 4000 iterations). Each run stops at its first exact solution; the solution is
+  // simplified (shortcuts between vertices) and the best of `restarts` runs is kept (one
+  // run's detours vary a lot).
   if (rs) {
-    auto p = std::make_shared<og::RRTstar>(si);
+    auto p = std::make_shared<og::RRTConnect>(si);
     p->setRange(3.0 * r);
-    p->setGoalBias(0.1);
-    planner = p;
+    ss.setPlanner(p);
   } else {
     auto p = std::make_shared<og::RRT>(si);
     p->setRange(3.0 * r);
     p->setGoalBias(0.1);
-    planner = p;
+    ss.setPlanner(p);
   }
-  ss.setPlanner(planner);
   ss.setup();
 
-  unsigned iterations = 0;
-  const unsigned max_it = params_.max_iterations;
-  const auto pdef = ss.getProblemDefinition();
-  const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
-      ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(params_.time_limit),
-                                        ob::exactSolnPlannerTerminationCondition(pdef)),
-      ob::PlannerTerminationCondition([&iterations, max_it] { return ++iterations > max_it; }));
-  const ob::PlannerStatus status = ss.solve(ptc);
-  if (status != ob::PlannerStatus::EXACT_SOLUTION) return std::nullopt;
-  og::PathGeometric geo = ss.getSolutionPath();
-  og::PathSimplifier simplifier(si);
-  simplifier.simplifyMax(geo);
-  Path out;
-  const auto& states = geo.getStates();
-  for (std::size_t i = 1; i < states.size(); ++i) {
-    const auto* p = states[i - 1]->as<ob::SE2StateSpace::StateType>();
-    Path piece = curveIn(space, rs, r, {p->getX(), p->getY(), p->getYaw()}, states[i - 1],
-                         states[i], params_.step);
-    out.append(piece);
+  const auto t_start = std::chrono::steady_clock::now();
+  std::optional<Path> best;
+  for (unsigned run = 0; run < params_.restarts; ++run) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const double remaining = params_.time_limit - elapsed;
+    if (remaining <= 0.0) break;
+    if (run > 0) ss.clear();
+    unsigned iterations = 0;
+    const unsigned max_it = params_.max_iterations;
+    const ob::PlannerTerminationCondition ptc = ob::plannerOrTerminationCondition(
+        ob::timedPlannerTerminationCondition(remaining),
+        ob::PlannerTerminationCondition([&iterations, max_it] { return ++iterations > max_it; }));
+    const ob::PlannerStatus status = ss.solve(ptc);
+    if (status != ob::PlannerStatus::EXACT_SOLUTION) continue;
+    og::PathGeometric geo = ss.getSolutionPath();
+    og::PathSimplifier simplifier(si);
+    simplifier.simplifyMax(geo);
+    Path out;
+    const auto& states = geo.getStates();
+    for (std::size_t i = 1; i < states.size(); ++i) {
+      const auto* p = states[i - 1]->as<ob::SE2StateSpace::StateType>();
+      out.append(curveIn(space, rs, r, {p->getX(), p->getY(), p->getYaw()}, states[i - 1],
+                         states[i], params_.step));
+    }
+    if (out.empty() || pathCollides(out)) continue;
+    if (!best || out.length() < best->length()) best = std::move(out);
   }
-  if (out.empty() || pathCollides(out)) return std::nullopt;
-  return out;
+  return best;
 }
 
 Path Planner::lanePath(const Lane& lane, bool forward, double lead_in, double step) {

@@ -133,10 +133,12 @@ TEST(Planner, HeadlandTurnsOfTheDefaultMissionTrailerAndNot) {
   }
 }
 
-TEST(Planner, SampledTurnAroundAnObstacleInTheHeadland) {
+class SampledTurn : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SampledTurn, AroundAnObstacleInTheHeadland) {
   const auto& map = defaultMap();
   om::TractorSpec t;
-  t.trailer = true;
+  t.trailer = GetParam();
   om::PlannerParams params;
   params.time_limit = 2.0;  // reproducibility from the iteration cap, not the clock
   om::Planner planner(map, t, params);
@@ -155,16 +157,23 @@ TEST(Planner, SampledTurnAroundAnObstacleInTheHeadland) {
   const auto path = planner.headlandTurn(la, false, lb, true, 4.0, &sampled);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("[ figures  ] sampled headland turn (RRT, Dubins): %.1f ms, %.1f m (direct %.1f m)\n",
-              ms, path ? path->length() : 0.0, direct->length());
+  std::printf("[ figures  ] sampled headland turn (%s): %.1f ms, %.1f m (direct %.1f m)\n",
+              t.trailer ? "RRT, Dubins" : "RRT-Connect, Reeds-Shepp", ms,
+              path ? path->length() : 0.0, direct->length());
   ASSERT_TRUE(path.has_value());
   EXPECT_TRUE(sampled);
   EXPECT_FALSE(planner.pathCollides(*path));
-  EXPECT_FALSE(path->hasReverse());
+  if (t.trailer) EXPECT_FALSE(path->hasReverse());
   EXPECT_LE(path->maxCurvature(), 1.0 / t.min_turning_radius + kCurvTol);
   EXPECT_LE(maxGeometricCurvature(*path), 1.01 / t.min_turning_radius);
+  expectPoseNear(path->points.front().pose(), om::laneExit(la, false, 4.0), "turn start");
   expectPoseNear(path->points.back().pose(), om::laneEntry(lb, true, 4.0), "turn end");
+  // No loops: a full circle of radius R adds 2 pi R = 28 m to the 22 m direct turn; the
+  // detour must stay under twice the direct length.
+  EXPECT_LT(path->length(), 2.0 * direct->length());
 }
+
+INSTANTIATE_TEST_SUITE_P(TrailerOrNot, SampledTurn, ::testing::Bool());
 
 TEST(Planner, DefaultMissionPathIsCollisionFreeAndBounded) {
   om::TractorSpec t;

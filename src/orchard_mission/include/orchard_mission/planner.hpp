@@ -55,8 +55,9 @@ struct PlannerParams {
   double step = 0.1;       ///< m between path samples
   /// m between collision checks along a path / OMPL motion (fraction set from this).
   double check_step = 0.2;
-  double time_limit = 0.05;        ///< s wall-clock cap of one sampling-planner call
-  unsigned max_iterations = 4000;  ///< iteration cap (reproducible results)
+  double time_limit = 0.05;        ///< s wall-clock cap of one sampling-planner call (all runs)
+  unsigned max_iterations = 4000;  ///< iteration cap of one run (reproducible results)
+  unsigned restarts = 4;           ///< sampling-planner runs; the shortest solution is kept
   unsigned seed = 1;               ///< OMPL RNG seed (set once per process)
   double bounds_margin = 12.0;     ///< m around start and goal for the sampling planner
   /// Short-term destination on the current path (SPEC.md: 10-15 m ahead): at least
@@ -106,8 +107,8 @@ class Planner {
   /// Shortest Dubins / Reeds-Shepp curve from a to b (no collision check).
   Path curve(const Pose2& a, const Pose2& b) const;
   /// Collision-free path from a to b: the direct curve when free, else the sampling planner
-  /// (RRT in the Dubins space, RRT* in the Reeds-Shepp space); nullopt when none found within the
-  /// limits.
+  /// (RRT in the Dubins space, RRT-Connect in the Reeds-Shepp space, best of `restarts` runs);
+  /// nullopt when none found within the limits.
   std::optional<Path> connect(const Pose2& a, const Pose2& b, bool* sampled = nullptr) const;
 
   /// Headland turn from the exit of lane `from` to the entry of lane `to` (lead_in beyond the
