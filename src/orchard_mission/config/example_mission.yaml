@@ -11,7 +11,7 @@
 # tasks: in order; each one of
 #   {lane: X|Y, direction: north|south|east|west, spray: auto|none|[[from, to], ...], tool: sprayer}
 #       drive the lane between adjacent rows X and Y (either order) in `direction` (default:
-#       the lane's northward/eastward sense). spray: auto = the whole rows' extent; segments are
+#       northwards, or from the lane's start for an east-west lane). spray: auto = the whole rows' extent; segments are
 #       m from the entry end of the rows. The tool gate still allows the tool only inside a
 #       treatment area listing it.
 #   {turn: headland}   headland turn between the lane before and the lane after; inserted

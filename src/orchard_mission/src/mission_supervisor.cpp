@@ -1,7 +1,10 @@
 // Mission supervisor automaton.
 #include "orchard_mission/mission_supervisor.hpp"
 
+#include <algorithm>
 #include <utility>
+
+#include "orchard_mission/tracker.hpp"
 
 namespace orchard_mission {
 
@@ -17,6 +20,19 @@ const char* commandName(Command c) {
       return "stop";
   }
   return "?";
+}
+
+DriveCommandData driveCommand(const SupervisorOutput& sup, const TrackerOutput& track,
+                              const TractorSpec& tractor) {
+  DriveCommandData d;
+  d.steering_angle = track.steering_angle;
+  d.reduced_engine_rpm = sup.reduced_rpm;
+  const bool moving = sup.command == Command::kContinue || sup.command == Command::kAvoid;
+  if (!moving || track.finished) return d;
+  const double vmax = std::max(0.0, sup.state.max_speed);
+  d.speed = std::clamp(track.speed, -vmax, vmax);
+  if (tractor.trailer && d.speed < 0.0) d.speed = 0.0;
+  return d;
 }
 
 MissionSupervisor::MissionSupervisor(Rules rules, TractorSpec tractor, SupervisorParams params)

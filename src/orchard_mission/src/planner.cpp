@@ -222,6 +222,18 @@ bool Planner::pathCollides(const Path& path) const {
   return false;
 }
 
+std::optional<double> Planner::firstCollision(const Path& path, double s_from, double s_to) const {
+  if (path.empty()) return std::nullopt;
+  s_from = std::clamp(s_from, 0.0, path.length());
+  s_to = std::clamp(s_to, s_from, path.length());
+  for (double s = s_from;; s += params_.check_step) {
+    const double ss = std::min(s, s_to);
+    if (collides(path.at(ss).pose())) return ss;
+    if (ss >= s_to) break;
+  }
+  return std::nullopt;
+}
+
 Path Planner::curve(const Pose2& a, const Pose2& b) const {
   const double r = tractor_.min_turning_radius;
   ob::StateSpacePtr space;

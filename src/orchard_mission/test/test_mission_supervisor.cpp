@@ -7,6 +7,7 @@
 #include <string>
 
 #include "orchard_mission/mission_supervisor.hpp"
+#include "orchard_mission/tracker.hpp"
 
 namespace om = orchard_mission;
 using orchard_map::Label;
@@ -140,4 +141,32 @@ TEST(MissionSupervisor, DegradedModesAndInconsistency) {
   i = in(2.0, Label::kDenseTrees, om::TaskType::kLane);
   i.on_avoidance_path = true;
   EXPECT_EQ(sup.step(i).command, om::Command::kHalt);
+}
+
+TEST(MissionSupervisor, DriveCommandFromSupervisorAndTracker) {
+  auto sup = makeSupervisor();
+  om::TractorSpec tractor;
+  om::TrackerOutput track;
+  track.speed = 2.8;
+  track.steering_angle = 0.1;
+  // Dense trees: clamped to the treatment speed.
+  auto out = sup.step(in(0.0, Label::kDenseTrees, om::TaskType::kLane));
+  auto d = om::driveCommand(out, track, tractor);
+  EXPECT_DOUBLE_EQ(d.speed, tractor.treatment_speed);
+  EXPECT_DOUBLE_EQ(d.steering_angle, 0.1);
+  EXPECT_FALSE(d.reduced_engine_rpm);
+  // Halted for an obstacle in dense trees: speed 0 at reduced rpm.
+  auto i = in(0.1, Label::kDenseTrees, om::TaskType::kLane);
+  i.obstacle = {true, 5.0, true};
+  out = sup.step(i);
+  d = om::driveCommand(out, track, tractor);
+  EXPECT_EQ(d.speed, 0.0);
+  EXPECT_TRUE(d.reduced_engine_rpm);
+  // Reversing with a trailer: never.
+  tractor.trailer = true;
+  track.speed = -1.0;
+  out = sup.step(in(5.0, Label::kHeadland, om::TaskType::kTurn));
+  EXPECT_EQ(om::driveCommand(out, track, tractor).speed, 0.0);
+  tractor.trailer = false;
+  EXPECT_DOUBLE_EQ(om::driveCommand(out, track, tractor).speed, -1.0);
 }

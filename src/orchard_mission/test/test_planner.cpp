@@ -220,6 +220,11 @@ TEST(Planner, AvoidanceInTheHeadland) {
   // A person 8 m ahead on the path.
   om::DiscObstacles obs({{{13.0, -7.0}, 0.4}});
   planner.setObstacles(&obs);
+  // Look-ahead check: first blocked s where the front (2.8 m) touches the 0.4 m disc.
+  const auto first = planner.firstCollision(current, 5.0, 20.0);
+  ASSERT_TRUE(first);
+  EXPECT_NEAR(*first, 13.0 - 0.4 - 2.8, 0.2 + 1e-9);  // check_step
+  EXPECT_FALSE(planner.firstCollision(current, 20.0, 40.0));
   const auto t0 = std::chrono::steady_clock::now();
   res = planner.avoid(current, 5.0, pose);
   const double ms =

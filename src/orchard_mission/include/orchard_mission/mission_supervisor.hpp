@@ -66,6 +66,22 @@ struct SupervisorParams {
   double clear_time = 1.0;  ///< s an obstacle must be gone before a halt is released
 };
 
+/// The fields of orchard_msgs/DriveCommand.
+struct DriveCommandData {
+  double speed = 0.0;           ///< m/s, >= 0 with a trailer
+  double steering_angle = 0.0;  ///< rad, + = left
+  bool reduced_engine_rpm = false;
+};
+
+struct TrackerOutput;
+
+/// The final rule set for the next 0.5-1 m: halt/stop -> speed 0 (steering held at the
+/// tracker's value), reduced rpm as the supervisor says; continue/avoid -> the tracker's
+/// command with its speed clamped to the state's max_speed (and never backwards with a
+/// trailer).
+DriveCommandData driveCommand(const SupervisorOutput& sup, const TrackerOutput& track,
+                              const TractorSpec& tractor);
+
 class MissionSupervisor {
  public:
   MissionSupervisor(Rules rules, TractorSpec tractor, SupervisorParams params = {});

@@ -103,6 +103,9 @@ class Planner {
   bool collidesWithMap(const Pose2& pose) const;
   /// Any sample of the path (checked every check_step) collides.
   bool pathCollides(const Path& path) const;
+  /// First s in [s_from, s_to] (checked every check_step) where the footprint collides, or
+  /// nullopt: the look-ahead obstacle check (ObstacleStatus::on_path / distance = s - s_now).
+  std::optional<double> firstCollision(const Path& path, double s_from, double s_to) const;
 
   /// Shortest Dubins / Reeds-Shepp curve from a to b (no collision check).
   Path curve(const Pose2& a, const Pose2& b) const;
