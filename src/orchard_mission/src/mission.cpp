@@ -221,6 +221,32 @@ bool Mission::toolWanted(const Task& t, const OrchardMap& map, double along) con
   return false;
 }
 
+MissionProgress::MissionProgress(const Mission& mission, const OrchardMap& map,
+                                 std::vector<double> task_start_s, double path_length)
+    : mission_(mission), map_(map), starts_(std::move(task_start_s)), length_(path_length) {
+  if (starts_.size() != mission.tasks.size() || !std::is_sorted(starts_.begin(), starts_.end())) {
+    throw std::invalid_argument("MissionProgress: one sorted start per task needed");
+  }
+}
+
+TaskProgress MissionProgress::at(double s) const {
+  TaskProgress p;
+  if (starts_.empty()) {
+    p.finished = true;
+    return p;
+  }
+  const auto it = std::upper_bound(starts_.begin(), starts_.end(), s);
+  p.task_index = it == starts_.begin() ? 0 : static_cast<std::size_t>(it - starts_.begin()) - 1;
+  p.task_s = s - starts_[p.task_index];
+  const Task& t = mission_.tasks[p.task_index];
+  if (t.type == TaskType::kLane) {
+    p.along_rows = p.task_s - mission_.lead_in;
+    p.tool_wanted = mission_.toolWanted(t, map_, p.along_rows);
+  }
+  p.finished = s >= length_ - 1e-9;
+  return p;
+}
+
 namespace {
 
 Task laneTask(const OrchardMap& map, std::size_t lane, bool forward) {

@@ -489,10 +489,12 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
       const Pose2 entry = laneEntry(lanes[t.lane], t.forward, mission.lead_in);
       const auto end = endPose();
       if (end && std::hypot(end->x - entry.x, end->y - entry.y) > 0.05) {
-        // Previous task was a go-to: transit to the lane entry.
+        // Previous task was a go-to: the transit to the lane entry ends it (the lane task
+        // starts at the entry, so along-lane distances stay lead_in + rows).
         auto tr = connect(*end, entry);
         if (!tr) throw std::runtime_error("missionPath: no transit to " + t.name);
         path.append(*tr);
+        if (task_start_s) task_start_s->back() = path.length();
       }
       path.append(lanePath(lanes[t.lane], t.forward, mission.lead_in, params_.step));
     } else if (t.type == TaskType::kTurn) {

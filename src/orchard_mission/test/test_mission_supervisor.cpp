@@ -4,9 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "orchard_mission/mission_supervisor.hpp"
+#include "orchard_mission/planner.hpp"
+#include "orchard_mission/tool_gate.hpp"
 #include "orchard_mission/tracker.hpp"
 
 namespace om = orchard_mission;
@@ -169,4 +173,98 @@ TEST(MissionSupervisor, DriveCommandFromSupervisorAndTracker) {
   EXPECT_EQ(om::driveCommand(out, track, tractor).speed, 0.0);
   tractor.trailer = false;
   EXPECT_DOUBLE_EQ(om::driveCommand(out, track, tractor).speed, -1.0);
+}
+
+// Closed loop on the default map: default mission path (planner), pure pursuit on a kinematic
+// bicycle (steering rate 0.6 rad/s, acceleration 0.8 m/s^2 as orchard_sim's tractor), the
+// supervisor with the map's label at the true pose, the tool gate. SPEC.md result 1: the
+// passage follows the mapped preferred paths and the behaviour changes with the semantic state.
+TEST(MissionSupervisor, ClosedLoopDefaultMission) {
+  const auto map = orchard_map::OrchardMap::loadFile(std::string(ORCHARD_REPO_DIR) +
+                                                     "/maps/default_orchard.yaml");
+  om::TractorSpec tractor;
+  tractor.trailer = true;
+  const auto mission = om::defaultMission(map, tractor);
+  om::Planner planner(map, tractor);
+  std::vector<double> starts;
+  const om::Path path = planner.missionPath(mission, &starts);
+  const om::MissionProgress progress(mission, map, starts, path.length());
+  om::PathTracker tracker(tractor);
+  tracker.setPath(path);
+  auto sup = makeSupervisor();
+  const om::ToolGate gate(map);
+
+  om::Pose2 pose = path.points.front().pose();
+  double v = 0.0, steer = 0.0, max_speed = 0.0;
+  double spray_m = 0.0, max_lat_rows = 0.0, max_dense_speed = 0.0, max_headland_speed = 0.0;
+  int collisions = 0, spray_outside = 0;
+  bool finished = false;
+  const double dt = 0.01;
+  om::DriveCommandData drive;
+  bool spraying = false;
+  for (int k = 0; k < 300000 && !finished; ++k) {
+    const double t = k * dt;
+    if (k % 10 == 0) {
+      const auto prog = progress.at(tracker.progress());
+      const auto track = tracker.update(pose, v, max_speed);
+      const Label label = map.labelAt(pose.p());
+      om::SupervisorInput i;
+      i.stamp = t;
+      i.task_index = prog.task_index;
+      i.task_name = mission.tasks[prog.task_index].name;
+      i.task_type = mission.tasks[prog.task_index].type;
+      i.finished = track.finished;
+      i.map_state = i.detected_state = label;
+      const auto out = sup.step(i);
+      max_speed = out.state.max_speed;
+      drive = om::driveCommand(out, track, tractor);
+      finished = track.finished;
+      om::ToolGateInput g;
+      g.now = g.rules_stamp = g.pose_stamp = g.localisation_stamp = g.semantic_stamp = t;
+      g.rules_allow = out.tools_allowed;
+      g.mission_wants = prog.tool_wanted;
+      g.pose = pose;
+      g.localisation_lost = false;
+      g.semantic_state = label;
+      g.semantic_consistent = true;
+      spraying = gate.evaluate(g).on;
+      if (spraying && !map.toolAllowedAt(pose.p(), "sprayer")) ++spray_outside;
+      const auto& task = mission.tasks[prog.task_index];
+      // Lateral error in the rows, from 10 m past the row ends the lane was entered at (the
+      // turn's arc ends 4 m + 4 m lead-in before the rows).
+      if (task.type == om::TaskType::kLane && prog.along_rows > 10.0 &&
+          prog.along_rows < map.lanes()[task.lane].length()) {
+        max_lat_rows = std::max(max_lat_rows, std::abs(track.lateral_error));
+      }
+      if (label == Label::kDenseTrees) max_dense_speed = std::max(max_dense_speed, drive.speed);
+      if (label == Label::kHeadland) max_headland_speed = std::max(max_headland_speed, drive.speed);
+    }
+    if (planner.collidesWithMap(pose)) ++collisions;
+    v += std::clamp(drive.speed - v, -0.8 * dt, 0.8 * dt);
+    steer += std::clamp(drive.steering_angle - steer, -0.6 * dt, 0.6 * dt);
+    const double kap = std::tan(steer) / tractor.wheelbase, dist = v * dt;
+    if (spraying) spray_m += dist;
+    if (std::abs(kap) < 1e-12) {
+      pose.x += dist * std::cos(pose.yaw);
+      pose.y += dist * std::sin(pose.yaw);
+    } else {
+      pose.x += (std::sin(pose.yaw + kap * dist) - std::sin(pose.yaw)) / kap;
+      pose.y += (std::cos(pose.yaw) - std::cos(pose.yaw + kap * dist)) / kap;
+      pose.yaw += kap * dist;
+    }
+  }
+  std::printf(
+      "[ figures  ] closed loop: path %.0f m, finished %d, max |lateral| in rows %.3f m, "
+      "sprayed %.1f m, max speed dense %.2f / headland %.2f m/s\n",
+      path.length(), finished ? 1 : 0, max_lat_rows, spray_m, max_dense_speed, max_headland_speed);
+  EXPECT_TRUE(finished);
+  EXPECT_EQ(collisions, 0);
+  EXPECT_LT(max_lat_rows, 0.05);
+  EXPECT_EQ(spray_outside, 0);
+  // The three cherry lanes (rows 0..70 m, area -1.5..71.5 m): 3 x 70 m sprayed; the last
+  // 10 cm of each are lost to the 10 Hz gate updates.
+  EXPECT_GT(spray_m, 3 * 70.0 - 1.0);
+  EXPECT_LT(spray_m, 3 * 70.0 + 1.0);
+  EXPECT_LE(max_dense_speed, tractor.treatment_speed + 1e-9);
+  EXPECT_GT(max_headland_speed, tractor.treatment_speed + 0.5);
 }

@@ -61,6 +61,31 @@ struct Mission {
   bool toolWanted(const Task& t, const orchard_map::OrchardMap& map, double along) const;
 };
 
+/// Where the tractor is in the mission, from its progress s along the mission path.
+struct TaskProgress {
+  std::size_t task_index = 0;
+  double task_s = 0.0;       ///< m since the task's start
+  double along_rows = 0.0;   ///< lane tasks: m past the entry end of the rows (task_s - lead_in)
+  bool tool_wanted = false;  ///< Mission::toolWanted at along_rows (lane tasks only)
+  bool finished = false;     ///< s at the end of the path
+};
+
+/// Maps progress s on the mission path (Planner::missionPath) to the task.
+class MissionProgress {
+ public:
+  /// task_start_s: from Planner::missionPath (one per task, sorted).
+  MissionProgress(const Mission& mission, const orchard_map::OrchardMap& map,
+                  std::vector<double> task_start_s, double path_length);
+  TaskProgress at(double s) const;
+  const Mission& mission() const { return mission_; }
+
+ private:
+  const Mission& mission_;
+  const orchard_map::OrchardMap& map_;
+  std::vector<double> starts_;
+  double length_;
+};
+
 /// One lane in a coverage order: lane index and driving direction.
 struct LaneDrive {
   std::size_t lane = 0;

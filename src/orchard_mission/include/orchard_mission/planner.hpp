@@ -130,7 +130,9 @@ class Planner {
   /// Preferred path along a lane: its centre line extended by lead_in at both ends.
   static Path lanePath(const orchard_map::Lane& lane, bool forward, double lead_in,
                        double step = 0.1);
-  /// The mission as one path (lanes, turns, go-tos), with the start s of every task;
+  /// The mission as one path (lanes, turns, go-tos), with the start s of every task (a lane
+  /// task starts at its entry pose, lead_in before the rows; a transit from a go-to to the
+  /// next lane belongs to the go-to);
   /// throws std::runtime_error naming the task when no turn/transit is found.
   Path missionPath(const Mission& mission, std::vector<double>* task_start_s = nullptr) const;
 
