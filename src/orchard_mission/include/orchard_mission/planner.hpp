@@ -4,8 +4,13 @@
 // current path, collision checking of the tractor footprint (oriented rectangle) against the
 // map (tree rows, structures) and an abstract obstacle query (the OctoMap grid implements it
 // later). OMPL headers stay in planner.cpp. ROS-free; time limits are the only wall-clock
-// use (OMPL's planner termination), results are reproducible through iteration limits and
-// a fixed seed.
+// use (OMPL's planner termination). Sampled results are reproducible through iteration
+// limits and a fixed seed as long as time_limit is not what stops a run, and only for the
+// same sequence of calls in a process (OMPL's RNG is global, seeded once).
+//
+// Obstacle queries on a grid (OctoMap): the default footprintCollides samples the rectangle
+// every resolution() m (~700 lookups per pose at 0.1 m); a grid should override it (e.g. a
+// distance map or the cells under the rectangle) for the sampling planner to stay fast.
 #pragma once
 
 #include <memory>
@@ -58,7 +63,7 @@ struct PlannerParams {
   double time_limit = 0.05;        ///< s wall-clock cap of one sampling-planner call (all runs)
   unsigned max_iterations = 4000;  ///< iteration cap of one run (reproducible results)
   unsigned restarts = 4;           ///< sampling-planner runs; the shortest solution is kept
-  unsigned seed = 1;               ///< OMPL RNG seed (set once per process)
+  unsigned seed = 1;               ///< OMPL RNG seed (set once per process, first Planner)
   double bounds_margin = 12.0;     ///< m around start and goal for the sampling planner
   /// Short-term destination on the current path (SPEC.md: 10-15 m ahead): at least
   /// avoid_return past the end of the blocked stretch, within [avoid_min_ahead,
