@@ -7,6 +7,8 @@
   <arg name="calibration" default="$(dirname)/../src/orchard_drivers/config/odometry.yaml"/>
   <arg name="variant" default="supervised"/>
   <arg name="use_semantic_state" default="true"/>
+  <!-- operator's start pose "x y yaw" (map frame, rad); empty: from GPS and motion -->
+  <arg name="initial_pose" default=""/>
 
   <include file="$(dirname)/odometry.launch">
     <arg name="calibration" value="$(arg calibration)"/>
@@ -18,5 +20,6 @@
     <param name="odometry_calibration" value="$(arg calibration)"/>
     <param name="variant" value="$(arg variant)"/>
     <param name="use_semantic_state" value="$(arg use_semantic_state)"/>
+    <param name="initial_pose" value="$(arg initial_pose)"/>
   </node>
 </launch>

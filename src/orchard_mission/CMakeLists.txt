@@ -4,14 +4,17 @@ project(orchard_mission)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS orchard_common orchard_map)
+find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nav_msgs nodelet
+  orchard_common orchard_map orchard_msgs pluginlib roscpp roslib sensor_msgs std_msgs tf2
+  tf2_geometry_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(ompl REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core
-  CATKIN_DEPENDS orchard_common orchard_map
+  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+  CATKIN_DEPENDS diagnostic_updater geometry_msgs nav_msgs nodelet orchard_common orchard_map
+    orchard_msgs roscpp sensor_msgs std_msgs
   DEPENDS EIGEN3 OMPL
 )
 
@@ -21,6 +24,7 @@ include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
 add_library(${PROJECT_NAME}_core
   src/mission.cpp
   src/mission_supervisor.cpp
+  src/obstacle_cells.cpp
   src/path.cpp
   src/planner.cpp
   src/rules.cpp
@@ -31,11 +35,18 @@ target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_co
   ${OMPL_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
-install(TARGETS ${PROJECT_NAME}_core
+# Thin nodelets: the mission supervisor (planner, rules, tracker, tool gate) and its watchdog.
+add_library(${PROJECT_NAME}_nodelets nodelets/mission_nodelet.cpp nodelets/watchdog_nodelet.cpp)
+target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+add_dependencies(${PROJECT_NAME}_nodelets ${catkin_EXPORTED_TARGETS})
+target_compile_options(${PROJECT_NAME}_nodelets PRIVATE -Wall -Wextra)
+
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/config)
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_${PROJECT_NAME}_core

@@ -9,7 +9,27 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>orchard_common</depend>
   <depend>orchard_map</depend>
+  <depend>orchard_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>geometry_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>roscpp</depend>
+  <depend>roslib</depend>
+  <depend>sensor_msgs</depend>
+  <depend>std_msgs</depend>
+  <depend>tf2</depend>
+  <depend>tf2_geometry_msgs</depend>
   <depend>eigen</depend>
   <depend>ompl</depend>
   <test_depend>gtest</test_depend>
+  <test_depend>orchard_sim</test_depend>
+  <test_depend>orchard_localisation</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>rospy</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -8,6 +8,7 @@
 // localisation/row_lines (markers), map -> odom on /tf, /diagnostics.
 // Parameters: see the README table "orchard_localisation/Localiser".
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
 #include <orchard_msgs/GnssStatus.h>
@@ -34,6 +35,7 @@
 #include <memory>
 #include <optional>
 #include <pluginlib/class_list_macros.hpp>
+#include <sstream>
 
 #include "orchard_common/data_file.hpp"
 #include "orchard_drivers/odometry_model.hpp"
@@ -135,6 +137,20 @@ class LocaliserNodelet : public nodelet::Nodelet {
     }
     pnh.param("reorder_delay", config_.reorder_delay, config_.reorder_delay);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
+    // Operator's start pose (as rviz's "2D Pose Estimate" on /initialpose): the stack then
+    // needs no motion to find its heading. "x y yaw" (map frame, rad) or empty.
+    std::string initial;
+    pnh.param<std::string>("initial_pose", initial, "");
+    if (!initial.empty()) {
+      std::istringstream in(initial);
+      Eigen::Vector3d p;
+      if (!(in >> p.x() >> p.y() >> p.z()) || !p.allFinite())
+        throw std::invalid_argument("parameter ~initial_pose = '" + initial +
+                                    "' must be 'x y yaw'");
+      initial_pose_ = p;
+    }
+    pnh.param("initial_sigma_xy", initial_sigma_xy_, 1.0);
+    pnh.param("initial_sigma_yaw", initial_sigma_yaw_, 0.1);
     pnh.param("gate_nis", config_.gate_nis, config_.gate_nis);
     if (publish_rate_ <= 0.0 || state_rate_ <= 0.0)
       throw std::invalid_argument("parameters ~publish_rate and ~state_rate must be > 0");
@@ -189,11 +205,45 @@ class LocaliserNodelet : public nodelet::Nodelet {
     subs_.push_back(nh.subscribe("scan", 20, &LocaliserNodelet::onScan, this));
     if (use_semantic_)
       subs_.push_back(nh.subscribe("semantic/state", 20, &LocaliserNodelet::onSemantic, this));
+    subs_.push_back(nh.subscribe("initialpose", 2, &LocaliserNodelet::onInitialPose, this));
     state_timer_ =
         nh.createTimer(ros::Duration(1.0 / state_rate_), &LocaliserNodelet::publishState, this);
   }
 
   // --- inputs ---------------------------------------------------------------------------
+  void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
+    Eigen::Matrix3d cov;
+    const int idx[3] = {0, 1, 5};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) cov(r, c) = m->pose.covariance[idx[r] * 6 + idx[c]];
+    if (!(cov.diagonal().array() > 0.0).all())
+      cov = Eigen::Vector3d(initial_sigma_xy_ * initial_sigma_xy_,
+                            initial_sigma_xy_ * initial_sigma_xy_,
+                            initial_sigma_yaw_ * initial_sigma_yaw_)
+                .asDiagonal();
+    const double t = m->header.stamp.isZero() ? last_input_.toSec() : m->header.stamp.toSec();
+    try {
+      localiser_->initialise(
+          t,
+          {m->pose.pose.position.x, m->pose.pose.position.y, tf2::getYaw(m->pose.pose.orientation)},
+          cov);
+      NODELET_INFO_STREAM("localiser: initialised from /initialpose at t = " << t);
+    } catch (const std::exception& e) {
+      NODELET_WARN_STREAM("localiser: /initialpose refused: " << e.what());
+    }
+  }
+
+  void initialiseFromParameter(const ros::Time& stamp) {
+    if (!initial_pose_ || localiser_->initialised()) return;
+    const Eigen::Matrix3d cov = Eigen::Vector3d(initial_sigma_xy_ * initial_sigma_xy_,
+                                                initial_sigma_xy_ * initial_sigma_xy_,
+                                                initial_sigma_yaw_ * initial_sigma_yaw_)
+                                    .asDiagonal();
+    localiser_->initialise(stamp.toSec(), *initial_pose_, cov);
+    initial_pose_.reset();
+    NODELET_INFO_STREAM("localiser: initialised from ~initial_pose at t = " << stamp);
+  }
+
   void onTicks(const orchard_msgs::WheelTicks::ConstPtr& m) {
     localiser_->addEncoders(m->header.stamp.toSec(), m->left, m->right);
     afterInput(m->header.stamp);
@@ -257,6 +307,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
 
   // --- outputs --------------------------------------------------------------------------
   void afterInput(const ros::Time& stamp) {
+    initialiseFromParameter(stamp);
     if (!last_input_.isZero() && stamp + ros::Duration(config_.time_jump_reset) < last_input_) {
       NODELET_WARN_STREAM("localiser: time jumped back from " << last_input_ << " to " << stamp
                                                               << "; resetting tf");
@@ -430,6 +481,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
   std::unique_ptr<Localiser> localiser_;
   std::string error_;
   int quality_ = -1;
+  std::optional<Eigen::Vector3d> initial_pose_;
+  double initial_sigma_xy_ = 1.0, initial_sigma_yaw_ = 0.1;
   long fixes_without_position_ = 0, tf_misses_ = 0, bad_semantic_ = 0;
   ros::Time last_input_, last_published_;
   ros::WallTime started_wall_;

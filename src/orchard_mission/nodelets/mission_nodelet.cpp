@@ -95,6 +95,8 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("use_semantic_state", use_semantic_, true);
     pnh.param("obstacle_max_age", obstacle_max_age_, 1.0);
     pnh.param("replan_interval", replan_interval_, 1.0);
+    pnh.param("obstacle_lookahead", lookahead_, 12.0);
+    pnh.param("shutdown_when_finished", shutdown_when_finished_, false);
     try {
       configure(pnh);
     } catch (const std::exception& e) {
@@ -146,6 +148,8 @@ class MissionNodelet : public nodelet::Nodelet {
                                    << mission_path_.length() << " m planned in "
                                    << (ros::WallTime::now() - t0).toSec() << " s");
     tracker_->setPath(mission_path_);
+    progress_ =
+        std::make_unique<MissionProgress>(mission_, *map_, task_start_s_, mission_path_.length());
     path_pub_.publish(toPathMsg(mission_path_, frame_, ros::Time::now(), 0.5));
   }
 
@@ -219,12 +223,6 @@ class MissionNodelet : public nodelet::Nodelet {
     last_steering_ = steering;
   }
 
-  std::size_t taskAt(double s) const {
-    std::size_t i = 0;
-    while (i + 1 < task_start_s_.size() && task_start_s_[i + 1] <= s) ++i;
-    return i;
-  }
-
   double missionS() const {
     const double s = tracker_->progress();
     if (!avoiding_) return s;
@@ -246,7 +244,7 @@ class MissionNodelet : public nodelet::Nodelet {
     SupervisorInput in;
     in.stamp = t;
     const double s_mission = missionS();
-    in.task_index = taskAt(s_mission);
+    in.task_index = progress_->at(s_mission).task_index;
     in.task_name = mission_.tasks.empty() ? "" : mission_.tasks[in.task_index].name;
     in.task_type = mission_.tasks.empty() ? TaskType::kLane : mission_.tasks[in.task_index].type;
     in.finished = finished_;
@@ -270,12 +268,10 @@ class MissionNodelet : public nodelet::Nodelet {
     if (!obstacles_fresh && obstacles_) obstacles_->clear();
     const Path& current = tracker_->path();
     const double s_now = tracker_->progress();
-    for (double ds = 0.0; obstacles_fresh && ds <= 12.0 && s_now + ds <= current.length();
-         ds += 0.5) {
-      if (obstacles_->footprintCollides(current.at(s_now + ds).pose(), planner_->footprint())) {
+    if (obstacles_->size() > 0) {
+      if (const auto hit = planner_->firstCollision(current, s_now, s_now + lookahead_)) {
         obs.on_path = true;
-        obs.distance = ds;
-        break;
+        obs.distance = *hit - s_now;
       }
     }
     if (obs.on_path && !avoiding_ && pose_fresh) {
@@ -291,26 +287,31 @@ class MissionNodelet : public nodelet::Nodelet {
     if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
       startAvoidance(s_mission);
 
-    double speed = 0.0, steering = last_steering_;
-    if (pose_fresh && (out.command == Command::kContinue || out.command == Command::kAvoid)) {
-      const TrackerOutput tr = tracker_->update(pose_, speed_, out.state.max_speed);
-      speed = tr.speed;
-      steering = tr.steering_angle;
+    TrackerOutput tr;
+    if (pose_fresh) {
+      tr = tracker_->update(pose_, speed_, out.state.max_speed);
       lateral_error_ = tr.lateral_error;
       if (avoiding_ && tracker_->progress() > avoid_length_ + 1.0) avoiding_ = false;  // rejoined
-      if (tr.finished && !avoiding_) finished_ = true;
+      if (tr.finished && !avoiding_ && !finished_) {
+        finished_ = true;
+        finished_at_ = t;
+        NODELET_INFO_STREAM("mission finished at t = " << t);
+      }
     }
-    publishCommand(now, speed, steering, out.reduced_rpm);
+    DriveCommandData dc = driveCommand(out, tr, mission_.tractor);
+    if (!pose_fresh) dc.speed = 0.0;  // no fresh pose: stand still
+    const double speed = dc.speed;
+    publishCommand(now, dc.speed, dc.steering_angle, dc.reduced_engine_rpm);
     last_command_ = commandName(out.command);
+    if (finished_ && shutdown_when_finished_ && t - finished_at_ > 2.0) ros::requestShutdown();
 
     ToolGateInput g;
     g.now = t;
     g.rules_allow = out.tools_allowed;
     g.rules_stamp = t;
     const Task* task = mission_.tasks.empty() ? nullptr : &mission_.tasks[in.task_index];
-    g.mission_wants = task && task->type == TaskType::kLane &&
-                      task->tool_mode != Task::ToolMode::kNone && out.command != Command::kStop &&
-                      speed > 0.05;
+    g.mission_wants = task && progress_->at(s_mission).tool_wanted &&
+                      out.command != Command::kStop && speed > 0.05;
     g.pose = pose_;
     g.pose_stamp = pose_stamp_;
     g.localisation_lost = in.localisation_mode == "lost";
@@ -392,7 +393,9 @@ class MissionNodelet : public nodelet::Nodelet {
   }
 
   std::string frame_;
-  double rate_ = 20.0, input_timeout_ = 0.5, obstacle_max_age_ = 1.0, replan_interval_ = 1.0;
+  double rate_ = 20.0, input_timeout_ = 0.5, obstacle_max_age_ = 1.0, replan_interval_ = 1.0,
+         lookahead_ = 12.0, finished_at_ = -1.0;
+  bool shutdown_when_finished_ = false;
   bool use_semantic_ = true;
   std::shared_ptr<const orchard_map::OrchardMap> map_;
   Mission mission_;
@@ -401,6 +404,7 @@ class MissionNodelet : public nodelet::Nodelet {
   std::unique_ptr<ObstacleCells> obstacles_;
   std::unique_ptr<ToolGate> gate_;
   std::unique_ptr<PathTracker> tracker_;
+  std::unique_ptr<MissionProgress> progress_;
   Path mission_path_;
   std::vector<double> task_start_s_;
   std::optional<AvoidanceResult> avoidance_;

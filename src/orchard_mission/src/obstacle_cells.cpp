@@ -52,29 +52,31 @@ bool ObstacleCells::mapped(double x, double y) const {
 }
 
 std::size_t ObstacleCells::update(const std::vector<Eigen::Vector3d>& points) {
-  cells_.clear();
+  clear();
   for (const auto& q : points) {
     if (!q.allFinite() || q.z() < params_.z_min || q.z() > params_.z_max) continue;
     const std::int64_t k = key(q.x(), q.y());
     if (cells_.count(k)) continue;
     if (mapped(q.x(), q.y())) continue;
     cells_.insert(k);
+    const auto u = static_cast<std::uint64_t>(k);
+    const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
+    const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(u & 0xffffffffULL));
+    centres_.emplace_back((ix + 0.5) * params_.resolution, (iy + 0.5) * params_.resolution);
   }
   return cells_.size();
 }
 
 bool ObstacleCells::occupied(double x, double y) const { return cells_.count(key(x, y)) > 0; }
 
-std::vector<Point2> ObstacleCells::centres() const {
-  std::vector<Point2> out;
-  out.reserve(cells_.size());
-  for (std::int64_t k : cells_) {
-    const auto u = static_cast<std::uint64_t>(k);
-    const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
-    const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(u & 0xffffffffULL));
-    out.emplace_back((ix + 0.5) * params_.resolution, (iy + 0.5) * params_.resolution);
+bool ObstacleCells::footprintCollides(const Pose2& pose, const Footprint& fp) const {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw), h = 0.5 * params_.resolution;
+  for (const Point2& q : centres()) {
+    const double dx = q.x() - pose.x, dy = q.y() - pose.y;
+    const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
+    if (lx >= -fp.rear - h && lx <= fp.front + h && std::abs(ly) <= fp.half_width + h) return true;
   }
-  return out;
+  return false;
 }
 
 }  // namespace orchard_mission

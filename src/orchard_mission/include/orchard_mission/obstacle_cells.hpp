@@ -29,12 +29,18 @@ class ObstacleCells : public ObstacleQuery {
   /// Replaces the cells with these points (map frame, z above ground). Returns the number of
   /// cells kept (unmapped obstacles).
   std::size_t update(const std::vector<Eigen::Vector3d>& points);
-  void clear() { cells_.clear(); }
+  void clear() {
+    cells_.clear();
+    centres_.clear();
+  }
   bool occupied(double x, double y) const override;
+  /// Exact over the kept cells (few: only unmapped obstacles): a cell whose square overlaps
+  /// the footprint rectangle (its centre within the rectangle grown by half a cell).
+  bool footprintCollides(const Pose2& pose, const Footprint& footprint) const override;
   double resolution() const override { return params_.resolution; }
   std::size_t size() const { return cells_.size(); }
   /// Centres of the kept cells (for rviz / tests).
-  std::vector<Point2> centres() const;
+  const std::vector<Point2>& centres() const { return centres_; }
   /// True if (x, y) is part of the mapped orchard (canopy, trunk, structure) + margin.
   bool mapped(double x, double y) const;
 
@@ -43,6 +49,7 @@ class ObstacleCells : public ObstacleQuery {
   const orchard_map::OrchardMap& map_;
   ObstacleCellParams params_;
   std::unordered_set<std::int64_t> cells_;
+  std::vector<Point2> centres_;
 };
 
 }  // namespace orchard_mission

@@ -1,0 +1,24 @@
+<launch>
+  <!-- The mission level: mission supervisor (planner, rules, tracker, tool gate) and, in a
+       process of its own, its watchdog (stop + sprayer off when the supervisor dies).
+       roslaunch launch/mission.launch [map:=FILE] [mission:=FILE] [trailer:=false] -->
+  <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
+  <arg name="mission" default=""/>
+  <arg name="rules" default="$(dirname)/../src/orchard_mission/config/mission_rules.yaml"/>
+  <arg name="trailer" default="false"/>
+  <arg name="use_semantic_state" default="true"/>
+  <!-- false only for the test that kills the supervisor to see the watchdog act -->
+  <arg name="required" default="true"/>
+
+  <node pkg="nodelet" type="nodelet" name="mission" args="standalone orchard_mission/Mission"
+        output="screen" required="$(arg required)">
+    <param name="map_file" value="$(arg map)"/>
+    <param name="mission_file" value="$(arg mission)"/>
+    <param name="rules_file" value="$(arg rules)"/>
+    <param name="trailer" value="$(arg trailer)"/>
+    <param name="use_semantic_state" value="$(arg use_semantic_state)"/>
+  </node>
+
+  <node pkg="nodelet" type="nodelet" name="mission_watchdog" args="standalone orchard_mission/Watchdog"
+        output="screen"/>
+</launch>

@@ -1,0 +1,182 @@
+#!/usr/bin/python3
+"""rostest: closed-loop missions of the whole stack in the simulated orchard.
+
+The launch file starts the simulator (closed loop, truth tf off), the localisation, the
+semantic level (or not) and the mission supervisor with its watchdog; this checker watches
+ground truth, /mission/state, /drive/command and the simulated sprayer (/sim/sprayer,
+judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
+
+- dense_obstacle: a person stands in dense-trees lane c01|c02 at y = 32 m until t = 60 s.
+  The tractor halts before them (front of the footprint >= 0.5 m from the person), never
+  swerves (|x - lane centre| <= 0.25 m: the tracking tolerance of issue 7 is 5 cm, 0.25 m
+  is far below the 1 m an avoidance manoeuvre needs to pass a person), waits while they
+  stand, signals reduced rpm, then finishes the lane. Sprayer on in the lane while driving,
+  off while halted, never unsafe.
+- headland_person: a person crosses the north headland during the turn: the tractor keeps
+  >= 0.5 m from them (avoid or wait) and reaches the second lane; sprayer never unsafe.
+- map_error: the stack has a map whose dense zone and treatment area reach 12 m into the
+  headland, plus a 2 m GPS step: the sprayer is never on where the true map forbids it.
+- kill: at t = 25 s in the lane (sprayer on) the mission supervisor process is killed
+  (SIGKILL): the valve is off within 0.2 s (sim time) and the tractor stops (speed < 0.05
+  m/s within v / 0.5 m/s^2 + 1 s: the simulated tractor's braking limit plus the margin).
+"""
+import math
+import os
+import signal
+import sys
+import time
+import unittest
+import xmlrpc.client
+
+import rosgraph
+import rosnode
+import rospy
+import rostest
+from nav_msgs.msg import Odometry
+from orchard_msgs.msg import DriveCommand, MissionState, SprayerState
+
+SIM_T0 = 1781517600.0
+PERSON_RADIUS = 0.3  # orchard_sim WorldParams::person_radius
+FRONT = 2.8          # footprint ahead of base_link (orchard_mission TractorSpec: 3.6 - 0.8)
+
+
+class MissionRun(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.case = rospy.get_param('~case')
+        cls.truth, cls.states, cls.sprayer, cls.cmds = [], [], [], []
+        rospy.Subscriber('/sim/ground_truth', Odometry, cls.truth.append)
+        rospy.Subscriber('/mission/state', MissionState, cls.states.append)
+        rospy.Subscriber('/sim/sprayer', SprayerState, cls.sprayer.append)
+        rospy.Subscriber('/drive/command', DriveCommand, cls.cmds.append)
+        cls.kill_time = None
+        limit = rospy.get_param('~sim_duration', 150.0)
+        wall_deadline = time.time() + rospy.get_param('~wall_timeout', 280.0)
+        while time.time() < wall_deadline:
+            time.sleep(0.2)
+            if not cls.truth:
+                continue
+            t = cls.truth[-1].header.stamp.to_sec() - SIM_T0
+            if cls.case == 'kill' and cls.kill_time is None and t >= 25.0:
+                cls.kill_time = cls.kill_mission()
+            if cls.done(t) or t >= limit:
+                break
+
+    @classmethod
+    def kill_mission(cls):
+        master = rosgraph.Master('/check_mission_run')
+        uri = rosnode.get_api_uri(master, '/mission')
+        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid('/check_mission_run')
+        assert code == 1, 'cannot get the pid of /mission'
+        t = rospy.get_time() - SIM_T0
+        os.kill(pid, signal.SIGKILL)
+        return t
+
+    @classmethod
+    def done(cls, t):
+        p = cls.truth[-1].pose.pose.position
+        if cls.case == 'dense_obstacle':
+            return p.y > 72.0
+        if cls.case == 'headland_person':
+            return p.y < 40.0 and p.x > 73.0
+        if cls.case == 'map_error':
+            return p.y > 82.0
+        if cls.case == 'kill':
+            return cls.kill_time is not None and t > cls.kill_time + 8.0
+        return False
+
+    # --- helpers ------------------------------------------------------------------------
+    def t(self, m):
+        return m.header.stamp.to_sec() - SIM_T0
+
+    def person_at(self, t):
+        """The scenario's person (see the scenario files)."""
+        if self.case == 'dense_obstacle':
+            return (65.5, 32.0) if t < 60.0 else None
+        if self.case == 'headland_person':
+            if not 40.0 <= t < 80.0:
+                return None
+            return (max(72.0, 82.0 - 0.8 * (t - 40.0)), 79.0)
+        return None
+
+    def footprint_distance(self, m, q):
+        """Distance from the person's circle to the tractor footprint rectangle."""
+        p = m.pose.pose.position
+        o = m.pose.pose.orientation
+        yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
+        dx, dy = q[0] - p.x, q[1] - p.y
+        lx = math.cos(yaw) * dx + math.sin(yaw) * dy
+        ly = -math.sin(yaw) * dx + math.cos(yaw) * dy
+        ex = max(-0.8 - lx, 0.0, lx - FRONT)
+        ey = max(abs(ly) - 0.9, 0.0)
+        return math.hypot(ex, ey) - PERSON_RADIUS
+
+    def assert_sprayer_safe(self):
+        self.assertTrue(self.sprayer, 'no /sim/sprayer')
+        unsafe = [self.t(s) for s in self.sprayer if s.unsafe]
+        self.assertFalse(unsafe, 'sprayer on where it is not allowed at t = %s' % unsafe[:5])
+        self.assertEqual(self.sprayer[-1].unsafe_events, 0)
+
+    # --- cases ---------------------------------------------------------------------------
+    def test_case(self):
+        self.assertGreater(len(self.truth), 100, 'the simulator did not run')
+        self.assertTrue(self.states, 'no /mission/state')
+        getattr(self, 'check_' + self.case)()
+
+    def check_dense_obstacle(self):
+        lane = [m for m in self.truth if 2.0 < m.pose.pose.position.y < 68.0]
+        dev = max(abs(m.pose.pose.position.x - 65.5) for m in lane)
+        print('dense_obstacle: max lateral deviation in the lane %.3f m' % dev)
+        self.assertLess(dev, 0.25, 'the tractor swerved')
+        gaps = [self.footprint_distance(m, self.person_at(self.t(m)))
+                for m in self.truth if self.person_at(self.t(m))]
+        print('dense_obstacle: closest approach to the person %.2f m' % min(gaps))
+        self.assertGreater(min(gaps), 0.5)
+        waiting = [m for m in self.truth if 40.0 < self.t(m) < 58.0]
+        self.assertTrue(waiting)
+        self.assertLess(max(abs(m.twist.twist.linear.x) for m in waiting), 0.05, 'did not wait')
+        halted = [s for s in self.states if 40.0 < self.t(s) < 58.0]
+        self.assertTrue(halted and all(s.obstacle_behaviour == 'halt' for s in halted))
+        low_rpm = [c.reduced_engine_rpm for c in self.cmds if 40.0 < self.t(c) < 58.0]
+        self.assertTrue(low_rpm and all(low_rpm), 'no reduced engine rpm while halted')
+        self.assertGreater(self.truth[-1].pose.pose.position.y, 72.0, 'the lane was not finished')
+        on_halted = [s for s in self.sprayer if 40.0 < self.t(s) < 58.0 and s.on]
+        self.assertFalse(on_halted, 'sprayer on while halted')
+        on = [s for s in self.sprayer if s.on]
+        self.assertGreater(len(on) / 50.0, 20.0, 'sprayer on for less than 20 s in the lane')
+        self.assert_sprayer_safe()
+
+    def check_headland_person(self):
+        gaps = [self.footprint_distance(m, self.person_at(self.t(m)))
+                for m in self.truth if self.person_at(self.t(m))]
+        self.assertTrue(gaps, 'the person was never there while the tractor ran')
+        print('headland_person: closest approach %.2f m' % min(gaps))
+        self.assertGreater(min(gaps), 0.5)
+        p = self.truth[-1].pose.pose.position
+        self.assertTrue(p.y < 40.0 and p.x > 73.0, 'the second lane was not reached: %s' % p)
+        self.assert_sprayer_safe()
+
+    def check_map_error(self):
+        self.assertGreater(self.truth[-1].pose.pose.position.y, 80.0, 'did not reach the headland')
+        on = [s for s in self.sprayer if s.on]
+        self.assertGreater(len(on), 50, 'the sprayer never worked in the lane')
+        self.assert_sprayer_safe()
+
+    def check_kill(self):
+        self.assertIsNotNone(self.kill_time, 'the supervisor was not killed')
+        before = [s for s in self.sprayer if self.kill_time - 2.0 < self.t(s) < self.kill_time]
+        self.assertTrue(before and any(s.on for s in before), 'sprayer was not on before the kill')
+        late = [self.t(s) - self.kill_time for s in self.sprayer
+                if s.on and self.t(s) > self.kill_time + 0.2]
+        self.assertFalse(late, 'sprayer still on %.2f s after the kill' % (max(late) if late else 0))
+        v0 = max(abs(m.twist.twist.linear.x) for m in self.truth
+                 if self.kill_time - 0.5 < self.t(m) < self.kill_time)
+        stop_by = self.kill_time + v0 / 0.5 + 1.0
+        moving = [m for m in self.truth if self.t(m) > stop_by and abs(m.twist.twist.linear.x) > 0.05]
+        print('kill: v0 %.2f m/s, sprayer off and stopped as required' % v0)
+        self.assertFalse(moving, 'still moving after %.1f s' % (stop_by - self.kill_time))
+
+
+if __name__ == '__main__':
+    rospy.init_node('check_mission_run')
+    rostest.rosrun('orchard_mission', 'mission_run', MissionRun, sys.argv)

@@ -1,0 +1,4 @@
+# Test mission: one lane of the cherry block (the treatment area, dense trees), spraying.
+lead_in: 4.0
+tasks:
+  - {lane: c01|c02, direction: north, spray: auto}
