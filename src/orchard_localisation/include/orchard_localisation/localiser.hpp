@@ -1,0 +1,146 @@
+// The fault-tolerant localiser (SPEC.md section 3): the EKF (ekf.hpp) fed by the wheel
+// encoders, steering, gyro, RTK-GPS and the laser row features (row_features.hpp); the
+// residual generators (residuals.hpp) computed from the residual sets of the structural
+// analysis for the usable sensors and the semantic state; hypothesis tests on every
+// residual (hypothesis_tests.hpp); isolation from the fault signatures (isolation.hpp); and
+// the supervisor automaton (supervisor.hpp) that excludes and re-includes sensors and
+// chooses what is fused. ROS-free; the nodelet only converts messages.
+//
+// Time: every input carries its stamp (s, any consistent clock: sim time or bag time).
+// Inputs are queued and processed in stamp order once they are older than the newest stamp
+// seen minus `reorder_delay` (messages of different topics arrive out of order); an input
+// stamped before the last processed stamp is stale: counted, never fused. A stamp that
+// jumps back by more than `time_jump_reset` (bag loop, simulator restart) resets the
+// localiser (re-initialisation from GPS).
+//
+// Variants (for the benchmark, the same filter and inputs):
+//  - kSupervised:   the full method (residual tests, isolation, supervisor automaton);
+//  - kUnsupervised: the EKF fusing every measurement it gets, no tests;
+//  - kGated:        the EKF with a per-update Mahalanobis (NIS) gate only, as
+//                   robot_localization offers; no residual tests, no exclusion.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "orchard_localisation/ekf.hpp"
+#include "orchard_localisation/isolation.hpp"
+#include "orchard_localisation/row_features.hpp"
+#include "orchard_localisation/supervisor.hpp"
+#include "orchard_map/orchard_map.hpp"
+
+namespace orchard_localisation {
+
+enum class FusionVariant { kSupervised, kUnsupervised, kGated };
+std::string toString(FusionVariant v);
+/// "supervised", "unsupervised", "gated"; throws std::invalid_argument otherwise.
+FusionVariant fusionVariantFromString(const std::string& s);
+
+struct LocaliserConfig {
+  EkfParameters ekf;
+  RowFeatureParams rows;
+  FusionVariant variant = FusionVariant::kSupervised;
+
+  // Geometry (orchard_sim TractorParams / the URDF-less mounts of /tf_static).
+  Pose2D laser_mount{1.9, 0.0, 0.0};        ///< laser in base_link (sim: front, 0.55 m up)
+  Eigen::Vector2d gps_lever_arm{0.3, 0.0};  ///< antenna in base_link
+  double wheel_radius = 0.42;               ///< m (nominal; encoder_scale calibrates it)
+  double track_width = 1.3;                 ///< m, rear wheels (wheel-difference turn rate)
+  int counts_per_rev = 2048;
+  double encoder_scale = 1.0;    ///< calibration (orchard_drivers OdometryParameters)
+  double steering_offset = 0.0;  ///< rad, calibration
+  double gyro_bias = 0.0;        ///< rad/s, calibration (initial b_g)
+
+  // Time handling.
+  double reorder_delay = 0.05;    ///< s, inputs are processed this much behind the newest
+  double time_jump_reset = 1.0;   ///< s, a jump back by more resets the localiser
+  double input_timeout = 0.2;     ///< s, a sensor silent this long is not used for prediction
+
+  // Initialisation: from GPS (quality >= min_init_quality) once the tractor has moved
+  // init_distance in a straight line (heading from the displacement), unless initialise()
+  // is called first.
+  int min_init_quality = 4;  ///< GGA quality: 4 RTK fixed (5 float is accepted as well)
+  double init_distance = 3.0;
+
+  // Gated variant: NIS gate per update (chi-square quantile, e.g. 99.9 % for 2 dof).
+  double gate_nis = 13.8;
+
+  // Data files (validated at load; errors name file, field and value).
+  std::string constraint_model_file;  ///< config/tractor_model.yaml
+  std::string supervisor_file;        ///< config/localisation_supervisor.yaml
+  std::string residuals_file;         ///< config/residuals.yaml
+
+  /// Throws std::invalid_argument naming the parameter and its value.
+  void validate() const;
+};
+
+/// One residual as published on /localisation/residuals.
+struct ResidualReport {
+  std::string name;
+  double value = 0.0;      ///< normalised residual (or NIS) of the last sample
+  double statistic = 0.0;  ///< test statistic (CUSUM g, GLR, chi-square CUSUM)
+  double threshold = 0.0;  ///< alarm threshold of the statistic
+  bool alarm = false;      ///< H1
+  bool active = false;     ///< computed in the current mode / semantic state
+};
+
+struct LocaliserEstimate {
+  bool valid = false;  ///< initialised and the supervisor gives at least a position
+  double stamp = 0.0;
+  Eigen::Vector3d pose = Eigen::Vector3d::Zero();  ///< base_link in map: x, y, psi
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  double speed = 0.0, yaw_rate = 0.0;  ///< body velocity (encoders, gyro or steering)
+  double var_speed = 0.0, var_yaw_rate = 0.0;
+  double gyro_bias = 0.0;
+  ModeGives gives = ModeGives::kNone;  ///< pose, position only, or nothing
+};
+
+/// Counters per input kind, for /diagnostics.
+struct InputCounters {
+  long received = 0, fused = 0, stale = 0, non_finite = 0, gated = 0, excluded = 0;
+};
+
+class Localiser {
+ public:
+  /// Loads and validates the data files (orchard_common::DataFileError) and the config
+  /// (std::invalid_argument).
+  Localiser(std::shared_ptr<const orchard_map::OrchardMap> map, const LocaliserConfig& config);
+  ~Localiser();
+  Localiser(Localiser&&) noexcept;
+  Localiser& operator=(Localiser&&) noexcept;
+
+  // Inputs. Non-finite values are counted and dropped.
+  void addEncoders(double t, std::int64_t left_counts, std::int64_t right_counts);
+  void addSteering(double t, double angle);  ///< measured front-wheel angle, rad, left +
+  void addGyro(double t, double yaw_rate);   ///< rad/s, CCW +
+  /// Antenna position in the map frame with its covariance; quality = GGA fix quality.
+  void addGps(double t, const Eigen::Vector2d& antenna_map, const Eigen::Matrix2d& covariance,
+              int quality);
+  void addScan(double t, const LaserScan2D& scan);
+  /// The semantic state (orchard_msgs/SemanticState names: open_field, headland, ...) the
+  /// supervisor layers its automaton with, and whether the semantic supervisor trusts the
+  /// row features (false: the row localiser is switched off).
+  void setSemanticState(double t, const std::string& state, bool row_features_trusted = true);
+  /// Processes everything queued up to `t` (or up to newest - reorder_delay by default).
+  void flush(double t);
+
+  /// Explicit initialisation (pose of base_link in map and its covariance).
+  void initialise(double t, const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance);
+  bool initialised() const;
+
+  LocaliserEstimate estimate() const;
+  std::vector<ResidualReport> residuals() const;
+  const Supervisor& supervisor() const;         ///< sensors, validity, mode, history
+  const Diagnosis& lastDiagnosis() const;       ///< isolation of the current alarm pattern
+  std::vector<RowFeature> lastRowFeatures() const;
+  InputCounters counters(const std::string& input) const;  ///< encoder, steering, gyro, gps, laser
+  const LocaliserConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace orchard_localisation
