@@ -27,6 +27,8 @@ add_library(${PROJECT_NAME}_core
   src/ekf.cpp
   src/hypothesis_tests.cpp
   src/isolation.cpp
+  src/localiser.cpp
+  src/residuals.cpp
   src/row_features.cpp
   src/structural_analysis.cpp
   src/supervisor.cpp
@@ -63,6 +65,15 @@ if(CATKIN_ENABLE_TESTING)
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
+    ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
+    ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  # The localiser and its residual generators (config/residuals.yaml).
+  catkin_add_gtest(test_${PROJECT_NAME}_localiser
+    test/test_localiser.cpp
+    test/test_residuals.cpp
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${PROJECT_NAME}_localiser ${PROJECT_NAME}_core GTest::gtest_main)
+  target_compile_definitions(test_${PROJECT_NAME}_localiser PRIVATE
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
     ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   # The command-line tool's JSON (INTERFACES.md "Structural analysis tool"), pytest.

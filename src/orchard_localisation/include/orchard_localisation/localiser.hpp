@@ -54,9 +54,9 @@ struct LocaliserConfig {
   double gyro_bias = 0.0;        ///< rad/s, calibration (initial b_g)
 
   // Time handling.
-  double reorder_delay = 0.05;    ///< s, inputs are processed this much behind the newest
-  double time_jump_reset = 1.0;   ///< s, a jump back by more resets the localiser
-  double input_timeout = 0.2;     ///< s, a sensor silent this long is not used for prediction
+  double reorder_delay = 0.05;   ///< s, inputs are processed this much behind the newest
+  double time_jump_reset = 1.0;  ///< s, a jump back by more resets the localiser
+  double input_timeout = 0.2;    ///< s, a sensor silent this long is not used for prediction
 
   // Initialisation: from GPS (quality >= min_init_quality) once the tractor has moved
   // init_distance in a straight line (heading from the displacement), unless initialise()
@@ -67,6 +67,13 @@ struct LocaliserConfig {
   // Gated variant: NIS gate per update (chi-square quantile, e.g. 99.9 % for 2 dof).
   double gate_nis = 13.8;
 
+  // Measurement noise floors (extension): the row-line variances from the fit residuals
+  // are optimistic for trunks that are not points on a line (branches, trunk radius), and a
+  // GPS covariance below the floor is raised to it.
+  double row_lateral_sigma_floor = 0.03;  ///< m
+  double row_heading_sigma_floor = 0.01;  ///< rad
+  double gps_sigma_floor = 0.01;          ///< m
+
   // Data files (validated at load; errors name file, field and value).
   std::string constraint_model_file;  ///< config/tractor_model.yaml
   std::string supervisor_file;        ///< config/localisation_supervisor.yaml
@@ -76,7 +83,9 @@ struct LocaliserConfig {
   void validate() const;
 };
 
-/// One residual as published on /localisation/residuals.
+/// One residual as published on /localisation/residuals. After the residuals of
+/// config/residuals.yaml come the data checks, one per sensor ("<sensor>_data": value and
+/// statistic = age of the last usable sample, s; threshold = its timeout).
 struct ResidualReport {
   std::string name;
   double value = 0.0;      ///< normalised residual (or NIS) of the last sample
@@ -101,6 +110,8 @@ struct LocaliserEstimate {
 struct InputCounters {
   long received = 0, fused = 0, stale = 0, non_finite = 0, gated = 0, excluded = 0;
 };
+
+class ResidualModel;
 
 class Localiser {
  public:
@@ -132,11 +143,13 @@ class Localiser {
 
   LocaliserEstimate estimate() const;
   std::vector<ResidualReport> residuals() const;
-  const Supervisor& supervisor() const;         ///< sensors, validity, mode, history
-  const Diagnosis& lastDiagnosis() const;       ///< isolation of the current alarm pattern
+  const Supervisor& supervisor() const;    ///< sensors, validity, mode, history
+  const Diagnosis& lastDiagnosis() const;  ///< isolation of the current alarm pattern
   std::vector<RowFeature> lastRowFeatures() const;
   InputCounters counters(const std::string& input) const;  ///< encoder, steering, gyro, gps, laser
   const LocaliserConfig& config() const;
+  /// The residual generators and the fault signature matrix in use (extension).
+  const ResidualModel& residualModel() const;
 
  private:
   struct Impl;

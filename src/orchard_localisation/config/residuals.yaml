@@ -1,0 +1,101 @@
+# Residual generators of the localisation (SPEC.md section 3), read by
+# orchard_localisation::ResidualModel (include/orchard_localisation/residuals.hpp) and used by
+# the Localiser. Every residual names its constraint set of config/tractor_model.yaml
+# (Table 1); at load the set is checked to be structurally overdetermined with every
+# constraint in its over-determined part, and to exist in each semantic state listed.
+# The fault signature matrix (sensor faults x residuals) is derived from the sets: a
+# residual is sensitive to the sensors of its m-constraints minus `weak` ones (faults that
+# barely move it; listing them would break isolation by matching).
+#
+# Signatures (1 = the sensor's fault moves the residual strongly):
+#                        gps  gyro  encoder  steering  laser_rows
+#   gps_innovation        1    .      .        .         .
+#   turn_gyro_steering    .    1      .        1         .
+#   turn_gyro_wheels      .    1      .        .         .
+#   speed_encoder_gps     1    .      1        .         .
+#   lateral_gps_laser     1    .      .        .         1      (rows only)
+#   row_innovation        .    .      .        .         1      (rows only)
+# Between the rows all five columns differ; in the headland / open field (no laser rows)
+# gps {gps_innovation, speed_encoder_gps}, gyro {turn_gyro_steering, turn_gyro_wheels},
+# encoder {speed_encoder_gps} and steering {turn_gyro_steering} still differ. Isolation:
+# the single fault whose signature covers the alarms and leaves the fewest of its active
+# residuals silent; an ambiguous pattern is held `confirm_time` before it is acted on.
+#
+# Noise normalisation: z = r / sqrt(sigma^2 + (sigma_rel m)^2 + (sigma_steer |theta| m)^2 +
+# (gps_factor sigma_gps)^2), m = magnitude of the compared signal. Figures from the
+# simulator's sensor models (include/orchard_sim/sensors.hpp, tractor.hpp): gyro white
+# noise 0.002 rad/s at 100 Hz, steering 0.003 rad at 50 Hz, 2048 counts/rev on 0.42 m wheels
+# (1.29 mm), RTK fixed 0.02 m / float 0.25 m with a 20 s Gauss-Markov error, slip 1 % +
+# 8 %/rad of steering, lateral slip 10 %/rad.
+# Tests: thresholds from the target mean time between false alarms (s) and the sample rate.
+sensors: [gps, gyro, encoder, steering, laser_rows]
+model_sensors: {laser: laser_rows, encoder: encoder, steering: steering, gps: gps, gyro: gyro}
+isolation: {confirm_time: 0.4}
+# Data checks (s): no fix (or quality 0) / no message for this long is a fault of that
+# sensor; laser_rows: no valid return at all between the rows (blackout).
+data_timeouts: {gps: 0.5, gyro: 0.2, encoder: 0.2, steering: 0.2, laser_rows: 0.25}
+residuals:
+  - name: gps_innovation
+    description: "GPS vs dead reckoning: NIS of the EKF's GPS innovation, before fusing it"
+    kind: gps_innovation
+    constraints: [m1, m2, m3, m4, c1, c2, c4, c5]
+    weak: [encoder, steering, gyro]
+    weak_reason: "the 10 Hz GPS updates keep the prediction error of an odometry fault below the GPS noise"
+    semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
+    rate: 10
+    test: {type: chi_square, dof: 2, change: 100, single_sample: true,
+           false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
+  - name: turn_gyro_steering
+    description: "gyro turn rate (EKF bias removed) vs the steering model v tan(theta) / L"
+    kind: turn_gyro_steering
+    constraints: [m1, m2, m4, c3]
+    weak: [encoder]
+    weak_reason: "an encoder scale error changes v tan(theta)/L by the same few per cent only"
+    semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
+    rate: 10
+    window: 0.1
+    min_speed: 0.3
+    normalisation: {sigma: 0.003, sigma_rel: 0.03, sigma_steer: 0.25}
+    test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
+  - name: turn_gyro_wheels
+    description: "gyro turn rate vs the wheel-difference turn rate (the differential form of f_odo,rot of c3)"
+    kind: turn_gyro_wheels
+    constraints: [m1, m2, m4, c3]
+    weak: [encoder, steering]
+    weak_reason: "the wheel-difference form of c3 does not use theta; an encoder scale error scales the difference by a few per cent only"
+    semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
+    rate: 2
+    window: 0.5
+    min_speed: 0.3
+    normalisation: {sigma: 0.002, sigma_rel: 0.03, sigma_steer: 0.25}
+    test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
+  - name: speed_encoder_gps
+    description: "encoder distance vs GPS antenna displacement over 1 s"
+    kind: speed_encoder_gps
+    constraints: [m1, m2, m3, c1, c2, c3, c4, c5]
+    weak: [steering]
+    weak_reason: "the heading only rotates the displacement; its length does not depend on it"
+    semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
+    rate: 1
+    window: 1.0
+    min_speed: 0.5
+    normalisation: {sigma: 0.01, sigma_rel: 0.006, sigma_steer: 0.1, gps_factor: 0.45}
+    test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 1.2}
+  - name: lateral_gps_laser
+    description: "GPS cross-row offset (lever arm removed) vs the laser row offset, same mapped row"
+    kind: lateral_gps_laser
+    constraints: [m3, m5, m7, c6]
+    semantic_states: [dense_trees, sparse_trees, end_of_row]
+    rate: 10
+    normalisation: {sigma: 0.03, gps_factor: 1.5}
+    test: {type: cusum, change: 4.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
+  - name: row_innovation
+    description: "laser row-line innovation (offset, heading) vs the map prediction, before fusing it"
+    kind: row_innovation
+    constraints: [m1, m2, m4, m5, m7, c1, c2, c4, c5, c6]
+    weak: [encoder, steering, gyro]
+    weak_reason: "the row updates at 37.5 Hz keep the prediction error of an odometry fault below the row-line noise"
+    semantic_states: [dense_trees, sparse_trees, end_of_row]
+    rate: 37.5
+    test: {type: chi_square, dof: 2, change: 100, single_sample: true,
+           false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}

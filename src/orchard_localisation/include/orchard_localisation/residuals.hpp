@@ -1,0 +1,156 @@
+// Residual generators of the localisation as DATA (config/residuals.yaml; SPEC.md section 3).
+// Each residual names
+//  - the constraint set of the constraint model (config/tractor_model.yaml) it evaluates,
+//    checked at load with the structural analysis: the set must be structurally
+//    overdetermined and every constraint of it must take part in the redundancy (all in the
+//    over-determined part M+ of its Dulmage-Mendelsohn decomposition), and it must exist in
+//    every semantic state the residual is declared for (no constraint dropped there);
+//  - the sensors it needs (derived: the sensors of its measurement constraints, mapped to the
+//    supervisor's sensor names, e.g. the model's `laser` -> `laser_rows`);
+//  - `weak`: sensors of the set whose faults move the residual only slightly (documented,
+//    with the reason); they are left out of the fault signature;
+//  - its noise normalisation z = r / sqrt(sigma^2 + (sigma_rel m)^2 + (sigma_steer |theta| m)^2
+//    + (gps_factor sigma_gps)^2), m the magnitude of the compared signal (turn rate,
+//    distance), theta the steering angle, sigma_gps the GPS sigma of the fix used;
+//  - its test (cusum | glr | chi_square) with the designed change (mu1 in sigma, or the
+//    covariance inflation lambda) and the target mean time between false alarms (s), from
+//    which the threshold is computed (hypothesis_tests.hpp).
+// The fault signature matrix (residuals x sensors) follows from the constraint sets: a
+// residual is sensitive to the sensors of its m-constraints minus the weak ones. Isolation:
+// the single sensor fault whose signature covers the alarms and best explains them (fewest
+// active residuals of its signature not in alarm); ties are ambiguous. ROS-free.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "orchard_localisation/constraint_model.hpp"
+#include "orchard_localisation/hypothesis_tests.hpp"
+#include "orchard_localisation/isolation.hpp"
+
+namespace orchard_localisation {
+
+/// What a residual compares (the computation in the localiser).
+enum class ResidualKind {
+  kGpsInnovation,     ///< GPS vs dead reckoning: the EKF's GPS innovation (NIS, 2 dof)
+  kTurnGyroSteering,  ///< gyro turn rate (bias removed) vs v tan(theta) / L
+  kTurnGyroWheels,    ///< gyro turn rate vs wheel-difference turn rate (dR - dL) / (track dt)
+  kSpeedEncoderGps,   ///< encoder distance vs GPS antenna displacement over a window
+  kLateralGpsLaser,   ///< GPS cross-row offset vs laser row offset (same mapped row)
+  kRowInnovation,     ///< laser row-line innovation vs map prediction (NIS, 2 dof)
+};
+std::string toString(ResidualKind k);
+std::optional<ResidualKind> residualKindFromString(const std::string& s);
+
+enum class TestKind { kCusum, kGlr, kChiSquare };
+std::string toString(TestKind k);
+
+struct Normalisation {
+  double sigma = 0.0;        ///< constant part (units of the residual)
+  double sigma_rel = 0.0;    ///< relative to the magnitude of the compared signal
+  double sigma_steer = 0.0;  ///< per rad of |steering angle|, relative to the magnitude
+  double gps_factor = 0.0;   ///< times the GPS sigma of the fix used
+  /// The standard deviation for a sample (see the header comment).
+  double stddev(double magnitude, double steering, double sigma_gps) const;
+};
+
+struct ResidualSpec {
+  std::string name;
+  ResidualKind kind = ResidualKind::kGpsInnovation;
+  std::vector<std::string> constraints;      ///< constraint names of the model
+  std::vector<std::string> sensors;          ///< needed (supervisor names), derived
+  std::vector<std::string> weak;             ///< sensors of the set not in the signature
+  std::vector<std::string> signature;        ///< sensors - weak
+  std::vector<std::string> semantic_states;  ///< where it exists
+  double rate = 10.0;                        ///< Hz, samples per second (for the ARL)
+  double window = 0.1;                       ///< s, averaging window of one sample
+  double min_speed = 0.0;                    ///< m/s, below this no sample (turn/speed)
+  Normalisation normalisation;
+  TestKind test = TestKind::kCusum;
+  double change = 3.0;                  ///< mu1 (sigma) or lambda (chi_square)
+  double false_alarm_interval = 3.6e5;  ///< s, target mean time between false alarms
+  int glr_window = 20;
+  int dof = 2;                    ///< chi_square
+  bool single_sample = false;     ///< chi_square: also a per-sample NIS threshold
+  double hysteresis = 0.5;        ///< lower threshold = this x threshold
+  double hold = 0.5;              ///< s below the lower threshold before H0
+  double cap = 2.0;               ///< statistic cap = cap x threshold (0 = none)
+  double threshold = 0.0;         ///< derived from false_alarm_interval
+  double single_threshold = 0.0;  ///< derived (chi_square, single_sample)
+  std::string source;             ///< "file:line" of the entry
+};
+
+/// The test of one residual (CUSUM, GLR or chi-square CUSUM), built from its spec.
+class ResidualTest {
+ public:
+  explicit ResidualTest(const ResidualSpec& spec);
+  /// One sample: z (scalar tests) or the NIS (chi_square).
+  TestDecision update(double sample);
+  void reset();
+  const TestDecision& last() const;
+  double statistic() const { return last().statistic; }
+  bool alarm() const { return last().decision == Hypothesis::kH1; }
+
+ private:
+  TestKind kind_;
+  std::optional<CusumTest> cusum_;
+  std::optional<GlrTest> glr_;
+  std::optional<ChiSquareTest> chi_;
+};
+
+struct ResidualModel {
+  std::vector<std::string> sensors;  ///< fault columns (supervisor sensor names)
+  std::vector<ResidualSpec> residuals;
+  FaultSignatureMatrix signatures;  ///< residuals x sensors, from the constraint sets
+  double confirm_time = 0.3;        ///< s an ambiguous alarm pattern is held before acting
+  /// Data checks: a sensor silent (or without returns in the rows) longer than this is
+  /// faulty (H1, isolated by construction).
+  std::vector<std::pair<std::string, double>> data_timeouts;
+  std::string source;
+
+  /// Loads and validates (orchard_common::DataFileError naming file:line, field, value).
+  /// `supervisor_sensors`: the automaton's sensor names (the signature columns must be
+  /// among them).
+  static ResidualModel loadFile(const std::string& path, const ConstraintModel& model,
+                                const std::vector<std::string>& supervisor_sensors);
+  static ResidualModel loadString(const std::string& text, const std::string& source,
+                                  const ConstraintModel& model,
+                                  const std::vector<std::string>& supervisor_sensors);
+
+  std::optional<std::size_t> residualIndex(const std::string& name) const;
+  std::optional<std::size_t> sensorIndex(const std::string& name) const;
+  /// True if the residual exists in `semantic` with all of `usable` sensors it needs.
+  bool exists(std::size_t residual, const std::string& semantic,
+              const std::vector<std::string>& present) const;
+};
+
+/// Isolation by cover (see the header comment). alarms/active per residual; `excluded` per
+/// sensor (columns of already excluded sensors are not candidates, and residuals that
+/// involve them are taken as explained and removed from the pattern first).
+struct CoverDiagnosis {
+  Diagnosis diagnosis;                 ///< candidates: covering single faults, best first
+  std::optional<std::size_t> best;     ///< unique best-explaining sensor
+  std::vector<bool> effective_alarms;  ///< the pattern after removing explained residuals
+};
+CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
+                              const std::vector<bool>& active, const std::vector<bool>& excluded);
+
+// ---- residual maths (pure functions, used by the localiser; tested on constructed inputs)
+
+/// Steering-model turn rate v tan(theta) / L.
+double steeringTurnRate(double v, double theta, double wheelbase);
+/// Wheel-difference turn rate (dR - dL) / (track dt).
+double wheelTurnRate(double d_left, double d_right, double track, double dt);
+/// Antenna displacement predicted from the encoder distance ds and the heading change dpsi
+/// over the window (arc with the lever arm l = antenna x in base_link): chord of the arc plus
+/// the lever arm rotation, |chord + (A(dpsi) - I) l|.
+double antennaDisplacement(double ds, double dpsi, double lever_x);
+/// Signed offset of a point from the line (p0, direction d), + = left of d.
+double lineOffset(const Eigen::Vector2d& p, const Eigen::Vector2d& p0, const Eigen::Vector2d& d);
+
+}  // namespace orchard_localisation

@@ -1,0 +1,871 @@
+#include "orchard_localisation/localiser.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <map>
+#include <optional>
+#include <queue>
+#include <set>
+#include <stdexcept>
+
+#include "orchard_common/geometry.hpp"
+#include "orchard_localisation/constraint_model.hpp"
+#include "orchard_localisation/residuals.hpp"
+
+namespace orchard_localisation {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void require(bool ok, const std::string& name, double value, const std::string& why) {
+  if (!ok)
+    throw std::invalid_argument("LocaliserConfig: " + name + " = " + std::to_string(value) + ": " +
+                                why);
+}
+
+// Processing order of inputs with equal stamps: rates and inputs first, then updates.
+enum Kind { kGyro = 0, kSteering = 1, kEncoder = 2, kSemantic = 3, kGps = 4, kScan = 5 };
+
+struct Input {
+  double t = 0.0;
+  int kind = 0;
+  long seq = 0;
+  std::int64_t left = 0, right = 0;
+  double value = 0.0;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Identity();
+  int quality = 0;
+  bool trusted = true;
+  std::string state;
+  std::shared_ptr<const LaserScan2D> scan;
+};
+
+struct Later {
+  bool operator()(const Input& a, const Input& b) const {
+    if (a.t != b.t) return a.t > b.t;
+    if (a.kind != b.kind) return a.kind > b.kind;
+    return a.seq > b.seq;
+  }
+};
+
+bool rowState(const std::string& s) {
+  return s == "dense_trees" || s == "sparse_trees" || s == "end_of_row";
+}
+
+// Accumulator of one windowed turn-rate residual.
+struct TurnWindow {
+  double time = 0.0, gyro = 0.0, model = 0.0, dist = 0.0, steer = 0.0;
+  void clear() { *this = TurnWindow(); }
+};
+
+struct GpsFix {
+  double t = 0.0;
+  Eigen::Vector2d p = Eigen::Vector2d::Zero();
+  double sigma = 0.0;
+  double odo = 0.0, heading = 0.0, steer = 0.0;
+};
+
+}  // namespace
+
+std::string toString(FusionVariant v) {
+  switch (v) {
+    case FusionVariant::kSupervised:
+      return "supervised";
+    case FusionVariant::kUnsupervised:
+      return "unsupervised";
+    case FusionVariant::kGated:
+      return "gated";
+  }
+  return "unknown";
+}
+
+FusionVariant fusionVariantFromString(const std::string& s) {
+  if (s == "supervised") return FusionVariant::kSupervised;
+  if (s == "unsupervised") return FusionVariant::kUnsupervised;
+  if (s == "gated") return FusionVariant::kGated;
+  throw std::invalid_argument("unknown fusion variant '" + s +
+                              "' (expected supervised, unsupervised or gated)");
+}
+
+void LocaliserConfig::validate() const {
+  ekf.validate();
+  require(std::isfinite(wheel_radius) && wheel_radius > 0, "wheel_radius", wheel_radius, "> 0");
+  require(std::isfinite(track_width) && track_width > 0, "track_width", track_width, "> 0");
+  require(counts_per_rev > 0, "counts_per_rev", counts_per_rev, "> 0");
+  require(std::isfinite(encoder_scale) && encoder_scale > 0, "encoder_scale", encoder_scale, "> 0");
+  require(std::isfinite(steering_offset) && std::abs(steering_offset) < 0.5, "steering_offset",
+          steering_offset, "finite, |.| < 0.5 rad");
+  require(std::isfinite(gyro_bias) && std::abs(gyro_bias) < 0.5, "gyro_bias", gyro_bias,
+          "finite, |.| < 0.5 rad/s");
+  require(std::isfinite(reorder_delay) && reorder_delay >= 0, "reorder_delay", reorder_delay,
+          ">= 0");
+  require(std::isfinite(time_jump_reset) && time_jump_reset > 0, "time_jump_reset", time_jump_reset,
+          "> 0");
+  require(std::isfinite(input_timeout) && input_timeout > 0, "input_timeout", input_timeout, "> 0");
+  require(min_init_quality >= 1 && min_init_quality <= 5, "min_init_quality", min_init_quality,
+          "1..5");
+  require(std::isfinite(init_distance) && init_distance > 0.2, "init_distance", init_distance,
+          "> 0.2 m");
+  require(gate_nis > 0, "gate_nis", gate_nis, "> 0");
+  require(std::isfinite(row_lateral_sigma_floor) && row_lateral_sigma_floor > 0,
+          "row_lateral_sigma_floor", row_lateral_sigma_floor, "> 0");
+  require(std::isfinite(row_heading_sigma_floor) && row_heading_sigma_floor > 0,
+          "row_heading_sigma_floor", row_heading_sigma_floor, "> 0");
+  require(std::isfinite(gps_sigma_floor) && gps_sigma_floor > 0, "gps_sigma_floor", gps_sigma_floor,
+          "> 0");
+  require(!constraint_model_file.empty(), "constraint_model_file", 0, "empty");
+  require(!supervisor_file.empty(), "supervisor_file", 0, "empty");
+  require(!residuals_file.empty(), "residuals_file", 0, "empty");
+}
+
+struct Localiser::Impl {
+  std::shared_ptr<const orchard_map::OrchardMap> map;
+  LocaliserConfig cfg;
+  ConstraintModel cmodel;
+  SupervisorModel smodel;
+  ResidualModel rmodel;
+
+  // Everything below is reset on a time jump.
+  std::priority_queue<Input, std::vector<Input>, Later> queue;
+  long seq = 0;
+  double newest = -kInf, last_processed = -kInf;
+  std::optional<Supervisor> sup;
+  LocalisationEkf ekf;
+  bool initialised = false;
+  double t_pred = 0.0;
+  std::string semantic = "open_field";
+  bool rows_trusted = true;
+  std::vector<ResidualTest> tests;
+  std::vector<ResidualReport> reports;
+  std::vector<double> alarm_since;  // per residual: start of the current alarm pattern
+  Diagnosis diagnosis;
+  std::optional<std::size_t> pending;  // best-explaining sensor of an ambiguous pattern
+  double pending_since = 0.0;
+  std::vector<bool> pending_pattern;
+  std::vector<RowFeature> row_features;
+  double row_features_t = -kInf;
+  std::map<std::string, InputCounters> counters;
+
+  // Sensor state.
+  double gyro_t = -kInf, gyro_rate = 0.0;
+  double steer_t = -kInf, steer_angle = 0.0;
+  double enc_t = -kInf, enc_v = 0.0;
+  bool have_counts = false;
+  std::int64_t last_left = 0, last_right = 0;
+  double odo = 0.0;          // cumulative encoder distance (calibrated)
+  double heading_int = 0.0;  // integrated turn rate of the predictions
+  double gps_t = -kInf, returns_t = -kInf, scan_t = -kInf;
+  double first_t = kNaN;
+  int last_quality = -1;
+  double last_gps_sigma = kNaN;
+  std::deque<GpsFix> gps_hist;
+  std::optional<GpsFix> speed_anchor;
+  TurnWindow win_steer, win_wheels;
+  double v_used = 0.0, rate_used = 0.0, var_v = 0.0, var_rate = 0.0;
+  std::vector<bool> data_fault;  // per residual-model sensor
+  // Initialisation from GPS.
+  std::optional<GpsFix> init_first;
+  double init_turn = 0.0;
+
+  Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
+      : map(std::move(m)),
+        cfg(c),
+        cmodel(ConstraintModel::loadFile(c.constraint_model_file)),
+        smodel(SupervisorModel::loadFile(c.supervisor_file)),
+        rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())),
+        ekf(c.ekf) {
+    if (!map) throw std::invalid_argument("Localiser: no map");
+    for (const char* k : {"encoder", "steering", "gyro", "gps", "laser", "semantic"})
+      counters[k] = InputCounters();
+    resetState();
+  }
+
+  void resetState() {
+    queue = decltype(queue)();
+    newest = last_processed = -kInf;
+    sup.emplace(smodel, "open_field", 0.0);
+    ekf = LocalisationEkf(cfg.ekf);
+    initialised = false;
+    semantic = "open_field";
+    rows_trusted = true;
+    tests.clear();
+    reports.clear();
+    for (const auto& r : rmodel.residuals) {
+      tests.emplace_back(r);
+      ResidualReport rep;
+      rep.name = r.name;
+      rep.threshold =
+          r.test == TestKind::kChiSquare && r.single_sample ? r.single_threshold : r.threshold;
+      reports.push_back(rep);
+    }
+    for (const auto& [s, timeout] : rmodel.data_timeouts) {
+      ResidualReport rep;
+      rep.name = s + "_data";
+      rep.threshold = timeout;
+      reports.push_back(rep);
+    }
+    diagnosis = Diagnosis();
+    pending.reset();
+    row_features.clear();
+    row_features_t = -kInf;
+    gyro_t = steer_t = enc_t = gps_t = returns_t = scan_t = -kInf;
+    gyro_rate = steer_angle = enc_v = 0.0;
+    have_counts = false;
+    odo = heading_int = 0.0;
+    first_t = kNaN;
+    last_quality = -1;
+    last_gps_sigma = kNaN;
+    gps_hist.clear();
+    speed_anchor.reset();
+    win_steer.clear();
+    win_wheels.clear();
+    v_used = rate_used = var_v = var_rate = 0.0;
+    data_fault.assign(rmodel.sensors.size(), false);
+    init_first.reset();
+    init_turn = 0.0;
+  }
+
+  // ---------------------------------------------------------------- queue
+  void add(Input in, const char* counter) {
+    InputCounters& c = counters[counter];
+    ++c.received;
+    if (!std::isfinite(in.t)) {
+      ++c.non_finite;
+      return;
+    }
+    if (in.t < newest - cfg.time_jump_reset) {
+      resetState();  // bag loop / simulator restart: start again
+    }
+    if (in.t < last_processed) {
+      ++c.stale;
+      return;
+    }
+    in.seq = seq++;
+    newest = std::max(newest, in.t);
+    queue.push(std::move(in));
+    process(newest - cfg.reorder_delay);
+  }
+
+  void process(double upto) {
+    while (!queue.empty() && queue.top().t <= upto) {
+      Input in = queue.top();
+      queue.pop();
+      last_processed = std::max(last_processed, in.t);
+      handle(in);
+    }
+  }
+
+  // ---------------------------------------------------------------- helpers
+  std::size_t sensorCol(const std::string& s) const { return *rmodel.sensorIndex(s); }
+  bool superviseOn() const { return cfg.variant == FusionVariant::kSupervised; }
+
+  bool fused(const std::string& s) const {
+    if (!superviseOn()) {
+      if (s == "laser_rows") return rowState(semantic) && rows_trusted;
+      return true;
+    }
+    const auto f = sup->fusedSensors();
+    if (std::find(f.begin(), f.end(), s) == f.end()) return false;
+    if (s == "laser_rows" && !rows_trusted) return false;
+    return true;
+  }
+
+  bool fresh(double t_sensor, double now) const { return now - t_sensor <= cfg.input_timeout; }
+
+  double metresPerCount() const {
+    return 2.0 * M_PI * cfg.wheel_radius / (cfg.counts_per_rev * cfg.encoder_scale);
+  }
+
+  double gpsSpeed() const {
+    if (gps_hist.size() < 2) return enc_v;
+    const GpsFix& a = gps_hist.front();
+    const GpsFix& b = gps_hist.back();
+    if (b.t - a.t < 0.5) return enc_v;
+    const Eigen::Vector3d x = ekf.pose();
+    const Eigen::Vector2d dir(std::cos(x.z()), std::sin(x.z()));
+    return (b.p - a.p).dot(dir) / (b.t - a.t);
+  }
+
+  // Prediction up to t with the current inputs (gyro model when the gyro is usable, the
+  // steering model otherwise).
+  void predictTo(double t) {
+    if (!initialised || t <= t_pred) return;
+    const double dt = t - t_pred;
+    double v = enc_v;
+    const bool enc_ok = fresh(enc_t, t) && fused("encoder");
+    if (!enc_ok && fused("gps") && fresh(gps_t, t)) v = gpsSpeed();
+    const bool gyro_ok = fresh(gyro_t, t) && (fused("gyro") || !fused("steering"));
+    const bool steer_ok = fresh(steer_t, t);
+    double rate;
+    if (gyro_ok) {
+      ekf.predictWithGyro(dt, v, gyro_rate);
+      rate = gyro_rate - ekf.gyroBias();
+      var_rate = std::pow(cfg.ekf.gyro_noise_density, 2) / std::max(dt, 1e-3);
+    } else {
+      const double a = steer_ok ? steer_angle : 0.0;
+      ekf.predictWithSteering(dt, v, a);
+      rate = steeringTurnRate(v, a, cfg.ekf.wheelbase);
+      var_rate = std::pow(v * cfg.ekf.sigma_steering / cfg.ekf.wheelbase, 2);
+    }
+    v_used = v;
+    rate_used = rate;
+    var_v = std::pow(cfg.ekf.sigma_distance, 2) * std::abs(v) / std::max(dt, 1e-3);
+    heading_int += rate * dt;
+    t_pred = t;
+  }
+
+  // ---------------------------------------------------------------- tests and decisions
+  void sample(std::size_t j, double value, double test_input) {
+    ResidualReport& r = reports[j];
+    r.value = value;
+    const TestDecision d = tests[j].update(test_input);
+    r.statistic = d.statistic;
+    r.alarm = d.decision == Hypothesis::kH1;
+  }
+
+  std::vector<std::string> presentSensors(double now) const {
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < rmodel.sensors.size(); ++i) {
+      const std::string& s = rmodel.sensors[i];
+      if (data_fault[i]) continue;
+      if (s == "laser_rows" && !(rowState(semantic) && rows_trusted)) continue;
+      (void)now;
+      out.push_back(s);
+    }
+    return out;
+  }
+
+  void decide(double now) {
+    // Data checks.
+    std::vector<SensorDecision> events;
+    const std::size_t nres = rmodel.residuals.size();
+    for (std::size_t k = 0; k < rmodel.data_timeouts.size(); ++k) {
+      const auto& [s, timeout] = rmodel.data_timeouts[k];
+      double last = -kInf;
+      bool applies = true;
+      if (s == "gps") last = gps_t;
+      if (s == "gyro") last = gyro_t;
+      if (s == "encoder") last = enc_t;
+      if (s == "steering") last = steer_t;
+      if (s == "laser_rows") {
+        last = returns_t;
+        applies = rowState(semantic) && rows_trusted;
+      }
+      if (!std::isfinite(last)) last = first_t;  // nothing yet: counted from the start
+      const double age = std::isfinite(last) ? now - last : 0.0;
+      const bool fault = applies && age > timeout;
+      const std::size_t col = sensorCol(s);
+      data_fault[col] = fault;
+      ResidualReport& r = reports[nres + k];
+      r.value = age;
+      r.statistic = age;
+      r.alarm = fault;
+      r.active = applies;
+    }
+    // Residual existence.
+    const auto present = presentSensors(now);
+    std::vector<bool> alarms(nres), active(nres);
+    for (std::size_t j = 0; j < nres; ++j) {
+      active[j] = rmodel.exists(j, semantic, present);
+      reports[j].active = active[j];
+      alarms[j] = active[j] && reports[j].alarm;
+    }
+    std::vector<bool> excluded(rmodel.sensors.size(), false);
+    const auto& validity = sup->validity();
+    for (std::size_t i = 0; i < rmodel.sensors.size(); ++i) {
+      const auto si = smodel.sensorIndex(rmodel.sensors[i]);
+      excluded[i] = (si && !validity[*si]) || data_fault[i];
+    }
+    const CoverDiagnosis cd = isolateByCover(rmodel.signatures, alarms, active, excluded);
+    diagnosis = cd.diagnosis;
+    bool any_alarm = false;
+    for (bool a : cd.effective_alarms) any_alarm = any_alarm || a;
+    std::set<std::size_t> h1;
+    for (std::size_t i = 0; i < data_fault.size(); ++i)
+      if (data_fault[i]) {
+        events.push_back({rmodel.sensors[i], Hypothesis::kH1, true});
+        h1.insert(i);
+      }
+    if (any_alarm) {
+      if (cd.best && cd.diagnosis.candidates.size() == 1) {
+        events.push_back({rmodel.sensors[*cd.best], Hypothesis::kH1, true});
+        h1.insert(*cd.best);
+        pending.reset();
+      } else {
+        if (!pending || pending_pattern != cd.effective_alarms || pending != cd.best) {
+          pending = cd.best;
+          pending_pattern = cd.effective_alarms;
+          pending_since = now;
+        }
+        if (cd.best && now - pending_since >= rmodel.confirm_time) {
+          events.push_back({rmodel.sensors[*cd.best], Hypothesis::kH1, true});
+          h1.insert(*cd.best);
+        } else {
+          for (const auto& c : cd.diagnosis.candidates) {
+            events.push_back({rmodel.sensors[c[0]], Hypothesis::kH1, false});
+            h1.insert(c[0]);
+          }
+        }
+      }
+    } else {
+      pending.reset();
+    }
+    // H0: every active residual of the sensor's signature in H0 and its data present.
+    for (std::size_t i = 0; i < rmodel.sensors.size(); ++i) {
+      if (h1.count(i)) continue;
+      bool ok = true;
+      for (std::size_t j = 0; j < nres; ++j)
+        if (active[j] && rmodel.signatures.incidence[j][i] && reports[j].alarm) ok = false;
+      if (ok) events.push_back({rmodel.sensors[i], Hypothesis::kH0, true});
+    }
+    if (superviseOn())
+      sup->update(now, semantic, events);
+    else
+      sup->update(now, semantic, {});
+  }
+
+  // ---------------------------------------------------------------- input handlers
+  void handle(const Input& in) {
+    if (std::isnan(first_t)) first_t = in.t;
+    predictTo(in.t);
+    switch (in.kind) {
+      case kGyro:
+        onGyro(in);
+        break;
+      case kSteering:
+        steer_t = in.t;
+        steer_angle = in.value - cfg.steering_offset;
+        ++counters["steering"].fused;
+        break;
+      case kEncoder:
+        onEncoder(in);
+        break;
+      case kSemantic:
+        onSemantic(in);
+        break;
+      case kGps:
+        onGps(in);
+        break;
+      case kScan:
+        onScan(in);
+        break;
+    }
+    decide(in.t);
+  }
+
+  void onGyro(const Input& in) {
+    gyro_t = in.t;
+    gyro_rate = in.value;
+    ++counters["gyro"].fused;
+  }
+
+  void onSemantic(const Input& in) {
+    if (!smodel.semanticIndex(in.state)) {
+      ++counters["semantic"].non_finite;  // unknown state name: ignored
+      return;
+    }
+    if (!rowState(semantic) && rowState(in.state)) returns_t = std::max(returns_t, in.t);
+    semantic = in.state;
+    rows_trusted = in.trusted;
+    ++counters["semantic"].fused;
+  }
+
+  void onEncoder(const Input& in) {
+    InputCounters& c = counters["encoder"];
+    if (!have_counts) {
+      have_counts = true;
+      last_left = in.left;
+      last_right = in.right;
+      enc_t = in.t;
+      return;
+    }
+    const double dt = in.t - enc_t;
+    if (dt <= 0.0) return;
+    const double k = metresPerCount();
+    const double dl = static_cast<double>(in.left - last_left) * k;
+    const double dr = static_cast<double>(in.right - last_right) * k;
+    last_left = in.left;
+    last_right = in.right;
+    const double ds = 0.5 * (dl + dr);
+    odo += ds;
+    enc_v = ds / dt;
+    enc_t = in.t;
+    ++c.fused;
+    if (!initialised) {
+      init_turn += (fresh(gyro_t, in.t) ? gyro_rate - cfg.gyro_bias : 0.0) * dt;
+      return;
+    }
+    // Turn-rate residual windows (the gyro with the EKF's bias estimate).
+    const double g = gyro_rate - ekf.gyroBias();
+    if (fresh(gyro_t, in.t) && fresh(steer_t, in.t)) {
+      win_steer.time += dt;
+      win_steer.gyro += g * dt;
+      win_steer.model += steeringTurnRate(ds / dt, steer_angle, cfg.ekf.wheelbase) * dt;
+      win_steer.dist += std::abs(ds);
+      win_steer.steer += std::abs(steer_angle) * dt;
+    } else {
+      win_steer.clear();
+    }
+    if (fresh(gyro_t, in.t)) {
+      win_wheels.time += dt;
+      win_wheels.gyro += g * dt;
+      win_wheels.model += wheelTurnRate(dl, dr, cfg.track_width, dt) * dt;
+      win_wheels.dist += std::abs(ds);
+      win_wheels.steer += (fresh(steer_t, in.t) ? std::abs(steer_angle) : 0.0) * dt;
+    } else {
+      win_wheels.clear();
+    }
+    for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
+      const ResidualSpec& r = rmodel.residuals[j];
+      TurnWindow* w = r.kind == ResidualKind::kTurnGyroSteering ? &win_steer
+                      : r.kind == ResidualKind::kTurnGyroWheels ? &win_wheels
+                                                                : nullptr;
+      if (!w || w->time < r.window - 1e-6) continue;
+      const double speed = w->dist / w->time;
+      if (speed >= r.min_speed) {
+        const double res = (w->gyro - w->model) / w->time;
+        const double sd = r.normalisation.stddev(w->model / w->time, w->steer / w->time, kNaN);
+        sample(j, res, res / sd);
+      }
+      w->clear();
+    }
+  }
+
+  void onGps(const Input& in) {
+    InputCounters& c = counters["gps"];
+    const bool finite = in.p.allFinite() && in.cov.allFinite();
+    if (!finite) {
+      ++c.non_finite;
+      return;
+    }
+    if (in.quality <= 0) return;  // no fix: the position is meaningless
+    Eigen::Matrix2d cov = 0.5 * (in.cov + in.cov.transpose());
+    const double floor2 = cfg.gps_sigma_floor * cfg.gps_sigma_floor;
+    cov(0, 0) = std::max(cov(0, 0), floor2);
+    cov(1, 1) = std::max(cov(1, 1), floor2);
+    const double sigma = std::sqrt(0.5 * cov.trace());
+    gps_t = in.t;
+    GpsFix fix{in.t, in.p, sigma, odo, heading_int, steer_angle};
+    gps_hist.push_back(fix);
+    while (!gps_hist.empty() && in.t - gps_hist.front().t > 1.0 + 1e-6) gps_hist.pop_front();
+
+    if (!initialised) {
+      tryInitialise(in, cov);
+      last_quality = in.quality;
+      last_gps_sigma = sigma;
+      return;
+    }
+    // A better fix after a worse one: the state is anchored to the worse (correlated) error.
+    if (std::isfinite(last_gps_sigma) && sigma < 0.5 * last_gps_sigma) {
+      Eigen::Matrix3d P = ekf.poseCovariance();
+      P(0, 0) += last_gps_sigma * last_gps_sigma;
+      P(1, 1) += last_gps_sigma * last_gps_sigma;
+      const auto s = ekf.state();
+      ekf.reset(ekf.pose(), P, s(3), std::sqrt(ekf.covariance()(3, 3)));
+    }
+    last_quality = in.quality;
+    last_gps_sigma = sigma;
+
+    // Residuals: GPS innovation (dry run: gate -inf never fuses), speed, lateral.
+    const EkfUpdateResult dry = ekf.updateGps(in.p, cov, cfg.gps_lever_arm, -kInf);
+    for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
+      const ResidualSpec& r = rmodel.residuals[j];
+      if (r.kind == ResidualKind::kGpsInnovation && std::isfinite(dry.nis)) {
+        sample(j, dry.nis, dry.nis);
+      } else if (r.kind == ResidualKind::kSpeedEncoderGps) {
+        speedResidual(j, r, fix);
+      } else if (r.kind == ResidualKind::kLateralGpsLaser) {
+        lateralResidual(j, r, fix, cov);
+      }
+    }
+    decide(in.t);
+    if (!fused("gps")) {
+      ++c.excluded;
+      return;
+    }
+    const double gate = cfg.variant == FusionVariant::kGated ? cfg.gate_nis : kInf;
+    const EkfUpdateResult u = ekf.updateGps(in.p, cov, cfg.gps_lever_arm, gate);
+    if (u.fused())
+      ++c.fused;
+    else if (u.status == EkfStatus::Gated)
+      ++c.gated;
+  }
+
+  void speedResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix) {
+    if (!speed_anchor || fix.t - speed_anchor->t > 1.5 * r.window) {
+      speed_anchor = fix;
+      return;
+    }
+    if (fix.t - speed_anchor->t < r.window - 1e-6) return;
+    const GpsFix a = *speed_anchor;
+    speed_anchor = fix;
+    const double ds = fix.odo - a.odo;
+    if (std::abs(ds) / (fix.t - a.t) < r.min_speed) return;
+    const double predicted =
+        antennaDisplacement(ds, fix.heading - a.heading, cfg.gps_lever_arm.x());
+    const double res = predicted - (fix.p - a.p).norm();
+    const double sd = r.normalisation.stddev(ds, 0.5 * (std::abs(a.steer) + std::abs(fix.steer)),
+                                             std::max(a.sigma, fix.sigma));
+    sample(j, res, res / sd);
+  }
+
+  void lateralResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix,
+                       const Eigen::Matrix2d& cov) {
+    if (row_features.empty() || fix.t - row_features_t > 0.1) return;
+    if (!(rowState(semantic) && rows_trusted)) return;
+    const Eigen::Vector3d x = ekf.pose();
+    const double c = std::cos(x.z()), s = std::sin(x.z());
+    const Eigen::Vector2d lever(c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
+                                s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y());
+    double sum = 0.0, var = 0.0;
+    int n = 0;
+    for (const RowFeature& f : row_features) {
+      const auto& row = map->rows()[f.row];
+      const Eigen::Vector2d d = row.end - row.start;
+      const Eigen::Vector2d nrm = Eigen::Vector2d(-d.y(), d.x()).normalized();
+      const double gps_off = lineOffset(fix.p - lever, row.start, d);
+      sum += gps_off - f.lateral_offset;
+      var += std::max(f.lateral_variance, std::pow(cfg.row_lateral_sigma_floor, 2));
+      (void)cov;
+      (void)nrm;
+      ++n;
+    }
+    if (n == 0) return;
+    const double res = sum / n;
+    const double sd0 = r.normalisation.stddev(0.0, 0.0, fix.sigma);
+    const double sd = std::sqrt(sd0 * sd0 + var / (n * n));
+    sample(j, res, res / sd);
+  }
+
+  void onScan(const Input& in) {
+    InputCounters& c = counters["laser"];
+    const LaserScan2D& scan = *in.scan;
+    scan_t = in.t;
+    std::size_t valid = 0;
+    for (double rr : scan.ranges)
+      if (std::isfinite(rr) && rr >= scan.range_min && rr < scan.range_max) ++valid;
+    if (valid > 0) returns_t = in.t;
+    if (!initialised || !(rowState(semantic) && rows_trusted)) return;
+    const Eigen::Vector3d x = ekf.pose();
+    RowFeatures rf;
+    try {
+      rf = extractRowFeatures(scan, cfg.laser_mount, Pose2D{x.x(), x.y(), x.z()}, *map, cfg.rows);
+    } catch (const std::invalid_argument&) {
+      ++c.non_finite;
+      return;
+    }
+    row_features = rf.rows;
+    row_features_t = in.t;
+    if (rf.rows.empty()) return;
+    // Row innovation of the best-supported row (dry run), then the tests and the decision.
+    struct Prepared {
+      Eigen::Vector2d p0, d;
+      double off, head, voff, vhead;
+      std::size_t inliers;
+    };
+    std::vector<Prepared> prep;
+    for (const RowFeature& f : rf.rows) {
+      const auto& row = map->rows()[f.row];
+      Eigen::Vector2d d = row.end - row.start;
+      double off = f.lateral_offset;
+      if (std::cos(x.z() - std::atan2(d.y(), d.x())) < 0.0) {  // driving against start->end
+        d = -d;
+        off = -off;
+      }
+      prep.push_back({row.start, d, off, f.heading,
+                      std::max(f.lateral_variance, std::pow(cfg.row_lateral_sigma_floor, 2)),
+                      std::max(f.heading_variance, std::pow(cfg.row_heading_sigma_floor, 2)),
+                      f.inliers});
+    }
+    const auto best = std::max_element(prep.begin(), prep.end(), [](const auto& a, const auto& b) {
+      return a.inliers < b.inliers;
+    });
+    const EkfUpdateResult dry =
+        ekf.updateRowLine(best->p0, best->d, best->off, best->head, best->voff, best->vhead, -kInf);
+    for (std::size_t j = 0; j < rmodel.residuals.size(); ++j)
+      if (rmodel.residuals[j].kind == ResidualKind::kRowInnovation && std::isfinite(dry.nis))
+        sample(j, dry.nis, dry.nis);
+    decide(in.t);
+    if (!fused("laser_rows")) {
+      ++c.excluded;
+      return;
+    }
+    const double gate = cfg.variant == FusionVariant::kGated ? cfg.gate_nis : kInf;
+    for (const Prepared& p : prep) {
+      const EkfUpdateResult u = ekf.updateRowLine(p.p0, p.d, p.off, p.head, p.voff, p.vhead, gate);
+      if (u.fused())
+        ++c.fused;
+      else if (u.status == EkfStatus::Gated)
+        ++c.gated;
+    }
+  }
+
+  void tryInitialise(const Input& in, const Eigen::Matrix2d& cov) {
+    if (in.quality < cfg.min_init_quality) return;
+    GpsFix now{in.t, in.p, std::sqrt(0.5 * cov.trace()), odo, 0.0, 0.0};
+    if (!init_first) {
+      init_first = now;
+      init_turn = 0.0;
+      return;
+    }
+    const Eigen::Vector2d disp = in.p - init_first->p;
+    const double d = disp.norm();
+    if (d < cfg.init_distance) return;
+    const double driven = odo - init_first->odo;
+    const bool straight = std::abs(init_turn) < 0.05;
+    const bool consistent = std::abs(std::abs(driven) - d) < 0.2 * d;
+    if (!straight || !consistent) {  // not a straight line: start again from here
+      init_first = now;
+      init_turn = 0.0;
+      return;
+    }
+    double psi = std::atan2(disp.y(), disp.x());
+    if (driven < 0.0) psi = orchard_common::wrapAngle(psi + M_PI);
+    // The heading of the displacement is the mean heading; the turn since is small.
+    const Eigen::Vector2d lever(
+        std::cos(psi) * cfg.gps_lever_arm.x() - std::sin(psi) * cfg.gps_lever_arm.y(),
+        std::sin(psi) * cfg.gps_lever_arm.x() + std::cos(psi) * cfg.gps_lever_arm.y());
+    Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+    const double s2 = now.sigma * now.sigma;
+    P(0, 0) = P(1, 1) = s2 + 0.05 * 0.05;
+    P(2, 2) = 2.0 * s2 / (d * d) + std::pow(0.05, 2);
+    initialiseAt(in.t, Eigen::Vector3d((in.p - lever).x(), (in.p - lever).y(), psi), P);
+  }
+
+  void initialiseAt(double t, const Eigen::Vector3d& pose, const Eigen::Matrix3d& P) {
+    ekf.reset(pose, P, cfg.gyro_bias, 0.002);
+    initialised = true;
+    t_pred = t;
+    heading_int = 0.0;
+    speed_anchor.reset();
+    win_steer.clear();
+    win_wheels.clear();
+    for (auto& test : tests) test.reset();
+  }
+};
+
+Localiser::Localiser(std::shared_ptr<const orchard_map::OrchardMap> map,
+                     const LocaliserConfig& config) {
+  config.validate();
+  impl_ = std::make_unique<Impl>(std::move(map), config);
+}
+Localiser::~Localiser() = default;
+Localiser::Localiser(Localiser&&) noexcept = default;
+Localiser& Localiser::operator=(Localiser&&) noexcept = default;
+
+void Localiser::addEncoders(double t, std::int64_t left_counts, std::int64_t right_counts) {
+  Input in;
+  in.t = t;
+  in.kind = kEncoder;
+  in.left = left_counts;
+  in.right = right_counts;
+  impl_->add(std::move(in), "encoder");
+}
+
+void Localiser::addSteering(double t, double angle) {
+  if (!std::isfinite(angle)) {
+    ++impl_->counters["steering"].received;
+    ++impl_->counters["steering"].non_finite;
+    return;
+  }
+  Input in;
+  in.t = t;
+  in.kind = kSteering;
+  in.value = angle;
+  impl_->add(std::move(in), "steering");
+}
+
+void Localiser::addGyro(double t, double yaw_rate) {
+  if (!std::isfinite(yaw_rate)) {
+    ++impl_->counters["gyro"].received;
+    ++impl_->counters["gyro"].non_finite;
+    return;
+  }
+  Input in;
+  in.t = t;
+  in.kind = kGyro;
+  in.value = yaw_rate;
+  impl_->add(std::move(in), "gyro");
+}
+
+void Localiser::addGps(double t, const Eigen::Vector2d& antenna_map,
+                       const Eigen::Matrix2d& covariance, int quality) {
+  if (!antenna_map.allFinite() || !covariance.allFinite()) {
+    ++impl_->counters["gps"].received;
+    ++impl_->counters["gps"].non_finite;
+    return;
+  }
+  Input in;
+  in.t = t;
+  in.kind = kGps;
+  in.p = antenna_map;
+  in.cov = covariance;
+  in.quality = quality;
+  impl_->add(std::move(in), "gps");
+}
+
+void Localiser::addScan(double t, const LaserScan2D& scan) {
+  Input in;
+  in.t = t;
+  in.kind = kScan;
+  in.scan = std::make_shared<LaserScan2D>(scan);
+  impl_->add(std::move(in), "laser");
+}
+
+void Localiser::setSemanticState(double t, const std::string& state, bool row_features_trusted) {
+  Input in;
+  in.t = t;
+  in.kind = kSemantic;
+  in.state = state;
+  in.trusted = row_features_trusted;
+  impl_->add(std::move(in), "semantic");
+}
+
+void Localiser::flush(double t) { impl_->process(t); }
+
+void Localiser::initialise(double t, const Eigen::Vector3d& pose,
+                           const Eigen::Matrix3d& covariance) {
+  impl_->initialiseAt(t, pose, covariance);
+}
+
+bool Localiser::initialised() const { return impl_->initialised; }
+
+LocaliserEstimate Localiser::estimate() const {
+  LocaliserEstimate e;
+  const Impl& m = *impl_;
+  e.stamp = m.t_pred;
+  if (!m.initialised) return e;
+  e.gives =
+      m.cfg.variant == FusionVariant::kSupervised ? m.sup->modeData().gives : ModeGives::kPose;
+  e.valid = e.gives != ModeGives::kNone;
+  e.pose = m.ekf.pose();
+  e.covariance = m.ekf.poseCovariance();
+  e.speed = m.v_used;
+  e.yaw_rate = m.rate_used;
+  e.var_speed = m.var_v;
+  e.var_yaw_rate = m.var_rate;
+  e.gyro_bias = m.ekf.gyroBias();
+  return e;
+}
+
+std::vector<ResidualReport> Localiser::residuals() const { return impl_->reports; }
+const Supervisor& Localiser::supervisor() const { return *impl_->sup; }
+const Diagnosis& Localiser::lastDiagnosis() const { return impl_->diagnosis; }
+std::vector<RowFeature> Localiser::lastRowFeatures() const { return impl_->row_features; }
+
+InputCounters Localiser::counters(const std::string& input) const {
+  const auto it = impl_->counters.find(input);
+  if (it == impl_->counters.end())
+    throw std::invalid_argument("unknown input '" + input +
+                                "' (encoder, steering, gyro, gps, laser, semantic)");
+  return it->second;
+}
+
+const LocaliserConfig& Localiser::config() const { return impl_->cfg; }
+const ResidualModel& Localiser::residualModel() const { return impl_->rmodel; }
+
+}  // namespace orchard_localisation

@@ -1,0 +1,454 @@
+#include "orchard_localisation/residuals.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "orchard_common/data_file.hpp"
+#include "orchard_localisation/structural_analysis.hpp"
+
+namespace orchard_localisation {
+
+using orchard_common::DataNode;
+
+namespace {
+
+struct KindName {
+  ResidualKind kind;
+  const char* name;
+};
+constexpr KindName kKinds[] = {
+    {ResidualKind::kGpsInnovation, "gps_innovation"},
+    {ResidualKind::kTurnGyroSteering, "turn_gyro_steering"},
+    {ResidualKind::kTurnGyroWheels, "turn_gyro_wheels"},
+    {ResidualKind::kSpeedEncoderGps, "speed_encoder_gps"},
+    {ResidualKind::kLateralGpsLaser, "lateral_gps_laser"},
+    {ResidualKind::kRowInnovation, "row_innovation"},
+};
+
+bool contains(const std::vector<std::string>& v, const std::string& s) {
+  return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+// The constraint model's sensor name -> the supervisor's (laser -> laser_rows by default).
+std::string mapSensor(const std::vector<std::pair<std::string, std::string>>& map,
+                      const std::string& s) {
+  for (const auto& [from, to] : map)
+    if (from == s) return to;
+  return s;
+}
+
+ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
+                           const BipartiteGraph& graph,
+                           const std::vector<std::pair<std::string, std::string>>& sensor_map,
+                           const std::vector<std::string>& columns) {
+  n.allowOnly({"name", "kind", "constraints", "weak", "weak_reason", "semantic_states", "rate",
+               "window", "min_speed", "normalisation", "test", "description"});
+  ResidualSpec r;
+  r.name = n["name"].asString();
+  r.source = n.file() + ":" + std::to_string(n.line());
+  const auto kind = residualKindFromString(n["kind"].asString());
+  if (!kind) {
+    std::vector<std::string> names;
+    for (const auto& k : kKinds) names.emplace_back(k.name);
+    n["kind"].fail("unknown residual kind (expected one of " + joined(names) + ")");
+  }
+  r.kind = *kind;
+
+  // Constraint set: known names, structurally overdetermined, every constraint in M+.
+  const DataNode cs = n["constraints"];
+  r.constraints = cs.asStrings();
+  if (r.constraints.empty()) cs.fail("empty constraint set");
+  std::vector<int> subset;
+  for (std::size_t i = 0; i < r.constraints.size(); ++i) {
+    const auto it = std::find(graph.constraints.begin(), graph.constraints.end(), r.constraints[i]);
+    if (it == graph.constraints.end())
+      cs.at(i).fail("unknown constraint (not in the constraint model " + model.source() + ")");
+    const int idx = static_cast<int>(it - graph.constraints.begin());
+    if (std::find(subset.begin(), subset.end(), idx) != subset.end())
+      cs.at(i).fail("constraint listed twice");
+    subset.push_back(idx);
+  }
+  const DmDecomposition dm = dulmageMendelsohn(graph, subset);
+  if (dm.redundancy() < 1)
+    cs.fail(
+        "constraint set is not structurally overdetermined in the constraint model "
+        "(redundancy " +
+        std::to_string(dm.redundancy()) + "): no residual can be computed from it");
+  for (std::size_t i = 0; i < subset.size(); ++i)
+    if (std::find(dm.over_constraints.begin(), dm.over_constraints.end(), subset[i]) ==
+        dm.over_constraints.end())
+      cs.at(i).fail(
+          "constraint takes no part in the redundancy of the set (not in its over-determined "
+          "part)");
+
+  // Sensors needed: those of the measurement constraints.
+  for (const auto& c : model.constraints())
+    if (contains(r.constraints, c.name) && !c.sensor.empty()) {
+      const std::string s = mapSensor(sensor_map, c.sensor);
+      if (!contains(r.sensors, s)) r.sensors.push_back(s);
+    }
+  for (const auto& s : r.sensors)
+    if (!contains(columns, s))
+      cs.fail("sensor " + s + " of the set is not one of the sensors: [" + joined(columns) + "]");
+
+  if (auto w = n.optional("weak")) {
+    r.weak = w->asStrings();
+    for (std::size_t i = 0; i < r.weak.size(); ++i)
+      if (!contains(r.sensors, r.weak[i]))
+        w->at(i).fail("weak sensor is not a sensor of the constraint set [" + joined(r.sensors) +
+                      "]");
+    if (!r.weak.empty() && !n.has("weak_reason"))
+      w->fail("weak sensors need a weak_reason (why their faults barely move the residual)");
+  }
+  for (const auto& s : r.sensors)
+    if (!contains(r.weak, s)) r.signature.push_back(s);
+  if (r.signature.empty())
+    n["constraints"].fail("every sensor of the set is weak: the residual detects nothing");
+
+  // Semantic states where it exists: declared, and no constraint of the set dropped there.
+  const DataNode ss = n["semantic_states"];
+  r.semantic_states = ss.asStrings();
+  if (r.semantic_states.empty()) ss.fail("empty list of semantic states");
+  for (std::size_t i = 0; i < r.semantic_states.size(); ++i) {
+    const auto& st = r.semantic_states[i];
+    if (!contains(model.semanticStates(), st))
+      ss.at(i).fail("unknown semantic state (model states: " + joined(model.semanticStates()) +
+                    ")");
+    for (const auto& c : model.constraints())
+      if (contains(r.constraints, c.name) && contains(c.dropped_in, st))
+        ss.at(i).fail("constraint " + c.name + " of the set is dropped in this state");
+  }
+
+  r.rate = n["rate"].asDouble(1e-3, 1e4);
+  r.window = n.optional("window") ? n["window"].asDouble(1e-3, 60.0) : 1.0 / r.rate;
+  if (r.window * r.rate > 1.0 + 1e-9)
+    n["window"].fail("window longer than the sample period 1/rate = " +
+                     std::to_string(1.0 / r.rate) + " s: samples would overlap (not white)");
+  r.min_speed = n.optional("min_speed") ? n["min_speed"].asDouble(0.0, 10.0) : 0.0;
+  if (auto nn = n.optional("normalisation")) {
+    nn->allowOnly({"sigma", "sigma_rel", "sigma_steer", "gps_factor"});
+    r.normalisation.sigma = nn->get("sigma", 0.0);
+    r.normalisation.sigma_rel = nn->get("sigma_rel", 0.0);
+    r.normalisation.sigma_steer = nn->get("sigma_steer", 0.0);
+    r.normalisation.gps_factor = nn->get("gps_factor", 0.0);
+    for (const char* f : {"sigma", "sigma_rel", "sigma_steer", "gps_factor"})
+      if (nn->has(f)) (*nn)[f].asDouble(0.0, 1e3);
+    const bool nis =
+        r.kind == ResidualKind::kGpsInnovation || r.kind == ResidualKind::kRowInnovation;
+    if (!nis && !(r.normalisation.sigma > 0.0))
+      nn->fail("a scalar residual needs sigma > 0 (its constant noise)");
+  } else if (r.kind != ResidualKind::kGpsInnovation && r.kind != ResidualKind::kRowInnovation) {
+    n.fail("a scalar residual needs a normalisation (sigma > 0)");
+  }
+
+  const DataNode t = n["test"];
+  t.allowOnly({"type", "change", "false_alarm_interval", "window", "dof", "single_sample",
+               "hysteresis", "hold", "cap"});
+  const std::string type = t["type"].asString();
+  if (type == "cusum")
+    r.test = TestKind::kCusum;
+  else if (type == "glr")
+    r.test = TestKind::kGlr;
+  else if (type == "chi_square")
+    r.test = TestKind::kChiSquare;
+  else
+    t["type"].fail("unknown test (expected cusum, glr or chi_square)");
+  const bool nis = r.kind == ResidualKind::kGpsInnovation || r.kind == ResidualKind::kRowInnovation;
+  if (nis != (r.test == TestKind::kChiSquare))
+    t["type"].fail(nis ? "an innovation (NIS) residual needs the chi_square test"
+                       : "a scalar residual needs cusum or glr");
+  r.false_alarm_interval = t["false_alarm_interval"].asDouble(1.0, 1e12);
+  const double arl0 = arlFromTime(r.rate, r.false_alarm_interval);
+  r.hysteresis = t.optional("hysteresis") ? t["hysteresis"].asDouble(0.0, 0.99) : 0.5;
+  r.hold = t.optional("hold") ? t["hold"].asDouble(0.0, 600.0) : 0.5;
+  r.cap = t.optional("cap") ? t["cap"].asDouble(0.0, 100.0) : 2.0;
+  if (r.cap != 0.0 && r.cap < 1.0) t["cap"].fail("cap must be 0 (none) or >= 1 (x threshold)");
+  try {
+    switch (r.test) {
+      case TestKind::kCusum:
+        r.change = t["change"].asDouble(1e-3, 100.0);
+        r.threshold = cusumThreshold(r.change, arl0, true);
+        break;
+      case TestKind::kGlr:
+        r.glr_window = static_cast<int>(t.optional("window") ? t["window"].asInt(1, 100000) : 20);
+        r.threshold = glrThreshold(r.glr_window, arl0);
+        break;
+      case TestKind::kChiSquare:
+        r.change = t["change"].asDouble(1.0 + 1e-6, 1e6);
+        r.dof = static_cast<int>(t.optional("dof") ? t["dof"].asInt(1, 10) : 2);
+        r.single_sample = t.optional("single_sample") ? t["single_sample"].asBool() : false;
+        // Both parts share the false-alarm budget: each designed for twice the interval.
+        r.threshold = chiSquareCusumThreshold(r.dof, r.change, r.single_sample ? 2.0 * arl0 : arl0);
+        if (r.single_sample) r.single_threshold = chiSquareThreshold(r.dof, 2.0 * arl0);
+        break;
+    }
+  } catch (const std::invalid_argument& e) {
+    t.fail(std::string("test parameters give no threshold: ") + e.what());
+  }
+  return r;
+}
+
+}  // namespace
+
+std::string toString(ResidualKind k) {
+  for (const auto& e : kKinds)
+    if (e.kind == k) return e.name;
+  return "unknown";
+}
+
+std::optional<ResidualKind> residualKindFromString(const std::string& s) {
+  for (const auto& e : kKinds)
+    if (s == e.name) return e.kind;
+  return std::nullopt;
+}
+
+std::string toString(TestKind k) {
+  switch (k) {
+    case TestKind::kCusum:
+      return "cusum";
+    case TestKind::kGlr:
+      return "glr";
+    case TestKind::kChiSquare:
+      return "chi_square";
+  }
+  return "unknown";
+}
+
+double Normalisation::stddev(double magnitude, double steering, double sigma_gps) const {
+  const double m = std::abs(magnitude);
+  const double a = sigma_rel * m, b = sigma_steer * std::abs(steering) * m;
+  const double g = std::isfinite(sigma_gps) ? gps_factor * sigma_gps : 0.0;
+  return std::sqrt(sigma * sigma + a * a + b * b + g * g);
+}
+
+// ------------------------------------------------------------------------ ResidualTest
+
+ResidualTest::ResidualTest(const ResidualSpec& s) : kind_(s.test) {
+  const int hold = std::max(1, static_cast<int>(std::lround(s.hold * s.rate)));
+  switch (s.test) {
+    case TestKind::kCusum: {
+      CusumParams p;
+      p.mu1 = s.change;
+      p.threshold = s.threshold;
+      p.two_sided = true;
+      p.statistic_cap = s.cap * s.threshold;
+      p.hysteresis = {s.hysteresis * s.threshold, hold};
+      cusum_.emplace(p);
+      break;
+    }
+    case TestKind::kGlr: {
+      GlrParams p;
+      p.window = s.glr_window;
+      p.threshold = s.threshold;
+      p.hysteresis = {s.hysteresis * s.threshold, hold};
+      glr_.emplace(p);
+      break;
+    }
+    case TestKind::kChiSquare: {
+      ChiSquareParams p;
+      p.dof = s.dof;
+      p.lambda = s.change;
+      p.threshold = s.threshold;
+      p.single_threshold = s.single_threshold;
+      p.statistic_cap = s.cap * s.threshold;
+      p.hysteresis = {s.hysteresis * s.threshold, hold};
+      chi_.emplace(p);
+      break;
+    }
+  }
+}
+
+TestDecision ResidualTest::update(double sample) {
+  if (cusum_) return cusum_->update(sample);
+  if (glr_) return glr_->update(sample);
+  return chi_->update(sample);
+}
+
+void ResidualTest::reset() {
+  if (cusum_) cusum_->reset();
+  if (glr_) glr_->reset();
+  if (chi_) chi_->reset();
+}
+
+const TestDecision& ResidualTest::last() const {
+  if (cusum_) return cusum_->last();
+  if (glr_) return glr_->last();
+  return chi_->last();
+}
+
+// ------------------------------------------------------------------------ ResidualModel
+
+namespace {
+ResidualModel residualModelFromNode(const DataNode& root, const std::string& source,
+                                    const ConstraintModel& model,
+                                    const std::vector<std::string>& supervisor_sensors);
+}
+
+ResidualModel ResidualModel::loadFile(const std::string& path, const ConstraintModel& model,
+                                      const std::vector<std::string>& supervisor_sensors) {
+  return residualModelFromNode(DataNode::loadFile(path), path, model, supervisor_sensors);
+}
+
+ResidualModel ResidualModel::loadString(const std::string& text, const std::string& source,
+                                        const ConstraintModel& model,
+                                        const std::vector<std::string>& supervisor_sensors) {
+  return residualModelFromNode(DataNode::loadString(text, source), source, model,
+                               supervisor_sensors);
+}
+
+namespace {
+ResidualModel residualModelFromNode(const DataNode& root, const std::string& source,
+                                    const ConstraintModel& model,
+                                    const std::vector<std::string>& supervisor_sensors) {
+  root.allowOnly({"sensors", "model_sensors", "isolation", "data_timeouts", "residuals"});
+  ResidualModel m;
+  m.source = source;
+  const DataNode sn = root["sensors"];
+  m.sensors = sn.asStrings();
+  for (std::size_t i = 0; i < m.sensors.size(); ++i) {
+    if (!contains(supervisor_sensors, m.sensors[i]))
+      sn.at(i).fail("not a sensor of the supervisor automaton [" + joined(supervisor_sensors) +
+                    "]");
+    if (std::count(m.sensors.begin(), m.sensors.end(), m.sensors[i]) > 1)
+      sn.at(i).fail("sensor listed twice");
+  }
+  std::vector<std::pair<std::string, std::string>> sensor_map;
+  if (auto ms = root.optional("model_sensors")) {
+    for (const auto& k : ms->keys()) {
+      if (!contains(model.sensors(), k))
+        (*ms)[k].fail("not a sensor of the constraint model [" + joined(model.sensors()) + "]");
+      const std::string to = (*ms)[k].asString();
+      if (!contains(m.sensors, to)) (*ms)[k].fail("not one of sensors [" + joined(m.sensors) + "]");
+      sensor_map.emplace_back(k, to);
+    }
+  }
+  if (auto iso = root.optional("isolation")) {
+    iso->allowOnly({"confirm_time"});
+    m.confirm_time =
+        iso->optional("confirm_time") ? (*iso)["confirm_time"].asDouble(0.0, 60.0) : m.confirm_time;
+  }
+  if (auto dt = root.optional("data_timeouts")) {
+    for (const auto& k : dt->keys()) {
+      if (!contains(m.sensors, k)) (*dt)[k].fail("not one of sensors [" + joined(m.sensors) + "]");
+      m.data_timeouts.emplace_back(k, (*dt)[k].asDouble(1e-3, 600.0));
+    }
+  }
+  const BipartiteGraph graph = BipartiteGraph::fromModel(model);
+  const DataNode rs = root["residuals"];
+  const std::size_t n = rs.size(1);
+  for (std::size_t i = 0; i < n; ++i) {
+    ResidualSpec r = parseResidual(rs.at(i), model, graph, sensor_map, m.sensors);
+    if (m.residualIndex(r.name).has_value()) rs.at(i)["name"].fail("duplicate residual name");
+    m.residuals.push_back(std::move(r));
+  }
+  m.signatures.faults = m.sensors;
+  for (const auto& r : m.residuals) {
+    m.signatures.residuals.push_back(r.name);
+    std::vector<bool> row(m.sensors.size(), false);
+    for (std::size_t f = 0; f < m.sensors.size(); ++f) row[f] = contains(r.signature, m.sensors[f]);
+    m.signatures.incidence.push_back(row);
+  }
+  m.signatures.validate();
+  return m;
+}
+}  // namespace
+
+std::optional<std::size_t> ResidualModel::residualIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < residuals.size(); ++i)
+    if (residuals[i].name == name) return i;
+  return std::nullopt;
+}
+
+std::optional<std::size_t> ResidualModel::sensorIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < sensors.size(); ++i)
+    if (sensors[i] == name) return i;
+  return std::nullopt;
+}
+
+bool ResidualModel::exists(std::size_t residual, const std::string& semantic,
+                           const std::vector<std::string>& present) const {
+  const ResidualSpec& r = residuals.at(residual);
+  if (!contains(r.semantic_states, semantic)) return false;
+  for (const auto& s : r.sensors)
+    if (!contains(present, s)) return false;
+  return true;
+}
+
+// ------------------------------------------------------------------------ isolation
+
+CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
+                              const std::vector<bool>& active, const std::vector<bool>& excluded) {
+  m.validate();
+  const std::size_t nr = m.residuals.size(), nf = m.faults.size();
+  if (alarms.size() != nr || active.size() != nr || excluded.size() != nf)
+    throw std::invalid_argument("isolateByCover: sizes (alarms " + std::to_string(alarms.size()) +
+                                ", active " + std::to_string(active.size()) + ", excluded " +
+                                std::to_string(excluded.size()) + ") do not match the matrix (" +
+                                std::to_string(nr) + " x " + std::to_string(nf) + ")");
+  CoverDiagnosis out;
+  out.effective_alarms.assign(nr, false);
+  for (std::size_t j = 0; j < nr; ++j) {
+    if (!alarms[j] || !active[j]) continue;
+    bool explained = false;
+    for (std::size_t f = 0; f < nf; ++f)
+      explained = explained || (excluded[f] && m.incidence[j][f]);
+    out.effective_alarms[j] = !explained;
+  }
+  bool any = false;
+  for (bool a : out.effective_alarms) any = any || a;
+  out.diagnosis.detected = any;
+  if (!any) return out;
+  // Covering single faults and how many of their active residuals are not in alarm.
+  std::vector<std::pair<std::size_t, std::size_t>> scored;  // (unexplained, fault)
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (excluded[f]) continue;
+    bool covers = true;
+    std::size_t silent = 0;
+    for (std::size_t j = 0; j < nr; ++j) {
+      if (out.effective_alarms[j] && !m.incidence[j][f]) covers = false;
+      if (active[j] && m.incidence[j][f] && !out.effective_alarms[j]) ++silent;
+    }
+    if (covers) scored.emplace_back(silent, f);
+  }
+  std::sort(scored.begin(), scored.end());
+  for (const auto& [silent, f] : scored) out.diagnosis.candidates.push_back({f});
+  out.diagnosis.consistent = !scored.empty();
+  out.diagnosis.single_fault = !scored.empty();
+  if (scored.size() == 1 || (scored.size() > 1 && scored[0].first < scored[1].first))
+    out.best = scored[0].second;
+  return out;
+}
+
+// ------------------------------------------------------------------------ maths
+
+double steeringTurnRate(double v, double theta, double wheelbase) {
+  return v * std::tan(theta) / wheelbase;
+}
+
+double wheelTurnRate(double d_left, double d_right, double track, double dt) {
+  return (d_right - d_left) / (track * dt);
+}
+
+double antennaDisplacement(double ds, double dpsi, double lever_x) {
+  // base_link chord in the frame of the start of the window, then the lever arm rotation.
+  const double half = 0.5 * dpsi;
+  const double chord = std::abs(half) < 1e-9 ? ds : ds * std::sin(half) / half;
+  const Eigen::Vector2d base(chord * std::cos(half), chord * std::sin(half));
+  const Eigen::Vector2d lever(lever_x * (std::cos(dpsi) - 1.0), lever_x * std::sin(dpsi));
+  return (base + lever).norm();
+}
+
+double lineOffset(const Eigen::Vector2d& p, const Eigen::Vector2d& p0, const Eigen::Vector2d& d) {
+  const Eigen::Vector2d u = d.normalized();
+  const Eigen::Vector2d q = p - p0;
+  return u.x() * q.y() - u.y() * q.x();
+}
+
+}  // namespace orchard_localisation

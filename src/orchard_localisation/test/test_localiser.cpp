@@ -1,0 +1,284 @@
+// The localiser pipeline (localiser.hpp) on synthetic driving with exact measurements:
+// convergence on a straight line and a circle, a GPS step excluded and re-included after
+// the hold time, NaN and stale inputs never fused, reordering of inputs, and the three
+// variants on the same GPS step. Deterministic (no random numbers), fast.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "orchard_common/geometry.hpp"
+#include "orchard_localisation/localiser.hpp"
+#include "orchard_localisation/residuals.hpp"
+#include "orchard_map/orchard_map.hpp"
+
+using namespace orchard_localisation;
+
+namespace {
+
+const std::string kRepo = ORCHARD_REPO_DIR;
+const std::string kConfig = ORCHARD_CONFIG_DIR;
+
+std::shared_ptr<const orchard_map::OrchardMap> theMap() {
+  static auto m = std::make_shared<const orchard_map::OrchardMap>(
+      orchard_map::OrchardMap::loadFile(kRepo + "/maps/default_orchard.yaml"));
+  return m;
+}
+
+LocaliserConfig config(FusionVariant v = FusionVariant::kSupervised) {
+  LocaliserConfig c;
+  c.variant = v;
+  c.constraint_model_file = kConfig + "/tractor_model.yaml";
+  c.supervisor_file = kConfig + "/localisation_supervisor.yaml";
+  c.residuals_file = kConfig + "/residuals.yaml";
+  c.reorder_delay = 0.0;
+  return c;
+}
+
+// Exact sensors of a tractor driving at speed v with turn rate w (open field, no laser):
+// gyro 100 Hz, encoders and steering 50 Hz, GPS 10 Hz (antenna 0.3 m ahead, sigma 2 cm).
+struct Drive {
+  double v = 1.5, w = 0.0;
+  double x = -40.0, y = -20.0, psi = 0.3;  // open field south-west of the orchard
+  double t = 0.0, left = 0.0, right = 0.0;
+  double skip_gps_until = -1.0;  // no GPS fixes stamped at or before this
+  std::function<Eigen::Vector2d(double)> gps_offset = [](double) { return Eigen::Vector2d(0, 0); };
+  double metresPerCount(const LocaliserConfig& c) const {
+    return 2.0 * M_PI * c.wheel_radius / c.counts_per_rev;
+  }
+  Eigen::Vector2d antenna() const { return {x + 0.3 * std::cos(psi), y + 0.3 * std::sin(psi)}; }
+  // Runs to `until`, feeding `loc`; `each` is called after every GPS fix.
+  void run(Localiser& loc, double until, const std::function<void()>& each = nullptr) {
+    const double dt = 0.01;
+    const LocaliserConfig& c = loc.config();
+    while (t < until - 1e-9) {
+      // Exact arc step.
+      const double ds = v * dt, dpsi = w * dt;
+      const double chord = std::abs(dpsi) < 1e-12 ? ds : ds * std::sin(dpsi / 2) / (dpsi / 2);
+      x += chord * std::cos(psi + dpsi / 2);
+      y += chord * std::sin(psi + dpsi / 2);
+      psi = orchard_common::wrapAngle(psi + dpsi);
+      left += ds - w * dt * c.track_width / 2;
+      right += ds + w * dt * c.track_width / 2;
+      t += dt;
+      const long k = std::lround(t * 100);
+      loc.addGyro(t, w);
+      if (k % 2 == 0) {
+        const double q = metresPerCount(c);
+        loc.addEncoders(t, std::llround(left / q), std::llround(right / q));
+        loc.addSteering(t, std::atan(w * c.ekf.wheelbase / v));
+      }
+      if (k % 10 == 0 && t > skip_gps_until) {
+        loc.addGps(t, antenna() + gps_offset(t), 0.02 * 0.02 * Eigen::Matrix2d::Identity(), 4);
+      }
+      loc.flush(t);
+      if (k % 10 == 0 && each) each();
+    }
+  }
+  double posError(const Localiser& loc) const {
+    const auto e = loc.estimate();
+    return std::hypot(e.pose.x() - x, e.pose.y() - y);
+  }
+  double headingError(const Localiser& loc) const {
+    return std::abs(orchard_common::wrapAngle(loc.estimate().pose.z() - psi));
+  }
+};
+
+bool gpsValid(const Localiser& loc) {
+  const auto& s = loc.supervisor();
+  return s.validity()[*s.model().sensorIndex("gps")];
+}
+
+}  // namespace
+
+TEST(Localiser, InitialisesFromGpsAndConvergesOnAStraightLine) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  d.run(loc, 1.0);
+  EXPECT_FALSE(loc.initialised());  // 1.5 m driven < init_distance (3 m)
+  d.run(loc, 30.0);
+  ASSERT_TRUE(loc.initialised());
+  EXPECT_TRUE(loc.estimate().valid);
+  // Exact measurements: errors from count quantisation (1.3 mm) and the filter's noise model
+  // only; 2 cm is the GPS sigma the filter is told.
+  EXPECT_LT(d.posError(loc), 0.02);
+  EXPECT_LT(d.headingError(loc), 0.005);  // 0.3 deg
+  EXPECT_EQ(loc.supervisor().mode(), "full");
+  for (const auto& r : loc.residuals()) EXPECT_FALSE(r.alarm) << r.name;
+  EXPECT_EQ(loc.counters("gps").non_finite, 0);
+  EXPECT_GT(loc.counters("gps").fused, 250);
+}
+
+TEST(Localiser, ConvergesOnACircleFromAnExplicitInitialisation) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  d.w = 1.5 / 8.0;  // radius 8 m
+  // Explicit initialisation 0.5 m and 3 deg off.
+  loc.initialise(0.0, Eigen::Vector3d(d.x + 0.5, d.y - 0.3, d.psi + 0.05),
+                 Eigen::Vector3d(0.25, 0.25, 0.01).asDiagonal());
+  d.run(loc, 40.0);
+  EXPECT_LT(d.posError(loc), 0.02);
+  EXPECT_LT(d.headingError(loc), 0.005);
+  EXPECT_NEAR(loc.estimate().yaw_rate, d.w, 0.01);
+  EXPECT_NEAR(loc.estimate().speed, d.v, 0.02);
+  for (const auto& r : loc.residuals()) EXPECT_FALSE(r.alarm) << r.name;
+}
+
+// A 2 m GPS step from 20 s to 28 s: the supervised localiser excludes the GPS on the first
+// bad fix (its innovation alone isolates it), keeps the pose by dead reckoning (exact
+// odometry: error well under 10 cm), and re-includes the GPS once H0 has held for the hold
+// time (5 s in localisation_supervisor.yaml) after the step ends.
+TEST(Localiser, GpsStepIsExcludedAndReincludedAfterTheHoldTime) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  d.gps_offset = [](double t) {
+    return t >= 20.0 && t < 28.0 ? Eigen::Vector2d(0.0, 2.0) : Eigen::Vector2d(0.0, 0.0);
+  };
+  d.run(loc, 19.95);
+  ASSERT_TRUE(gpsValid(loc));
+  double worst = 0.0, excluded_at = -1.0, reincluded_at = -1.0;
+  d.run(loc, 45.0, [&] {
+    if (d.t >= 20.0 && d.t < 28.0) worst = std::max(worst, d.posError(loc));
+    if (!gpsValid(loc) && excluded_at < 0) excluded_at = d.t;
+    if (excluded_at > 0 && gpsValid(loc) && reincluded_at < 0) reincluded_at = d.t;
+  });
+  EXPECT_NEAR(excluded_at, 20.0, 0.05);  // the first faulty fix (10 Hz)
+  EXPECT_LT(worst, 0.05);
+  const double hold =
+      loc.supervisor().model().holdTimes()[*loc.supervisor().model().sensorIndex("gps")];
+  EXPECT_GE(reincluded_at, 28.0 + hold);
+  // + the tests' own return to H0: the capped statistics fall below their lower threshold
+  // within a few samples (the 1 Hz speed residual: 3 s) and then hold 1 s.
+  EXPECT_LE(reincluded_at, 28.0 + hold + 4.5);
+  EXPECT_GT(loc.counters("gps").excluded, 75);
+  EXPECT_LT(d.posError(loc), 0.03);
+  EXPECT_EQ(loc.supervisor().mode(), "full");
+}
+
+TEST(Localiser, TheThreeVariantsDifferOnTheSameGpsStep) {
+  double worst[3] = {0, 0, 0};
+  long gated[3], excluded[3];
+  const FusionVariant vs[3] = {FusionVariant::kSupervised, FusionVariant::kUnsupervised,
+                               FusionVariant::kGated};
+  for (int i = 0; i < 3; ++i) {
+    Localiser loc(theMap(), config(vs[i]));
+    loc.setSemanticState(0.0, "open_field");
+    Drive d;
+    d.gps_offset = [](double t) {
+      return t >= 20.0 && t < 40.0 ? Eigen::Vector2d(0.0, 0.4) : Eigen::Vector2d(0.0, 0.0);
+    };
+    d.run(loc, 45.0, [&] {
+      if (d.t >= 20.0 && d.t < 40.0) worst[i] = std::max(worst[i], d.posError(loc));
+    });
+    gated[i] = loc.counters("gps").gated;
+    excluded[i] = loc.counters("gps").excluded;
+  }
+  // Supervised: excluded, dead reckoning holds the pose.
+  EXPECT_LT(worst[0], 0.05);
+  EXPECT_GT(excluded[0], 150);
+  EXPECT_EQ(gated[0], 0);
+  // Unsupervised: follows the 0.4 m step.
+  EXPECT_GT(worst[1], 0.3);
+  EXPECT_EQ(excluded[1], 0);
+  EXPECT_EQ(gated[1], 0);
+  // Gated: rejects the first fixes (NIS ~ 400 > 13.8), but the dead-reckoning covariance
+  // grows while it rejects, and the step is eventually accepted: it ends up on the step.
+  EXPECT_GT(gated[2], 0);
+  EXPECT_EQ(excluded[2], 0);
+  EXPECT_GT(worst[2], 0.3);
+}
+
+TEST(Localiser, NanAndStaleInputsAreNeverFused) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  d.run(loc, 20.0);
+  ASSERT_TRUE(loc.initialised());
+  const auto before = loc.estimate();
+  const long fused = loc.counters("gps").fused;
+  const double nan = std::nan("");
+  loc.addGps(20.0, Eigen::Vector2d(nan, 0.0), Eigen::Matrix2d::Identity(), 4);
+  loc.addGps(20.0, d.antenna(), Eigen::Matrix2d::Constant(nan), 4);
+  loc.addGyro(20.0, nan);
+  loc.addSteering(20.0, std::numeric_limits<double>::infinity());
+  loc.addGps(nan, d.antenna(), Eigen::Matrix2d::Identity(), 4);
+  loc.addGps(19.5, d.antenna() + Eigen::Vector2d(3.0, 0.0), Eigen::Matrix2d::Identity() * 1e-4,
+             4);  // stale: before the last processed stamp
+  loc.flush(20.0);
+  EXPECT_EQ(loc.counters("gps").non_finite, 3);
+  EXPECT_EQ(loc.counters("gyro").non_finite, 1);
+  EXPECT_EQ(loc.counters("steering").non_finite, 1);
+  EXPECT_EQ(loc.counters("gps").stale, 1);
+  EXPECT_EQ(loc.counters("gps").fused, fused);
+  const auto after = loc.estimate();
+  EXPECT_TRUE(after.pose.allFinite());
+  EXPECT_EQ(after.pose, before.pose);
+  d.run(loc, 25.0);
+  EXPECT_LT(d.posError(loc), 0.02);
+}
+
+TEST(Localiser, InputsOutOfOrderWithinTheReorderDelayAreProcessedInStampOrder) {
+  LocaliserConfig c = config();
+  c.reorder_delay = 0.05;
+  Localiser in_order(theMap(), c), shuffled(theMap(), c);
+  Drive d1, d2;
+  for (Localiser* l : {&in_order, &shuffled}) l->setSemanticState(0.0, "open_field");
+  d1.run(in_order, 10.0);
+  d2.run(shuffled, 10.0);
+  // The next 0.1 s: `shuffled` gets the GPS fix of 10.1 s first, then the gyro/encoder
+  // messages of 10.01 ... 10.1 s (all within the reorder delay of the newest stamp? no:
+  // the newest is 10.1, so those older than 10.05 would be stale). Deliver the fix 0.04 s
+  // early instead: before the messages of 10.07 ... 10.1 s.
+  const Eigen::Matrix2d R = 0.02 * 0.02 * Eigen::Matrix2d::Identity();
+  Drive probe = d1;
+  probe.run(in_order, 10.06);
+  d2.run(shuffled, 10.06);
+  Drive at = probe;
+  at.run(in_order, 10.1);  // in_order: everything in stamp order (GPS at 10.1 included)
+  shuffled.addGps(10.1, at.antenna(), R, 4);
+  d2.gps_offset = [](double) { return Eigen::Vector2d(0.0, 0.0); };
+  d2.skip_gps_until = 10.1 + 1e-6;
+  d2.run(shuffled, 10.1);  // the same gyro/encoder/steering, without the GPS of 10.1 again
+  in_order.flush(11.0);
+  shuffled.flush(11.0);
+  EXPECT_EQ(shuffled.counters("gps").stale, 0);
+  EXPECT_EQ(shuffled.counters("gyro").stale, 0);
+  EXPECT_LT((in_order.estimate().pose - shuffled.estimate().pose).norm(), 1e-9);
+  // Older than what was processed: stale, dropped.
+  shuffled.addGyro(10.0, 0.0);
+  EXPECT_EQ(shuffled.counters("gyro").stale, 1);
+}
+
+TEST(Localiser, TimeJumpBackResetsAndReinitialises) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  d.run(loc, 15.0);
+  ASSERT_TRUE(loc.initialised());
+  loc.addGyro(1.0, 0.0);  // bag loop: back by 14 s > time_jump_reset
+  EXPECT_FALSE(loc.initialised());
+  Drive d2;
+  d2.t = 1.0;
+  loc.setSemanticState(1.0, "open_field");
+  d2.run(loc, 20.0);
+  EXPECT_TRUE(loc.initialised());
+  EXPECT_LT(d2.posError(loc), 0.03);
+}
+
+TEST(LocaliserConfig, InvalidValuesAreRejectedNamingTheParameter) {
+  LocaliserConfig c = config();
+  c.reorder_delay = -1.0;
+  try {
+    Localiser l(theMap(), c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("reorder_delay"), std::string::npos);
+  }
+  EXPECT_EQ(fusionVariantFromString("gated"), FusionVariant::kGated);
+  EXPECT_THROW(fusionVariantFromString("kalman"), std::invalid_argument);
+}

@@ -1,0 +1,302 @@
+// Residual generators as data (config/residuals.yaml): the shipped set and its fault
+// signatures, the residual maths on constructed inputs, load-time validation naming file,
+// field and value, isolation by cover, and the white-noise false-alarm rate of the
+// configured tests.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <regex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "orchard_common/data_file.hpp"
+#include "orchard_localisation/constraint_model.hpp"
+#include "orchard_localisation/residuals.hpp"
+#include "orchard_localisation/supervisor.hpp"
+
+using namespace orchard_localisation;
+using orchard_common::DataFileError;
+
+namespace {
+
+const std::string kConfig = ORCHARD_CONFIG_DIR;
+
+const ConstraintModel& model() {
+  static const ConstraintModel m = ConstraintModel::loadFile(kConfig + "/tractor_model.yaml");
+  return m;
+}
+std::vector<std::string> supervisorSensors() {
+  return SupervisorModel::loadFile(kConfig + "/localisation_supervisor.yaml").sensors();
+}
+ResidualModel shipped() {
+  return ResidualModel::loadFile(kConfig + "/residuals.yaml", model(), supervisorSensors());
+}
+
+std::vector<bool> column(const ResidualModel& m, const std::string& sensor,
+                         const std::vector<bool>& active) {
+  std::vector<bool> c = m.signatures.column(*m.sensorIndex(sensor));
+  for (std::size_t j = 0; j < c.size(); ++j) c[j] = c[j] && active[j];
+  return c;
+}
+
+std::vector<bool> activeIn(const ResidualModel& m, const std::string& semantic) {
+  std::vector<bool> a;
+  for (std::size_t j = 0; j < m.residuals.size(); ++j)
+    a.push_back(m.exists(j, semantic, m.sensors));
+  return a;
+}
+
+// A minimal valid file with one residual, `entry` replacing its body.
+std::string fileWith(const std::string& entry) {
+  return "sensors: [gps, gyro, encoder, steering, laser_rows]\n"
+         "model_sensors: {laser: laser_rows}\n"
+         "residuals:\n"
+         "  - " +
+         entry + "\n";
+}
+const std::string kGoodTurn =
+    "{name: t, kind: turn_gyro_steering, constraints: [m1, m2, m4, c3], "
+    "semantic_states: [headland], rate: 10, normalisation: {sigma: 0.003}, "
+    "test: {type: cusum, change: 3, false_alarm_interval: 3.6e5}}";
+
+DataFileError loadError(const std::string& text) {
+  try {
+    ResidualModel::loadString(text, "bad.yaml", model(), supervisorSensors());
+  } catch (const DataFileError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return DataFileError("", 0, "", "", "");
+}
+
+}  // namespace
+
+TEST(ResidualModel, ShippedSetLoadsWithSignaturesFromTheConstraintSets) {
+  const ResidualModel m = shipped();
+  ASSERT_EQ(m.residuals.size(), 6u);
+  // Signatures = sensors of the m-constraints minus the weak ones.
+  const auto sig = [&](const std::string& r) {
+    return std::set<std::string>(m.residuals[*m.residualIndex(r)].signature.begin(),
+                                 m.residuals[*m.residualIndex(r)].signature.end());
+  };
+  EXPECT_EQ(sig("gps_innovation"), (std::set<std::string>{"gps"}));
+  EXPECT_EQ(sig("turn_gyro_steering"), (std::set<std::string>{"gyro", "steering"}));
+  EXPECT_EQ(sig("turn_gyro_wheels"), (std::set<std::string>{"gyro"}));
+  EXPECT_EQ(sig("speed_encoder_gps"), (std::set<std::string>{"encoder", "gps"}));
+  EXPECT_EQ(sig("lateral_gps_laser"), (std::set<std::string>{"gps", "laser_rows"}));
+  EXPECT_EQ(sig("row_innovation"), (std::set<std::string>{"laser_rows"}));
+  // The lateral residual needs exactly gps and the laser (m3, m5, m7, c6).
+  const auto& lat = m.residuals[*m.residualIndex("lateral_gps_laser")];
+  EXPECT_EQ(std::set<std::string>(lat.sensors.begin(), lat.sensors.end()),
+            (std::set<std::string>{"gps", "laser_rows"}));
+  for (const auto& r : m.residuals) EXPECT_GT(r.threshold, 0.0) << r.name;
+}
+
+TEST(ResidualModel, EverySingleSensorFaultHasADistinctSignatureInRowsAndHeadland) {
+  const ResidualModel m = shipped();
+  for (const std::string sem : {"dense_trees", "headland"}) {
+    const auto active = activeIn(m, sem);
+    std::vector<std::string> sensors = m.sensors;
+    if (sem == "headland")  // the laser rows do not exist there
+      sensors.erase(std::find(sensors.begin(), sensors.end(), "laser_rows"));
+    std::set<std::vector<bool>> seen;
+    for (const auto& s : sensors) {
+      const auto c = column(m, s, active);
+      EXPECT_TRUE(std::find(c.begin(), c.end(), true) != c.end())
+          << s << " undetectable in " << sem;
+      EXPECT_TRUE(seen.insert(c).second) << s << " not distinct in " << sem;
+      // Exact pattern of the single fault isolates it.
+      const CoverDiagnosis d =
+          isolateByCover(m.signatures, c, active, std::vector<bool>(m.sensors.size(), false));
+      ASSERT_TRUE(d.best.has_value()) << s << " in " << sem;
+      EXPECT_EQ(m.sensors[*d.best], s) << sem;
+    }
+  }
+}
+
+TEST(ResidualModel, LaserResidualsDoNotExistInTheHeadland) {
+  const ResidualModel m = shipped();
+  EXPECT_FALSE(m.exists(*m.residualIndex("row_innovation"), "headland", m.sensors));
+  EXPECT_TRUE(m.exists(*m.residualIndex("row_innovation"), "dense_trees", m.sensors));
+  // Without the GPS present the GPS residuals do not exist.
+  EXPECT_FALSE(m.exists(*m.residualIndex("gps_innovation"), "dense_trees",
+                        {"gyro", "encoder", "steering", "laser_rows"}));
+}
+
+TEST(Isolation, CoverPicksTheSingleFaultThatBestExplainsAPartialPattern) {
+  const ResidualModel m = shipped();
+  const auto active = activeIn(m, "dense_trees");
+  const std::vector<bool> none(m.sensors.size(), false);
+  std::vector<bool> alarms(m.residuals.size(), false);
+  // Only the GPS innovation: gps is the only column containing it.
+  alarms[*m.residualIndex("gps_innovation")] = true;
+  auto d = isolateByCover(m.signatures, alarms, active, none);
+  ASSERT_TRUE(d.best);
+  EXPECT_EQ(m.sensors[*d.best], "gps");
+  EXPECT_EQ(d.diagnosis.candidates.size(), 1u);
+  // Only turn_gyro_steering: gyro and steering cover it, steering explains it exactly.
+  alarms.assign(m.residuals.size(), false);
+  alarms[*m.residualIndex("turn_gyro_steering")] = true;
+  d = isolateByCover(m.signatures, alarms, active, none);
+  ASSERT_TRUE(d.best);
+  EXPECT_EQ(m.sensors[*d.best], "steering");
+  EXPECT_EQ(d.diagnosis.candidates.size(), 2u);
+  // With steering excluded, its residuals are explained: nothing left to isolate.
+  std::vector<bool> ex = none;
+  ex[*m.sensorIndex("steering")] = true;
+  d = isolateByCover(m.signatures, alarms, active, ex);
+  EXPECT_FALSE(d.diagnosis.detected);
+  // A pattern no single fault covers (gyro_wheels + row_innovation): nothing isolated.
+  alarms.assign(m.residuals.size(), false);
+  alarms[*m.residualIndex("turn_gyro_wheels")] = true;
+  alarms[*m.residualIndex("row_innovation")] = true;
+  d = isolateByCover(m.signatures, alarms, active, none);
+  EXPECT_TRUE(d.diagnosis.detected);
+  EXPECT_FALSE(d.best);
+  EXPECT_FALSE(d.diagnosis.consistent);
+}
+
+TEST(ResidualMaths, TurnRatesAndDisplacementOnConstructedInputs) {
+  // v tan(theta)/L: 2 m/s, 0.2 rad, L = 1.9 m.
+  EXPECT_NEAR(steeringTurnRate(2.0, 0.2, 1.9), 2.0 * std::tan(0.2) / 1.9, 1e-12);
+  // A turn of radius R = 5 m at 1.5 m/s: the wheels at R -+ track/2 travel
+  // (R -+ b/2) w dt; their difference over track and dt is w.
+  const double w = 1.5 / 5.0, dt = 0.5, b = 1.3;
+  EXPECT_NEAR(wheelTurnRate((5.0 - b / 2) * w * dt, (5.0 + b / 2) * w * dt, b, dt), w, 1e-12);
+  // Straight: the antenna moves as base_link.
+  EXPECT_NEAR(antennaDisplacement(1.5, 0.0, 0.3), 1.5, 1e-12);
+  // A quarter circle of radius 2 (ds = pi): base_link chord 2 sqrt(2); the antenna 0.3 m
+  // ahead goes from (0.3, 0) to (2, 2) + (0, 0.3) in the start frame -> |(1.7, 2.3)|.
+  EXPECT_NEAR(antennaDisplacement(M_PI, M_PI / 2, 0.3), std::hypot(1.7, 2.3), 1e-9);
+  // Signed offset: + left of the direction.
+  EXPECT_NEAR(lineOffset({1.0, 2.0}, {0.0, 0.0}, {0.0, 5.0}), -1.0, 1e-12);
+  EXPECT_NEAR(lineOffset({-0.5, 2.0}, {0.0, 0.0}, {0.0, 5.0}), 0.5, 1e-12);
+  Normalisation n{0.003, 0.03, 0.25, 0.0};
+  EXPECT_NEAR(n.stddev(0.0, 0.0, NAN), 0.003, 1e-15);
+  EXPECT_NEAR(n.stddev(0.3, 0.4, NAN), std::sqrt(0.003 * 0.003 + 0.009 * 0.009 + 0.03 * 0.03),
+              1e-12);
+}
+
+TEST(ResidualModelValidation, ErrorsNameFileLineFieldAndValue) {
+  // The minimal file itself is valid.
+  EXPECT_NO_THROW(
+      ResidualModel::loadString(fileWith(kGoodTurn), "ok.yaml", model(), supervisorSensors()));
+  // Unknown constraint.
+  auto e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("m4, c3"), "m4, c9")));
+  EXPECT_EQ(e.file(), "bad.yaml");
+  EXPECT_EQ(e.field(), "residuals[0].constraints[3]");
+  EXPECT_EQ(e.value(), "'c9'");
+  EXPECT_GT(e.line(), 0);
+  EXPECT_NE(std::string(e.what()).find("unknown constraint"), std::string::npos);
+  // Not structurally overdetermined: gyro + c3 + encoder (theta free, redundancy 0).
+  e = loadError(
+      fileWith(std::regex_replace(kGoodTurn, std::regex("\\[m1, m2, m4, c3\\]"), "[m1, m4, c3]")));
+  EXPECT_EQ(e.field(), "residuals[0].constraints");
+  EXPECT_NE(std::string(e.what()).find("not structurally overdetermined"), std::string::npos);
+  // A constraint that takes no part in the redundancy (m3 added to the turn-rate set).
+  e = loadError(fileWith(
+      std::regex_replace(kGoodTurn, std::regex("\\[m1, m2, m4, c3\\]"), "[m1, m2, m4, c3, m3]")));
+  EXPECT_EQ(e.field(), "residuals[0].constraints[4]");
+  EXPECT_EQ(e.value(), "'m3'");
+  // Laser constraints in the headland.
+  e = loadError(
+      fileWith("{name: l, kind: lateral_gps_laser, constraints: [m3, m5, m7, c6], "
+               "semantic_states: [dense_trees, headland], rate: 10, normalisation: {sigma: 0.03}, "
+               "test: {type: cusum, change: 4, false_alarm_interval: 3.6e5}}"));
+  EXPECT_EQ(e.field(), "residuals[0].semantic_states[1]");
+  EXPECT_EQ(e.value(), "'headland'");
+  // Bad test parameters: a negative change, an unknown test, a zero interval, chi-square
+  // lambda <= 1.
+  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("change: 3"), "change: -3")));
+  EXPECT_EQ(e.field(), "residuals[0].test.change");
+  EXPECT_EQ(e.value(), "'-3'");
+  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("type: cusum"), "type: sprt")));
+  EXPECT_EQ(e.field(), "residuals[0].test.type");
+  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("false_alarm_interval: 3.6e5"),
+                                            "false_alarm_interval: 0")));
+  EXPECT_EQ(e.field(), "residuals[0].test.false_alarm_interval");
+  // Weak sensor that is not in the set, weak without a reason, all sensors weak.
+  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"),
+                                            "rate: 10, weak: [gps], weak_reason: x")));
+  EXPECT_EQ(e.field(), "residuals[0].weak[0]");
+  EXPECT_EQ(e.value(), "'gps'");
+  e = loadError(
+      fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, weak: [encoder]")));
+  EXPECT_EQ(e.field(), "residuals[0].weak");
+  // Unknown kind, unknown key, overlapping window.
+  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("turn_gyro_steering"), "turn")));
+  EXPECT_EQ(e.field(), "residuals[0].kind");
+  e = loadError(
+      fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, sigma: 1")));
+  EXPECT_EQ(e.field(), "residuals[0].sigma");
+  e = loadError(
+      fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, window: 0.5")));
+  EXPECT_EQ(e.field(), "residuals[0].window");
+  // A scalar residual with the chi-square test.
+  e = loadError(
+      fileWith(std::regex_replace(kGoodTurn, std::regex("type: cusum"), "type: chi_square")));
+  EXPECT_EQ(e.field(), "residuals[0].test.type");
+}
+
+// The configured tests on white N(0,1) (scalar) / chi2(2) (NIS) input: the thresholds are
+// designed for one false alarm per 3.6e5 s (100 h); at the residual's rate, a run of
+// 3600 s (one hour) must give no alarm for any of them, and the statistic must stay below
+// the threshold by construction of the design. 36000 samples per residual at 10 Hz; the
+// probability of a false alarm in one hour is ~1 % per residual by design (the seed is
+// fixed, so the test is deterministic). As a sensitivity check, a lower-ARL design (10 s)
+// does alarm on the same noise: the test can fail.
+TEST(ResidualTests, WhiteNoiseFalseAlarmRateOfTheConfiguredTests) {
+  const ResidualModel m = shipped();
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (const auto& r : m.residuals) {
+    ResidualTest test(r);
+    const long n = static_cast<long>(3600.0 * r.rate);
+    long alarms = 0;
+    for (long i = 0; i < n; ++i) {
+      const double x = g(rng), y = g(rng);
+      const double s = r.test == TestKind::kChiSquare ? x * x + y * y : x;
+      if (test.update(s).alarm_onset) ++alarms;
+    }
+    EXPECT_EQ(alarms, 0) << r.name;
+    ResidualSpec loose = r;
+    loose.false_alarm_interval = 10.0;
+    const double arl0 = arlFromTime(r.rate, 10.0);
+    loose.threshold = r.test == TestKind::kCusum ? cusumThreshold(r.change, arl0, true)
+                      : r.test == TestKind::kGlr ? glrThreshold(r.glr_window, arl0)
+                                                 : chiSquareCusumThreshold(r.dof, r.change, arl0);
+    loose.single_threshold = r.single_sample ? chiSquareThreshold(r.dof, arl0) : 0.0;
+    ResidualTest loose_test(loose);
+    long loose_alarms = 0;
+    for (long i = 0; i < n; ++i) {
+      const double x = g(rng), y = g(rng);
+      const double s = r.test == TestKind::kChiSquare ? x * x + y * y : x;
+      if (loose_test.update(s).alarm_onset) ++loose_alarms;
+    }
+    // One alarm per 10 s designed (conservative bounds: at least a tenth of that).
+    EXPECT_GT(loose_alarms, 3600 / 10 / 10) << r.name;
+  }
+}
+
+TEST(ResidualTests, DesignedChangeIsDetectedQuickly) {
+  // A step of the designed size (mu1 sigma, or lambda) is detected within a few samples:
+  // the CUSUM delay is about h / (mu1^2 / 2) samples.
+  const ResidualModel m = shipped();
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (const auto& r : m.residuals) {
+    ResidualTest test(r);
+    int delay = -1;
+    for (int i = 0; i < 200 && delay < 0; ++i) {
+      const double x = g(rng), y = g(rng);
+      const double s = r.test == TestKind::kChiSquare ? r.change * (x * x + y * y) : x + r.change;
+      if (test.update(s).alarm_onset) delay = i;
+    }
+    ASSERT_GE(delay, 0) << r.name;
+    const double expected =
+        r.test == TestKind::kCusum ? r.threshold / (r.change * r.change / 2) : 10.0;
+    EXPECT_LE(delay, 2.0 * expected + 3) << r.name;
+  }
+}
