@@ -658,6 +658,16 @@ struct Localiser::Impl {
       ++c.non_finite;
       return;
     }
+    for (RowFeature& f : rf.rows) {
+      const auto& row = map->rows()[f.row];
+      if (cfg.row_canopy_depth_factor > 0.0 && cfg.laser_height >= row.canopy_bottom &&
+          cfg.laser_height <= row.canopy_top) {
+        const double corr = cfg.row_canopy_depth_factor * row.canopy_radius -
+                            cfg.rows.surface_offset_factor * row.trunk_radius;
+        f.lateral_offset += f.lateral_offset >= 0.0 ? corr : -corr;
+        f.lateral_innovation = f.lateral_offset - f.predicted_lateral_offset;
+      }
+    }
     row_features = rf.rows;
     row_features_t = in.t;
     if (rf.rows.empty()) return;
