@@ -134,6 +134,8 @@ ol::LocaliserConfig baseConfig(ol::FusionVariant v) {
   // surface is at 1.1-1.4 m) and a 0.3 m RANSAC band (the returns spread in depth).
   c.rows.group_distance = 1.5;
   c.rows.ransac_threshold = 0.3;
+  // A line from less than 3 m of row (the last trees at a row end) is too short to trust.
+  c.rows.min_extent = 3.0;
   if (const char* e = std::getenv("ORCHARD_ROW_D")) c.rows.group_distance = std::atof(e);
   if (const char* e = std::getenv("ORCHARD_RANSAC")) c.rows.ransac_threshold = std::atof(e);
   return c;
@@ -315,6 +317,17 @@ RunResult runJob(const Job& job, const Options& opt) {
         vr.prev_valid[s] = !si || sup.validity()[*si];
       }
     }
+    static const double trace_from =
+        std::getenv("ORCHARD_TRACE_FROM") ? std::atof(std::getenv("ORCHARD_TRACE_FROM")) : 1e18;
+    static const double trace_to =
+        std::getenv("ORCHARD_TRACE_TO") ? std::atof(std::getenv("ORCHARD_TRACE_TO")) : -1;
+    if (opt.trace && t >= trace_from && t <= trace_to) {
+      for (const auto& r : locs[0].residuals())
+        if (r.active)
+          std::fprintf(stderr, " %s %.2f/%.1f/%.1f", r.name.c_str(), r.value, r.statistic,
+                       r.threshold);
+      std::fprintf(stderr, "  @%.2f\n", t);
+    }
     if (opt.trace && std::fmod(t + 1e-9, 1.0) < 0.019) {
       const auto e = locs[0].estimate();
       std::string al;
@@ -481,7 +494,9 @@ int main(int argc, char** argv) {
 
   for (const auto& [r, st] : g_stats) {
     const double n = st[0], m = st[1] / n;
-    std::fprintf(stderr, "canopy %.2f: n %.0f shortfall mean %.3f std %.3f heading rms %.4f | reported sd %.3f %.4f\n",
+    std::fprintf(stderr,
+                 "canopy %.2f: n %.0f shortfall mean %.3f std %.3f heading rms %.4f | reported sd "
+                 "%.3f %.4f\n",
                  r, n, m, std::sqrt(st[2] / n - m * m), std::sqrt(st[3] / n), std::sqrt(st[4] / n),
                  std::sqrt(st[5] / n));
   }

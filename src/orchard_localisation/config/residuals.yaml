@@ -30,9 +30,12 @@
 # Tests: thresholds from the target mean time between false alarms (s) and the sample rate.
 sensors: [gps, gyro, encoder, steering, laser_rows]
 model_sensors: {laser: laser_rows, encoder: encoder, steering: steering, gps: gps, gyro: gyro}
-isolation: {confirm_time: 0.4}
+# confirm_time: longer than the slowest residual of a shared signature takes to alarm
+# (turn_gyro_wheels: 0.5 s windows), so that a gyro fault is not taken for steering.
+isolation: {confirm_time: 1.2}
 # Data checks (s): no fix (or quality 0) / no message for this long is a fault of that
-# sensor; laser_rows: no valid return at all between the rows (blackout).
+# sensor; laser_rows: no valid return at all in a row state while the map puts trees in
+# the laser's fan (blackout).
 data_timeouts: {gps: 0.5, gyro: 0.2, encoder: 0.2, steering: 0.2, laser_rows: 0.25}
 residuals:
   - name: gps_innovation
@@ -85,7 +88,7 @@ residuals:
     description: "GPS cross-row offset (lever arm removed) vs the laser row offset, same mapped row"
     kind: lateral_gps_laser
     constraints: [m3, m5, m7, c6]
-    semantic_states: [dense_trees, sparse_trees, end_of_row]
+    semantic_states: [dense_trees, sparse_trees]
     rate: 10
     normalisation: {sigma: 0.03, gps_factor: 1.5}
     test: {type: cusum, change: 4.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
@@ -95,7 +98,10 @@ residuals:
     constraints: [m1, m2, m4, m5, m7, c1, c2, c4, c5, c6]
     weak: [encoder, steering, gyro]
     weak_reason: "the row updates at 37.5 Hz keep the prediction error of an odometry fault below the row-line noise"
-    semantic_states: [dense_trees, sparse_trees, end_of_row]
+    # Not at the row ends: the fitted lines of the last trees are short and biased there.
+    semantic_states: [dense_trees, sparse_trees]
     rate: 37.5
-    test: {type: chi_square, dof: 2, change: 100, single_sample: true,
+    # No per-sample threshold: a single odd line fit (a lane 7.5 m wide near its end) is
+    # not a fault; two consecutive NIS ~ 20 (lambda = 100 design) are.
+    test: {type: chi_square, dof: 2, change: 100, single_sample: false,
            false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}

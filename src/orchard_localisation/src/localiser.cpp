@@ -468,7 +468,7 @@ struct Localiser::Impl {
       ++counters["semantic"].non_finite;  // unknown state name: ignored
       return;
     }
-    if (!rowState(semantic) && rowState(in.state)) returns_t = std::max(returns_t, in.t);
+    if (in.state != semantic) returns_t = std::max(returns_t, in.t);  // the check restarts
     semantic = in.state;
     rows_trusted = in.trusted;
     ++counters["semantic"].fused;
@@ -648,15 +648,30 @@ struct Localiser::Impl {
     std::size_t valid = 0;
     for (double rr : scan.ranges)
       if (std::isfinite(rr) && rr >= scan.range_min && rr < scan.range_max) ++valid;
-    if (valid > 0) returns_t = in.t;
-    if (!initialised || !(rowState(semantic) && rows_trusted)) return;
     const Eigen::Vector3d x = ekf.pose();
+    // Blackout evidence only where the map says trees are in the fan: past the last trees
+    // of a row the laser legitimately sees nothing.
+    if (valid > 0 || !initialised || !treesInView(x, scan)) returns_t = in.t;
+    if (!initialised || !(rowState(semantic) && rows_trusted)) return;
     RowFeatures rf;
     try {
       rf = extractRowFeatures(scan, cfg.laser_mount, Pose2D{x.x(), x.y(), x.z()}, *map, cfg.rows);
     } catch (const std::invalid_argument&) {
       ++c.non_finite;
       return;
+    }
+    {
+      const double c = std::cos(x.z()), sn = std::sin(x.z());
+      const Eigen::Vector2d laser(x.x() + c * cfg.laser_mount.x - sn * cfg.laser_mount.y,
+                                  x.y() + sn * cfg.laser_mount.x + c * cfg.laser_mount.y);
+      std::vector<RowFeature> kept;
+      for (const RowFeature& f : rf.rows) {
+        const auto& row = map->rows()[f.row];
+        const auto q = orchard_map::queryLine(row.start, row.end, laser, x.z());
+        const double ahead = q.forward ? row.length() - q.along : q.along;
+        if (ahead >= cfg.row_end_margin) kept.push_back(f);
+      }
+      rf.rows = std::move(kept);
     }
     for (RowFeature& f : rf.rows) {
       const auto& row = map->rows()[f.row];
@@ -712,6 +727,22 @@ struct Localiser::Impl {
       else if (u.status == EkfStatus::Gated)
         ++c.gated;
     }
+  }
+
+  // At least two mapped trees in front of the laser, within 80 % of its range.
+  bool treesInView(const Eigen::Vector3d& x, const LaserScan2D& scan) const {
+    const double c = std::cos(x.z()), s = std::sin(x.z());
+    const Eigen::Vector2d laser(x.x() + c * cfg.laser_mount.x - s * cfg.laser_mount.y,
+                                x.y() + s * cfg.laser_mount.x + c * cfg.laser_mount.y);
+    const double yaw = x.z() + cfg.laser_mount.yaw;
+    const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw));
+    const double r = 0.8 * scan.range_max;
+    int n = 0;
+    for (const auto& tree : map->trees()) {
+      const Eigen::Vector2d d = tree.position - laser;
+      if (d.squaredNorm() < r * r && d.dot(fwd) > 0.5 && ++n >= 2) return true;
+    }
+    return false;
   }
 
   void tryInitialise(const Input& in, const Eigen::Matrix2d& cov) {

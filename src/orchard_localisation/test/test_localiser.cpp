@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <set>
 #include <string>
 
 #include "orchard_common/geometry.hpp"
@@ -44,6 +45,10 @@ struct Drive {
   double x = -40.0, y = -20.0, psi = 0.3;  // open field south-west of the orchard
   double t = 0.0, left = 0.0, right = 0.0;
   double skip_gps_until = -1.0;  // no GPS fixes stamped at or before this
+  // Sensor faults as functions of time: gyro bias, steering offset, encoder scale.
+  std::function<double(double)> gyro_fault = [](double) { return 0.0; };
+  std::function<double(double)> steering_fault = [](double) { return 0.0; };
+  std::function<double(double)> encoder_fault = [](double) { return 1.0; };
   std::function<Eigen::Vector2d(double)> gps_offset = [](double) { return Eigen::Vector2d(0, 0); };
   double metresPerCount(const LocaliserConfig& c) const {
     return 2.0 * M_PI * c.wheel_radius / c.counts_per_rev;
@@ -60,15 +65,15 @@ struct Drive {
       x += chord * std::cos(psi + dpsi / 2);
       y += chord * std::sin(psi + dpsi / 2);
       psi = orchard_common::wrapAngle(psi + dpsi);
-      left += ds - w * dt * c.track_width / 2;
-      right += ds + w * dt * c.track_width / 2;
+      left += (ds - w * dt * c.track_width / 2) * encoder_fault(t);
+      right += (ds + w * dt * c.track_width / 2) * encoder_fault(t);
       t += dt;
       const long k = std::lround(t * 100);
-      loc.addGyro(t, w);
+      loc.addGyro(t, w + gyro_fault(t));
       if (k % 2 == 0) {
         const double q = metresPerCount(c);
         loc.addEncoders(t, std::llround(left / q), std::llround(right / q));
-        loc.addSteering(t, std::atan(w * c.ekf.wheelbase / v));
+        loc.addSteering(t, std::atan(w * c.ekf.wheelbase / v) + steering_fault(t));
       }
       if (k % 10 == 0 && t > skip_gps_until) {
         loc.addGps(t, antenna() + gps_offset(t), 0.02 * 0.02 * Eigen::Matrix2d::Identity(), 4);
@@ -191,6 +196,37 @@ TEST(Localiser, TheThreeVariantsDifferOnTheSameGpsStep) {
   EXPECT_GT(gated[2], 0);
   EXPECT_EQ(excluded[2], 0);
   EXPECT_GT(worst[2], 0.3);
+}
+
+// Odometry faults from 20 s on, exact measurements otherwise: the faulty sensor (and only
+// it) is excluded. Magnitudes as in the benchmark scenarios (issue 5): gyro bias 0.015 rad/s
+// (5 sigma of turn_gyro_steering's 0.003 rad/s), steering offset 0.04 rad (v 0.04 / L =
+// 0.032 rad/s), encoder scale 1.05 (7.5 cm per 1 s window vs ~1.6 cm).
+TEST(Localiser, EachOdometryFaultExcludesOnlyTheFaultySensor) {
+  for (const std::string faulty : {"gyro", "steering", "encoder"}) {
+    Localiser loc(theMap(), config());
+    loc.setSemanticState(0.0, "headland");
+    Drive d;
+    d.w = 0.02;
+    if (faulty == "gyro") d.gyro_fault = [](double t) { return t >= 20.0 ? 0.015 : 0.0; };
+    if (faulty == "steering") d.steering_fault = [](double t) { return t >= 20.0 ? 0.04 : 0.0; };
+    if (faulty == "encoder") d.encoder_fault = [](double t) { return t >= 20.0 ? 1.05 : 1.0; };
+    std::set<std::string> excluded;
+    double first = -1.0;
+    const auto& sup = loc.supervisor();
+    d.run(loc, 40.0, [&] {
+      for (std::size_t i = 0; i < sup.model().sensors().size(); ++i)
+        if (!sup.validity()[i]) {
+          excluded.insert(sup.model().sensors()[i]);
+          if (first < 0) first = d.t;
+        }
+    });
+    EXPECT_EQ(excluded, std::set<std::string>{faulty}) << faulty;
+    EXPECT_GE(first, 20.0) << faulty;
+    // Detection within a few samples of the residuals (10 Hz turn rates, 1 Hz speed).
+    EXPECT_LE(first, faulty == "encoder" ? 26.0 : 22.0) << faulty;
+    EXPECT_TRUE(loc.estimate().valid);
+  }
 }
 
 TEST(Localiser, NanAndStaleInputsAreNeverFused) {

@@ -263,6 +263,9 @@ TEST(ResidualTests, WhiteNoiseFalseAlarmRateOfTheConfiguredTests) {
     EXPECT_EQ(alarms, 0) << r.name;
     ResidualSpec loose = r;
     loose.false_alarm_interval = 10.0;
+    // Wald's bound is very conservative for a large lambda without the per-sample part;
+    // the sensitivity check uses a moderate design there.
+    if (r.test == TestKind::kChiSquare && !r.single_sample) loose.change = 4.0;
     const double arl0 = arlFromTime(r.rate, 10.0);
     loose.threshold = r.test == TestKind::kCusum ? cusumThreshold(r.change, arl0, true)
                       : r.test == TestKind::kGlr ? glrThreshold(r.glr_window, arl0)

@@ -70,16 +70,19 @@ struct LocaliserConfig {
   // Measurement noise floors (extension): the row-line variances from the fit residuals
   // are optimistic for trunks that are not points on a line (branches, trunk radius), and a
   // GPS covariance below the floor is raised to it.
-  double row_lateral_sigma_floor = 0.13;  ///< m (canopy returns: measured scatter)
+  double row_lateral_sigma_floor = 0.13;   ///< m (canopy returns: measured scatter)
   double row_heading_sigma_floor = 0.045;  ///< rad (canopy returns: measured scatter)
-  double gps_sigma_floor = 0.01;          ///< m
+  double gps_sigma_floor = 0.01;           ///< m
   /// Where the laser plane cuts the canopy (laser_height within a row's canopy_height), the
   /// returns come from the porous foliage, not the trunks: the fitted line lies
   /// row_canopy_depth_factor x canopy_radius nearer than the row line (mean measured on the
   /// simulated summer canopy: 0.65; the trunk-surface correction of row_features is replaced
   /// by it). 0 = no correction.
-  double laser_height = 0.55;             ///< m above ground (sim: LaserParams mount z)
+  double laser_height = 0.55;  ///< m above ground (sim: LaserParams mount z)
   double row_canopy_depth_factor = 0.65;
+  /// A row whose mapped end lies less than this ahead of the laser (in the driving
+  /// direction) is seen only in part: its line fit is neither fused nor tested.
+  double row_end_margin = 3.0;  ///< m
 
   // Data files (validated at load; errors name file, field and value).
   std::string constraint_model_file;  ///< config/tractor_model.yaml
