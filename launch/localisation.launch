@@ -10,7 +10,8 @@
   <!-- operator's start pose "x y yaw" (map frame, rad); empty: from GPS and motion -->
   <arg name="initial_pose" default=""/>
 
-  <include file="$(dirname)/odometry.launch">
+  <arg name="odometry" default="true"/>
+  <include if="$(arg odometry)" file="$(dirname)/odometry.launch">
     <arg name="calibration" value="$(arg calibration)"/>
   </include>
 

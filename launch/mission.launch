@@ -9,6 +9,7 @@
   <arg name="use_semantic_state" default="true"/>
   <!-- false only for the test that kills the supervisor to see the watchdog act -->
   <arg name="required" default="true"/>
+  <arg name="shutdown_when_finished" default="false"/>
 
   <node pkg="nodelet" type="nodelet" name="mission" args="standalone orchard_mission/Mission"
         output="screen" required="$(arg required)">
@@ -17,6 +18,7 @@
     <param name="rules_file" value="$(arg rules)"/>
     <param name="trailer" value="$(arg trailer)"/>
     <param name="use_semantic_state" value="$(arg use_semantic_state)"/>
+    <param name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
   </node>
 
   <node pkg="nodelet" type="nodelet" name="mission_watchdog" args="standalone orchard_mission/Watchdog"

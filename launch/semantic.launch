@@ -5,8 +5,9 @@
   <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
   <arg name="model" default="$(dirname)/../src/orchard_semantic/config/semantic_model.yaml"/>
   <arg name="obstacle_grid" default="true"/>
+  <arg name="observer" default="true"/>
 
-  <node pkg="nodelet" type="nodelet" name="semantic" args="standalone orchard_semantic/Semantic"
+  <node if="$(arg observer)" pkg="nodelet" type="nodelet" name="semantic" args="standalone orchard_semantic/Semantic"
         output="screen" required="true">
     <param name="map_file" value="$(arg map)"/>
     <param name="model_file" value="$(arg model)"/>

@@ -70,7 +70,7 @@ def bench_simulator_live(root, quick):
             out = subprocess.run(['roslaunch', '-p', port,
                                   os.path.join(root, 'launch', 'demo.launch'),
                                   'scenario:=' + path, 'realtime_factor:=%g' % factor,
-                                  'record:=' + bag],
+                                  'record:=' + bag, 'stack:=false'],
                                  env=env, capture_output=True, text=True, timeout=1200)
             wall = time.time() - start
             m = re.search(r'scenario finished at t = ([\d.]+)', out.stdout + out.stderr)

@@ -61,4 +61,7 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
     ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  find_package(rostest REQUIRED)
+  # Closed-loop missions of the whole stack in the simulated orchard (check_mission_run.py).
+  add_rostest(test/mission_dense_obstacle.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()

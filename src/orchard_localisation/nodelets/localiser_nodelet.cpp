@@ -170,6 +170,10 @@ class LocaliserNodelet : public nodelet::Nodelet {
 
   void tryStart(const ros::WallTimerEvent&) {
     if (localiser_) return;
+    if (ros::Time::now().isZero()) {  // no /clock yet (bag not playing): the wait starts later
+      started_wall_ = ros::WallTime::now();
+      return;
+    }
     const bool timed_out = (ros::WallTime::now() - started_wall_).toSec() > mount_timeout_;
     tf2::Transform laser, antenna;
     const bool have_laser = lookupMount(laser_frame_, laser);

@@ -30,6 +30,7 @@
 
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <pluginlib/class_list_macros.hpp>
 
@@ -140,6 +141,7 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("obstacle_z_max", cp.z_max, cp.z_max);
     obstacles_ = std::make_unique<ObstacleCells>(*map_, cp);
     planner_->setObstacles(obstacles_.get());
+    worker_planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
     gate_ = std::make_unique<ToolGate>(*map_);
     tracker_ = std::make_unique<PathTracker>(mission_.tractor);
     const ros::WallTime t0 = ros::WallTime::now();
@@ -275,10 +277,17 @@ class MissionNodelet : public nodelet::Nodelet {
       }
     }
     if (obs.on_path && !avoiding_ && pose_fresh) {
-      if (t - last_plan_ >= replan_interval_) {
+      // Avoidance planning (up to the planner's 50 ms) runs on a worker thread so that this
+      // loop (and its heartbeat) keeps its rate; the latest result is used while fresh.
+      std::lock_guard<std::mutex> lock(plan_mutex_);
+      if (t - last_plan_ >= replan_interval_ && !plan_job_) {
         last_plan_ = t;
-        avoidance_ = planner_->avoid(current, s_now, pose_);
+        plan_job_ = PlanJob{current, s_now, pose_, std::make_unique<ObstacleCells>(*obstacles_), t};
       }
+      if (plan_result_ && t - plan_result_t_ <= 2.0 * replan_interval_ + 0.5)
+        avoidance_ = plan_result_;
+      else
+        avoidance_.reset();
       obs.avoidance_found = avoidance_ && avoidance_->status == AvoidanceResult::Status::kAvoidance;
     }
     in.obstacle = obs;
@@ -346,6 +355,22 @@ class MissionNodelet : public nodelet::Nodelet {
     }
   }
 
+  void onPlanWorker(const ros::TimerEvent&) {
+    std::optional<PlanJob> job;
+    {
+      std::lock_guard<std::mutex> lock(plan_mutex_);
+      job.swap(plan_job_);
+    }
+    if (!job) return;
+    worker_planner_->setObstacles(job->cells.get());
+    AvoidanceResult r = worker_planner_->avoid(job->path, job->s_now, job->pose);
+    worker_planner_->setObstacles(nullptr);
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    plan_result_ = std::move(r);
+    plan_result_t_ = job->t;
+    ++plans_;
+  }
+
   void startAvoidance(double s_mission) {
     // The tracker follows the avoidance route to the short-term destination, then the rest
     // of the mission path from there.
@@ -389,6 +414,7 @@ class MissionNodelet : public nodelet::Nodelet {
     stat.add("lateral error (m)", lateral_error_);
     stat.add("sprayer gate", gate_reason_);
     stat.add("avoidance routes", avoidances_);
+    stat.add("avoidance plans", plans_);
     stat.add("unmapped obstacle cells", obstacles_ ? obstacles_->size() : 0);
   }
 
@@ -408,6 +434,20 @@ class MissionNodelet : public nodelet::Nodelet {
   Path mission_path_;
   std::vector<double> task_start_s_;
   std::optional<AvoidanceResult> avoidance_;
+  struct PlanJob {
+    Path path;
+    double s_now = 0.0;
+    Pose2 pose;
+    std::unique_ptr<ObstacleCells> cells;
+    double t = 0.0;
+  };
+  std::mutex plan_mutex_;
+  std::optional<PlanJob> plan_job_;
+  std::optional<AvoidanceResult> plan_result_;
+  double plan_result_t_ = -1e9;
+  long plans_ = 0;
+  std::unique_ptr<Planner> worker_planner_;
+  ros::Timer plan_timer_;
   bool avoiding_ = false, finished_ = false, have_pose_ = false;
   double avoid_length_ = 0.0, avoid_from_s_ = 0.0, avoid_goal_s_ = 0.0, last_plan_ = -1e9;
   long avoidances_ = 0;

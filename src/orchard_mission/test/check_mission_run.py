@@ -118,7 +118,20 @@ class MissionRun(unittest.TestCase):
         self.assertEqual(self.sprayer[-1].unsafe_events, 0)
 
     # --- cases ---------------------------------------------------------------------------
+    def summary(self):
+        modes = {}
+        for st in self.states:
+            k = (st.mode, st.obstacle_behaviour, st.path_status)
+            modes[k] = modes.get(k, 0) + 1
+        p = self.truth[-1].pose.pose.position if self.truth else None
+        print('%s: %d truth, %d states, modes %s, last truth (%.2f, %.2f) at t = %.1f' % (
+            self.case, len(self.truth), len(self.states), modes, p.x if p else 0, p.y if p else 0,
+            self.t(self.truth[-1]) if self.truth else 0))
+        if self.states:
+            print('last state: %s' % self.states[-1])
+
     def test_case(self):
+        self.summary()
         self.assertGreater(len(self.truth), 100, 'the simulator did not run')
         self.assertTrue(self.states, 'no /mission/state')
         getattr(self, 'check_' + self.case)()

@@ -38,9 +38,12 @@ class ObstacleGridNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("base_frame", base_frame_, "base_link");
     pnh.param("publish_rate", publish_rate_, 4.0);
     pnh.param("resolution", gp_.resolution, gp_.resolution);
+    gp_.max_range = 8.0;  // the LMS-200's range in its 8 m mode; farther stereo points only carve
     pnh.param("max_range", gp_.max_range, gp_.max_range);
     pnh.param("window_radius", gp_.window_radius, gp_.window_radius);
     pnh.param("ground_band", gp_.ground_band, gp_.ground_band);
+    gp_.hit_ttl = 3.0;  // people walk away: a cell not seen again for 3 s is free
+    pnh.param("hit_ttl", gp_.hit_ttl, gp_.hit_ttl);
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID("orchard_semantic");
     updater_->add("obstacle grid", this, &ObstacleGridNodelet::diagnose);
@@ -97,12 +100,14 @@ class ObstacleGridNodelet : public nodelet::Nodelet {
     for (std::size_t i = 0; i < m->ranges.size(); ++i) {
       float r = m->ranges[i];
       if (std::isnan(r) || r < m->range_min) continue;
+      // No return: a point beyond the grid's max_range carves free space up to max_range
+      // only (the grid's range is the laser's, 8 m, by default) and marks nothing.
       if (!std::isfinite(r) || r >= m->range_max)
-        r = m->range_max;  // no return: free up to range_max
+        r = static_cast<float>(std::max<double>(m->range_max, gp_.max_range) + 1.0);
       const double a = m->angle_min + static_cast<double>(i) * m->angle_increment;
       pts.push_back(map_sensor * Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0));
     }
-    insert(pts, map_sensor.translation(), map_base);
+    insert(pts, map_sensor.translation(), map_base, m->header.stamp.toSec());
   }
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
@@ -123,13 +128,14 @@ class ObstacleGridNodelet : public nodelet::Nodelet {
       in_map.push_back(map_sensor * p);
     }
     ground_ = fitGroundPlane(in_base, ip_);
-    insert(in_map, map_sensor.translation(), map_base);
+    insert(in_map, map_sensor.translation(), map_base, m->header.stamp.toSec());
   }
 
   void insert(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& origin,
-              const Eigen::Isometry3d& map_base) {
+              const Eigen::Isometry3d& map_base, double stamp) {
     const auto t0 = std::chrono::steady_clock::now();
-    grid_->insert(pts, origin, groundInMap(map_base));
+    grid_->insert(pts, origin, groundInMap(map_base), stamp);
+    expired_ += grid_->expire(stamp);
     deleted_ += grid_->setTractorPosition(map_base.translation().head<2>());
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++frames_;
@@ -194,6 +200,7 @@ class ObstacleGridNodelet : public nodelet::Nodelet {
     stat.add("occupied cells", occupied_);
     stat.add("leaves deleted by the rolling window", deleted_);
     stat.add("ground plane fitted", ground_.fitted);
+    stat.add("cells expired (ttl)", expired_);
     stat.add("tf misses", tf_misses_);
   }
 
@@ -204,7 +211,7 @@ class ObstacleGridNodelet : public nodelet::Nodelet {
   std::unique_ptr<ObstacleGrid> grid_;
   Plane ground_;
   long frames_ = 0, tf_misses_ = 0;
-  std::size_t deleted_ = 0, occupied_ = 0;
+  std::size_t deleted_ = 0, occupied_ = 0, expired_ = 0;
   double time_sum_ = 0.0, time_max_ = 0.0;
   ros::Time last_stamp_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;

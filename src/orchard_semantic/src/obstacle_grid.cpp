@@ -144,6 +144,7 @@ void ObstacleGridParams::validate() const {
   require(finitePositive(window_update_distance) && window_update_distance < window_radius,
           "window_update_distance", window_update_distance,
           "must be finite, > 0 and < window_radius");
+  require(std::isfinite(hit_ttl) && hit_ttl >= 0.0, "hit_ttl", hit_ttl, "must be finite and >= 0");
   require(prob_hit > 0.5 && prob_hit < 1.0, "prob_hit", prob_hit, "must be in (0.5, 1)");
   require(prob_miss > 0.0 && prob_miss < 0.5, "prob_miss", prob_miss, "must be in (0, 0.5)");
   require(occupancy_threshold > 0.0 && occupancy_threshold < 1.0, "occupancy_threshold",
@@ -162,8 +163,39 @@ ObstacleGrid::~ObstacleGrid() = default;
 ObstacleGrid::ObstacleGrid(ObstacleGrid&&) noexcept = default;
 ObstacleGrid& ObstacleGrid::operator=(ObstacleGrid&&) noexcept = default;
 
+namespace {
+std::uint64_t packKey(const octomap::OcTreeKey& k) {
+  return (static_cast<std::uint64_t>(k[0]) << 32) | (static_cast<std::uint64_t>(k[1]) << 16) |
+         static_cast<std::uint64_t>(k[2]);
+}
+octomap::OcTreeKey unpackKey(std::uint64_t u) {
+  return octomap::OcTreeKey(static_cast<octomap::key_type>((u >> 32) & 0xffffu),
+                            static_cast<octomap::key_type>((u >> 16) & 0xffffu),
+                            static_cast<octomap::key_type>(u & 0xffffu));
+}
+}  // namespace
+
+std::size_t ObstacleGrid::expire(double now) {
+  if (!(params_.hit_ttl > 0.0) || !std::isfinite(now)) return 0;
+  std::size_t freed = 0;
+  const float free_value = tree_->getClampingThresMinLog();
+  for (auto it = last_hit_.begin(); it != last_hit_.end();) {
+    if (now - it->second > params_.hit_ttl || now < it->second - params_.hit_ttl) {
+      const octomap::OcTreeKey k = unpackKey(it->first);
+      if (WindowNode* node = tree_->search(k)) {
+        if (tree_->isNodeOccupied(node)) ++freed;
+        tree_->setNodeValue(k, free_value);
+      }
+      it = last_hit_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return freed;
+}
+
 void ObstacleGrid::insert(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
-                          const Eigen::Vector4d& ground) {
+                          const Eigen::Vector4d& ground, double stamp) {
   if (!origin.allFinite()) {
     std::ostringstream os;
     os << "ObstacleGrid::insert: sensor origin (" << origin.transpose() << ") is not finite";
@@ -200,6 +232,9 @@ void ObstacleGrid::insert(const std::vector<Eigen::Vector3d>& points, const Eige
                              static_cast<float>(q.z()));
     if (h > params_.ground_band && !truncated) {
       obstacles.push_back(e);
+      octomap::OcTreeKey k;
+      if (std::isfinite(stamp) && params_.hit_ttl > 0.0 && tree_->coordToKeyChecked(e, k))
+        last_hit_[packKey(k)] = stamp;
     } else if (tree_->computeRayKeys(o, e, ray)) {
       // Ground point or beyond max range: free up to the end, the end cell left as it is.
       ground_free.insert(ray.begin(), ray.end());

@@ -85,6 +85,29 @@ TEST(ObstacleGrid, InsertedBoxIsOccupiedCellByCell) {
   EXPECT_TRUE(knownFree(g, V3(3.0, 0.1, 0.5)));
 }
 
+TEST(ObstacleGrid, HitsExpireAfterTheirTimeToLive) {
+  ObstacleGridParams p;
+  p.hit_ttl = 2.0;
+  ObstacleGrid g(p);
+  // A person's upper body (z 1.2..1.8) seen at t = 10 s: no later ray passes through it.
+  const auto person = boxCells(25, 27, 0, 2, 6, 9);
+  g.insert(person, kSensor, Eigen::Vector4d(0, 0, 1, 0), 10.0);
+  EXPECT_EQ(g.occupiedCentres().size(), 12u);
+  EXPECT_EQ(g.expire(11.9), 0u);  // younger than the ttl: kept
+  EXPECT_EQ(g.occupiedCentres().size(), 12u);
+  // Seen again at t = 11 (half of it): that half lives on.
+  g.insert(boxCells(25, 27, 0, 1, 6, 9), kSensor, Eigen::Vector4d(0, 0, 1, 0), 11.0);
+  EXPECT_EQ(g.expire(12.5), 6u);  // the half last hit at 10 s is gone
+  EXPECT_EQ(g.occupiedCentres().size(), 6u);
+  EXPECT_EQ(g.expire(13.5), 6u);
+  EXPECT_TRUE(g.occupiedCentres().empty());
+  // Without a ttl nothing expires.
+  ObstacleGrid keep;
+  keep.insert(person, kSensor, Eigen::Vector4d(0, 0, 1, 0), 10.0);
+  EXPECT_EQ(keep.expire(1e6), 0u);
+  EXPECT_EQ(keep.occupiedCentres().size(), 12u);
+}
+
 TEST(ObstacleGrid, GroundPointsCarveFreeSpaceButAreNotObstacles) {
   ObstacleGridParams p;  // ground band 0.15 m
   ObstacleGrid g(p);

@@ -19,7 +19,9 @@ struct ObstacleCellParams {
   double resolution = 0.2;  ///< m, cell size (the grid's)
   double z_min = 0.15;      ///< m above ground: lower points are ground / grass
   double z_max = 2.5;       ///< m: higher points cannot hit the tractor
-  double map_margin = 0.3;  ///< m around mapped canopies, trunks and structures
+  /// m around mapped canopies, trunks and structures: two grid cells (a porous canopy's
+  /// edge is hit up to a cell beyond its radius, and a cell centre is half a cell off).
+  double map_margin = 0.45;
   void validate() const;    ///< std::invalid_argument naming the field and value
 };
 

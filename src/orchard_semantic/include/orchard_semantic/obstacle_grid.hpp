@@ -11,8 +11,10 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 namespace octomap {
@@ -37,6 +39,10 @@ struct ObstacleGridParams {
   /// clean-up (setTractorPosition).
   double window_radius = 25.0;
   double window_update_distance = 2.0;
+  /// Time to live of a hit (s; 0 = off): a cell not hit again for hit_ttl is set free by
+  /// expire(). Rays clear what the sensors see through, but a person who walks away above the
+  /// laser plane and out of the stereo's view would stay occupied for ever without it.
+  double hit_ttl = 0.0;
   /// OctoMap sensor model (hit/miss probabilities, occupancy threshold).
   double prob_hit = 0.7;
   double prob_miss = 0.4;
@@ -82,8 +88,17 @@ class ObstacleGrid {
   /// (a, b, c) the unit normal pointing up (default z = 0). Points beyond max_range carve free
   /// space up to max_range only (pass laser no-returns as points at range_max to clear them);
   /// ground points carve free space; points above max_height or non-finite are ignored.
+  /// With the frame's `stamp` (s) the hits are remembered for hit_ttl / expire().
   void insert(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
-              const Eigen::Vector4d& ground = Eigen::Vector4d(0.0, 0.0, 1.0, 0.0));
+              const Eigen::Vector4d& ground, double stamp);
+  /// Same without a stamp (hits never expire).
+  void insert(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
+              const Eigen::Vector4d& ground = Eigen::Vector4d(0.0, 0.0, 1.0, 0.0)) {
+    insert(points, origin, ground, std::numeric_limits<double>::quiet_NaN());
+  }
+  /// Frees the cells last hit more than hit_ttl before `now` (no-op when hit_ttl = 0).
+  /// Returns the number of cells freed.
+  std::size_t expire(double now);
 
   /// Tells the grid where the tractor is; runs the rolling-window clean-up when it has moved
   /// window_update_distance since the last one (or on the first call). Returns deleted leaves.
@@ -121,6 +136,7 @@ class ObstacleGrid {
  private:
   ObstacleGridParams params_;
   std::unique_ptr<WindowOcTree> tree_;
+  std::unordered_map<std::uint64_t, double> last_hit_;  ///< packed OcTreeKey -> stamp
   bool window_initialised_ = false;
   Eigen::Vector2d last_cleanup_{0.0, 0.0};
 };
