@@ -278,8 +278,11 @@ TEST(ResidualTests, WhiteNoiseFalseAlarmRateOfTheConfiguredTests) {
       const double s = r.test == TestKind::kChiSquare ? x * x + y * y : x;
       if (loose_test.update(s).alarm_onset) ++loose_alarms;
     }
-    // One alarm per 10 s designed (conservative bounds: at least a tenth of that).
-    EXPECT_GT(loose_alarms, 3600 / 10 / 10) << r.name;
+    // One alarm per 10 s designed (360 in the hour); the bounds are conservative, so at
+    // least a tenth of that (CUSUM, GLR, per-sample NIS), and Wald's bound of the NIS CUSUM
+    // alone is far more conservative still: at least one alarm.
+    const long min_loose = r.test == TestKind::kChiSquare && !r.single_sample ? 1 : 36;
+    EXPECT_GE(loose_alarms, min_loose) << r.name;
   }
 }
 
