@@ -4,6 +4,7 @@
 //
 //   evaluate_localisation [--scenario FILE]... | [--suite quick|full] [--seed N]
 //                         [--duration S] [--json OUT] [--progress] [--gps-artifacts]
+//                         [--only NAME] [--trace]
 //
 // Suites: "full" = the fault-free default orchard (scenarios/fault_free.yaml) with seeds
 // 1..6 x 600 s (one simulated hour) + one scenario per single fault, generated in code from
@@ -64,6 +65,7 @@ struct Options {
   bool progress = false;
   bool artifacts = false;
   bool trace = false;
+  std::string only;
 };
 
 struct Job {
@@ -415,8 +417,10 @@ std::string jsonNum(double x) {
 }
 
 void usage() {
-  std::cerr << "usage: evaluate_localisation [--scenario FILE]... | [--suite quick|full] "
-               "[--seed N] [--duration S] [--json OUT] [--progress] [--gps-artifacts]\n";
+  std::cerr
+      << "usage: evaluate_localisation [--scenario FILE]... | [--suite quick|full] "
+         "[--seed N] [--duration S] [--json OUT] [--progress] [--gps-artifacts] [--only NAME]\n"
+         "  --only NAME: only the suite's runs whose name contains NAME\n";
 }
 
 }  // namespace
@@ -449,6 +453,8 @@ int main(int argc, char** argv) {
         opt.artifacts = true;
       else if (a == "--trace")
         opt.trace = true;
+      else if (a == "--only")
+        opt.only = next();
       else {
         usage();
         return 2;
@@ -471,6 +477,12 @@ int main(int argc, char** argv) {
       jobs.push_back(j);
     }
     if (jobs.empty()) jobs = suite(opt.suite.empty() ? "quick" : opt.suite);
+    if (!opt.only.empty()) {
+      std::vector<Job> kept;
+      for (auto& j : jobs)
+        if (j.name.find(opt.only) != std::string::npos) kept.push_back(j);
+      jobs = kept;
+    }
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
     return 1;

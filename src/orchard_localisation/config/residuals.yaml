@@ -73,17 +73,20 @@ residuals:
     normalisation: {sigma: 0.002, sigma_rel: 0.03, sigma_steer: 0.25}
     test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: speed_encoder_gps
-    description: "encoder distance vs GPS antenna displacement over 1 s"
+    description: "encoder distance vs GPS antenna displacement over 5 s"
     kind: speed_encoder_gps
     constraints: [m1, m2, m3, c1, c2, c3, c4, c5]
     weak: [steering]
     weak_reason: "the heading only rotates the displacement; its length does not depend on it"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
-    rate: 1
-    window: 1.0
+    # 5 s windows: the GPS error is a 20 s Gauss-Markov process, its change over T grows as
+    # sqrt(2 (1 - exp(-T/20))) sigma (0.66 sigma at 5 s) while a scale fault grows as T
+    # (5 % of 7.5 m = 0.375 m vs 0.17 m under RTK float).
+    rate: 0.2
+    window: 5.0
     min_speed: 0.5
-    normalisation: {sigma: 0.01, sigma_rel: 0.006, sigma_steer: 0.1, gps_factor: 0.45}
-    test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 1.2}
+    normalisation: {sigma: 0.01, sigma_rel: 0.006, sigma_steer: 0.1, gps_factor: 0.7}
+    test: {type: cusum, change: 2.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 0.0, cap: 1.2}
   - name: lateral_gps_laser
     description: "GPS cross-row offset (lever arm removed) vs the laser row offset, same mapped row"
     kind: lateral_gps_laser

@@ -551,7 +551,8 @@ struct Localiser::Impl {
     gps_t = in.t;
     GpsFix fix{in.t, in.p, sigma, odo, heading_int, steer_angle};
     gps_hist.push_back(fix);
-    while (!gps_hist.empty() && in.t - gps_hist.front().t > 1.0 + 1e-6) gps_hist.pop_front();
+    while (!gps_hist.empty() && in.t - gps_hist.front().t > 1.0 + 1e-6)
+      gps_hist.pop_front();  // GPS speed over 1 s
 
     if (!initialised) {
       tryInitialise(in, cov);
@@ -595,7 +596,18 @@ struct Localiser::Impl {
       ++c.gated;
   }
 
+  // Encoder vs GPS displacement over a window. A fix the GPS innovation test is alarmed on
+  // is known bad: its window would only repeat that alarm (a step gives a 2 m jump), so the
+  // window restarts and the test is reset (the GPS fault is explained by gps_innovation).
   void speedResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix) {
+    for (std::size_t k = 0; k < rmodel.residuals.size(); ++k)
+      if (rmodel.residuals[k].kind == ResidualKind::kGpsInnovation && reports[k].alarm) {
+        speed_anchor.reset();
+        tests[j].reset();
+        reports[j].alarm = false;
+        reports[j].statistic = 0.0;
+        return;
+      }
     if (!speed_anchor || fix.t - speed_anchor->t > 1.5 * r.window) {
       speed_anchor = fix;
       return;

@@ -223,8 +223,9 @@ TEST(Localiser, EachOdometryFaultExcludesOnlyTheFaultySensor) {
     });
     EXPECT_EQ(excluded, std::set<std::string>{faulty}) << faulty;
     EXPECT_GE(first, 20.0) << faulty;
-    // Detection within a few samples of the residuals (10 Hz turn rates, 1 Hz speed).
-    EXPECT_LE(first, faulty == "encoder" ? 26.0 : 22.0) << faulty;
+    // Detection within a few samples of the residuals (10 Hz turn rates, 5 s speed
+    // windows: the first full window after the onset ends by 25 s, two windows alarm).
+    EXPECT_LE(first, faulty == "encoder" ? 31.0 : 22.0) << faulty;
     EXPECT_TRUE(loc.estimate().valid);
   }
 }
