@@ -5,6 +5,11 @@
 //   evaluate_localisation [--scenario FILE]... | [--suite quick|full] [--seed N]
 //                         [--duration S] [--json OUT] [--progress] [--gps-artifacts]
 //                         [--only NAME] [--trace]
+// --trace (diagnostics, stderr): one line per second of the supervised variant (truth,
+// estimate, label, mode, rows, GPS quality, alarms), its row features against the truth,
+// and at the end the row-feature calibration figures (offset shortfall mean/std, heading
+// RMS per canopy radius: where row_canopy_depth_factor and the noise floors come from);
+// ORCHARD_TRACE_FROM / ORCHARD_TRACE_TO (s) print every residual at every truth tick.
 //
 // Suites: "full" = the fault-free default orchard (scenarios/fault_free.yaml) with seeds
 // 1..6 x 600 s (one simulated hour) + one scenario per single fault, generated in code from
@@ -132,14 +137,7 @@ ol::LocaliserConfig baseConfig(ol::FusionVariant v) {
   c.ekf.gyro_bias_walk = 0.0001;
   c.ekf.sigma_distance = 0.02;
   c.ekf.sigma_steering = 0.005;
-  // Row features on the porous canopy: group up to 1.5 m from the row line (the canopy
-  // surface is at 1.1-1.4 m) and a 0.3 m RANSAC band (the returns spread in depth).
-  c.rows.group_distance = 1.5;
-  c.rows.ransac_threshold = 0.3;
-  // A line from less than 3 m of row (the last trees at a row end) is too short to trust.
-  c.rows.min_extent = 3.0;
-  if (const char* e = std::getenv("ORCHARD_ROW_D")) c.rows.group_distance = std::atof(e);
-  if (const char* e = std::getenv("ORCHARD_RANSAC")) c.rows.ransac_threshold = std::atof(e);
+  // Row features: the localiser's defaults (localiserRowParams()).
   return c;
 }
 

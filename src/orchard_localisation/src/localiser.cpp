@@ -170,6 +170,7 @@ struct Localiser::Impl {
   // Initialisation from GPS.
   std::optional<GpsFix> init_first;
   double init_turn = 0.0;
+  double canopy_depth = 0.0;  // current row_canopy_depth_factor (adapted)
 
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
       : map(std::move(m)),
@@ -227,6 +228,7 @@ struct Localiser::Impl {
     data_fault.assign(rmodel.sensors.size(), false);
     init_first.reset();
     init_turn = 0.0;
+    canopy_depth = cfg.row_canopy_depth_factor;
   }
 
   // ---------------------------------------------------------------- queue
@@ -685,12 +687,13 @@ struct Localiser::Impl {
       }
       rf.rows = std::move(kept);
     }
+    adaptCanopyDepth(rf.rows);
     for (RowFeature& f : rf.rows) {
       const auto& row = map->rows()[f.row];
-      if (cfg.row_canopy_depth_factor > 0.0 && cfg.laser_height >= row.canopy_bottom &&
+      if (canopy_depth > 0.0 && cfg.laser_height >= row.canopy_bottom &&
           cfg.laser_height <= row.canopy_top) {
-        const double corr = cfg.row_canopy_depth_factor * row.canopy_radius -
-                            cfg.rows.surface_offset_factor * row.trunk_radius;
+        const double corr =
+            canopy_depth * row.canopy_radius - cfg.rows.surface_offset_factor * row.trunk_radius;
         f.lateral_offset += f.lateral_offset >= 0.0 ? corr : -corr;
         f.lateral_innovation = f.lateral_offset - f.predicted_lateral_offset;
       }
@@ -739,6 +742,30 @@ struct Localiser::Impl {
       else if (u.status == EkfStatus::Gated)
         ++c.gated;
     }
+  }
+
+  // Canopy depth (fraction of the canopy radius) from the two rows of a lane: the mapped
+  // row-to-row distance minus the measured one is twice the depth of the fitted lines (the
+  // same canopy on both sides); an exponential average over row_canopy_adapt_time.
+  void adaptCanopyDepth(const std::vector<RowFeature>& rows) {
+    if (cfg.row_canopy_adapt_time <= 0.0 || rows.size() < 2) return;
+    for (std::size_t a = 0; a < rows.size(); ++a)
+      for (std::size_t b = 0; b < rows.size(); ++b) {
+        if (!(rows[a].lateral_offset > 0.0 && rows[b].lateral_offset < 0.0)) continue;
+        const auto& ra = map->rows()[rows[a].row];
+        const auto& rb = map->rows()[rows[b].row];
+        if (std::abs(ra.canopy_radius - rb.canopy_radius) > 1e-6) continue;
+        if (!(cfg.laser_height >= ra.canopy_bottom && cfg.laser_height <= ra.canopy_top)) continue;
+        const double width = std::abs(lineOffset(rb.start, ra.start, ra.end - ra.start));
+        if (width > orchard_map::OrchardMap::kMaxLaneWidth) continue;  // not one lane
+        const double measured = rows[a].lateral_offset - rows[b].lateral_offset;
+        const double shortfall =
+            0.5 * (width - measured) + cfg.rows.surface_offset_factor * ra.trunk_radius;
+        const double obs = std::clamp(shortfall / ra.canopy_radius, 0.0, 0.95);
+        const double alpha = std::min(1.0, 1.0 / (cfg.row_canopy_adapt_time * 37.5));
+        canopy_depth += alpha * (obs - canopy_depth);
+        return;
+      }
   }
 
   // At least two mapped trees in front of the laser, within 80 % of its range.

@@ -38,9 +38,21 @@ std::string toString(FusionVariant v);
 /// "supervised", "unsupervised", "gated"; throws std::invalid_argument otherwise.
 FusionVariant fusionVariantFromString(const std::string& s);
 
+/// Row-feature parameters for the orchard canopy (extension): group returns up to 1.5 m
+/// from a row line (the foliage surface is at 1.1-1.4 m in the default orchard), a 0.3 m
+/// RANSAC band (canopy returns spread in depth), and at least 3 m of row per line (one or
+/// two trees at a row end do not define it). Measured with evaluate_localisation.
+inline RowFeatureParams localiserRowParams() {
+  RowFeatureParams p;
+  p.group_distance = 1.5;
+  p.ransac_threshold = 0.3;
+  p.min_extent = 3.0;
+  return p;
+}
+
 struct LocaliserConfig {
   EkfParameters ekf;
-  RowFeatureParams rows;
+  RowFeatureParams rows = localiserRowParams();
   FusionVariant variant = FusionVariant::kSupervised;
 
   // Geometry (orchard_sim TractorParams / the URDF-less mounts of /tf_static).
@@ -68,8 +80,9 @@ struct LocaliserConfig {
   double gate_nis = 13.8;
 
   // Measurement noise floors (extension): the row-line variances from the fit residuals
-  // are optimistic for trunks that are not points on a line (branches, trunk radius), and a
-  // GPS covariance below the floor is raised to it.
+  // are optimistic for canopy returns (measured scatter of the offset 0.13 m, of the
+  // heading 0.045 rad per scan and row in the summer orchard), and a GPS covariance below
+  // the floor is raised to it.
   double row_lateral_sigma_floor = 0.13;   ///< m (canopy returns: measured scatter)
   double row_heading_sigma_floor = 0.045;  ///< rad (canopy returns: measured scatter)
   double gps_sigma_floor = 0.01;           ///< m
@@ -78,8 +91,13 @@ struct LocaliserConfig {
   /// row_canopy_depth_factor x canopy_radius nearer than the row line (mean measured on the
   /// simulated summer canopy: 0.65; the trunk-surface correction of row_features is replaced
   /// by it). 0 = no correction.
-  double laser_height = 0.55;  ///< m above ground (sim: LaserParams mount z)
-  double row_canopy_depth_factor = 0.65;
+  double laser_height = 0.55;             ///< m above ground (sim: LaserParams mount z)
+  double row_canopy_depth_factor = 0.65;  ///< initial value when adapted (below)
+  /// The depth is adapted online from lanes where both rows are fitted: the mapped
+  /// row-to-row distance minus the measured one is twice the depth (summer foliage ~0.65,
+  /// winter ~0.1); exponential average over this time constant (s of paired scans at
+  /// 37.5 Hz); 0 = fixed at row_canopy_depth_factor.
+  double row_canopy_adapt_time = 3.0;
   /// A row whose mapped end lies less than this ahead of the laser (in the driving
   /// direction) is seen only in part: its line fit is neither fused nor tested.
   double row_end_margin = 3.0;  ///< m
