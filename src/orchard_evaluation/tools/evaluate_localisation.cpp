@@ -565,8 +565,8 @@ int main(int argc, char** argv) {
                 agg_head_n[i] ? std::sqrt(agg_head[i] / agg_head_n[i]) * 180.0 / M_PI : NAN,
                 agg_fa[i], agg_out[i] / 3600.0);
   std::printf(
-      "fault-free simulated time %.0f s; localiser cost (3 variants) %.3f ms per scan, "
-      "%.2f ms per second of data per variant\n",
+      "fault-free simulated time %.0f s; localiser cost per variant %.3f ms per laser scan (all "
+      "inputs included), %.2f ms per second of data\n",
       fault_free_time, scans ? 1e3 * cpu / scans : NAN,
       data_time > 0 ? 1e3 * cpu / data_time : NAN);
 
