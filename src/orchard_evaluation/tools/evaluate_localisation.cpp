@@ -4,6 +4,12 @@
 //
 //   evaluate_localisation [--scenario FILE]... | [--suite quick|full] [--seed N]
 //                         [--duration S] [--json OUT] [--progress] [--gps-artifacts]
+//                         [--only NAME] [--trace]
+// --trace (diagnostics, stderr): one line per second of the supervised variant (truth,
+// estimate, label, mode, rows, GPS quality, alarms), its row features against the truth,
+// and at the end the row-feature calibration figures (offset shortfall mean/std, heading
+// RMS per canopy radius: where row_canopy_depth_factor and the noise floors come from);
+// ORCHARD_TRACE_FROM / ORCHARD_TRACE_TO (s) print every residual at every truth tick.
 //
 // Suites: "full" = the fault-free default orchard (scenarios/fault_free.yaml) with seeds
 // 1..6 x 600 s (one simulated hour) + one scenario per single fault, generated in code from
@@ -64,6 +70,7 @@ struct Options {
   bool progress = false;
   bool artifacts = false;
   bool trace = false;
+  std::string only;
 };
 
 struct Job {
@@ -130,14 +137,7 @@ ol::LocaliserConfig baseConfig(ol::FusionVariant v) {
   c.ekf.gyro_bias_walk = 0.0001;
   c.ekf.sigma_distance = 0.02;
   c.ekf.sigma_steering = 0.005;
-  // Row features on the porous canopy: group up to 1.5 m from the row line (the canopy
-  // surface is at 1.1-1.4 m) and a 0.3 m RANSAC band (the returns spread in depth).
-  c.rows.group_distance = 1.5;
-  c.rows.ransac_threshold = 0.3;
-  // A line from less than 3 m of row (the last trees at a row end) is too short to trust.
-  c.rows.min_extent = 3.0;
-  if (const char* e = std::getenv("ORCHARD_ROW_D")) c.rows.group_distance = std::atof(e);
-  if (const char* e = std::getenv("ORCHARD_RANSAC")) c.rows.ransac_threshold = std::atof(e);
+  // Row features: the localiser's defaults (localiserRowParams()).
   return c;
 }
 
@@ -415,8 +415,10 @@ std::string jsonNum(double x) {
 }
 
 void usage() {
-  std::cerr << "usage: evaluate_localisation [--scenario FILE]... | [--suite quick|full] "
-               "[--seed N] [--duration S] [--json OUT] [--progress] [--gps-artifacts]\n";
+  std::cerr
+      << "usage: evaluate_localisation [--scenario FILE]... | [--suite quick|full] "
+         "[--seed N] [--duration S] [--json OUT] [--progress] [--gps-artifacts] [--only NAME]\n"
+         "  --only NAME: only the suite's runs whose name contains NAME\n";
 }
 
 }  // namespace
@@ -449,6 +451,8 @@ int main(int argc, char** argv) {
         opt.artifacts = true;
       else if (a == "--trace")
         opt.trace = true;
+      else if (a == "--only")
+        opt.only = next();
       else {
         usage();
         return 2;
@@ -471,6 +475,12 @@ int main(int argc, char** argv) {
       jobs.push_back(j);
     }
     if (jobs.empty()) jobs = suite(opt.suite.empty() ? "quick" : opt.suite);
+    if (!opt.only.empty()) {
+      std::vector<Job> kept;
+      for (auto& j : jobs)
+        if (j.name.find(opt.only) != std::string::npos) kept.push_back(j);
+      jobs = kept;
+    }
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
     return 1;
@@ -555,8 +565,8 @@ int main(int argc, char** argv) {
                 agg_head_n[i] ? std::sqrt(agg_head[i] / agg_head_n[i]) * 180.0 / M_PI : NAN,
                 agg_fa[i], agg_out[i] / 3600.0);
   std::printf(
-      "fault-free simulated time %.0f s; localiser cost (3 variants) %.3f ms per scan, "
-      "%.2f ms per second of data per variant\n",
+      "fault-free simulated time %.0f s; localiser cost per variant %.3f ms per laser scan (all "
+      "inputs included), %.2f ms per second of data\n",
       fault_free_time, scans ? 1e3 * cpu / scans : NAN,
       data_time > 0 ? 1e3 * cpu / data_time : NAN);
 
