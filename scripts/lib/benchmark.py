@@ -108,6 +108,79 @@ def bench_drivers(root, quick):
     print('  (%.0f points per stereo frame)' % v['stereo_points_per_frame'])
 
 
+def bench_localisation(root, quick):
+    """Issue 5: this localiser, the same EKF fusing everything unsupervised and the same EKF
+    with only a Mahalanobis gate (robot_localization's option), on the same simulated sensor
+    streams (evaluate_localisation, in-process): fault-free runs (the full suite: 6 seeds x
+    10 min = 1 h) and one run per single fault of the model."""
+    import json
+    print('localisation (evaluate_localisation --suite %s, three variants on the same data):'
+          % ('quick' if quick else 'full'), flush=True)
+    tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
+                        'evaluate_localisation')
+    with tempfile.TemporaryDirectory() as tmp:
+        out_json = os.path.join(tmp, 'loc.json')
+        start = time.time()
+        out = subprocess.run([tool, '--suite', 'quick' if quick else 'full', '--json', out_json],
+                             capture_output=True, text=True)
+        wall = time.time() - start
+        if out.returncode != 0:
+            print('  evaluate_localisation failed: ' + out.stderr.strip()[-500:])
+            return
+        with open(out_json) as f:
+            runs = json.load(f)['runs']
+    variants = ('supervised', 'unsupervised', 'gated')
+    agg = {v: {'lat2': 0.0, 'head2': 0.0, 'n': 0.0, 'fa': 0, 'hours': 0.0} for v in variants}
+    for r in runs:
+        for v in variants:
+            x = r['variants'][v]
+            w = x['outside_fault_time']
+            agg[v]['lat2'] += x['lateral_rmse'] ** 2 * w
+            agg[v]['head2'] += x['heading_rmse_deg'] ** 2 * w
+            agg[v]['n'] += w
+            agg[v]['fa'] += x['false_alarms']
+            agg[v]['hours'] += w / 3600.0
+    lat = {v: 100.0 * (agg[v]['lat2'] / agg[v]['n']) ** 0.5 for v in variants}
+    head = {v: (agg[v]['head2'] / agg[v]['n']) ** 0.5 for v in variants}
+    row('lateral RMSE in rows, outside faults (cm)', lat['supervised'], 'cm', 3.0, 'target',
+        higher_is_better=False)
+    row('heading RMSE outside faults (deg)', head['supervised'], 'deg', 0.5, 'target',
+        higher_is_better=False)
+    for v in ('unsupervised', 'gated'):
+        row('lateral RMSE vs %s' % v, lat['supervised'], 'cm', lat[v], v, higher_is_better=False)
+    hours = agg['supervised']['hours']
+    fa = agg['supervised']['fa']
+    print('  %-46s %10d in %.2f h (unsupervised %d, gated %d; target 0 in 1 h)' % (
+        'false alarms, fault-free driving', fa, hours, agg['unsupervised']['fa'],
+        agg['gated']['fa']))
+    detected = isolated = total = 0
+    for r in runs:
+        sup = r['variants']['supervised']
+        for f in sup['faults']:
+            total += 1
+            detected += bool(f['detected'])
+            isolated += bool(f['isolated'])
+            worst = {v: 100.0 * max(g['worst_lateral'] for g in r['variants'][v]['faults'])
+                     for v in variants}
+            label = '%s %s' % (f['sensor'], f['type'])
+            delay = f['detection_delay'] if f['detected'] else float('nan')
+            print('  %-22s detected %-3s in %6.2f s, isolated %-3s, worst lateral %5.1f cm '
+                  '(unsupervised %5.1f, gated %5.1f)' % (
+                      label, 'yes' if f['detected'] else 'NO', delay,
+                      'yes' if f['isolated'] else 'NO', worst['supervised'],
+                      worst['unsupervised'], worst['gated']), flush=True)
+            if f['sensor'] == 'gps' and f['type'] == 'step':
+                row('GPS 2 m step: worst lateral error (cm)', worst['supervised'], 'cm', 10.0,
+                    'target', higher_is_better=False)
+                row('GPS 2 m step: detection delay (s)', max(delay, 1e-3), 's', 0.5, 'target',
+                    higher_is_better=False)
+    if total:
+        row('single faults detected', detected / total, '', 1.0, 'target (all)')
+        row('single faults isolated', isolated / total, '', 1.0, 'target (all isolable)')
+    print('  (%d runs in %.0f s wall; localiser %.2f ms per laser scan)' % (
+        len(runs), wall, runs[0]['variants']['supervised']['ms_per_scan']))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
@@ -117,6 +190,7 @@ def main():
     bench_simulator(a.root, a.quick)
     bench_simulator_live(a.root, a.quick)
     bench_drivers(a.root, a.quick)
+    bench_localisation(a.root, a.quick)
     print('%d figures measured' % len(ROWS))
 
 
