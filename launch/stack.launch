@@ -14,6 +14,7 @@
   <arg name="trailer" default="false"/>
   <arg name="variant" default="supervised"/>
   <arg name="shutdown_when_finished" default="false"/>
+  <arg name="mission_required" default="true"/>
 
   <include file="$(dirname)/localisation.launch">
     <arg name="map" value="$(arg map)"/>
@@ -36,5 +37,6 @@
     <arg name="trailer" value="$(arg trailer)"/>
     <arg name="use_semantic_state" value="$(arg semantic)"/>
     <arg name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
+    <arg name="required" value="$(arg mission_required)"/>
   </include>
 </launch>

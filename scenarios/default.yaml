@@ -4,12 +4,13 @@
 # crossing the south headland, a crate left in a dense-trees lane and realistic sensor
 # faults spread over the run.
 #
-# Times below were chosen on the open-loop default route (RouteFollower, 1.5 m/s in lanes,
+# The whole default mission is driven in closed loop by the stack (scripts/demo); the times
+# below were chosen on the open-loop default route (RouteFollower, 1.5 m/s in lanes,
 # 2 m/s in turns; +-2 s with slip): lane d01|d02 0-67 s, turn 67-79, d03|d04 79-145 (south
 # headland 141-158), d05|d06 157-223, d02|d03 237-303, d04|d05 316-381, d06|s01 399-458,
 # s02|s03 472-531, s04|s05 543-602.
 map: maps/default_orchard.yaml
-duration: 600
+duration: 1500  # s; the run ends earlier, when the mission does
 seed: 1
 season: summer
 # Where the tractor stands at t = 0 (the default route's start, south end of lane d01|d02,
@@ -20,7 +21,8 @@ actors:
   # (t ~ 139 s), then south to the road, where it stays.
   - {type: person, path: [[-6.0, -10.0], [40.0, -10.0], [40.0, -26.0]], speed: 1.2, start: 125.0}
   # A fruit crate left in dense-trees lane d04|d05 near its north end (reached ~ 370 s).
-  - {type: box, position: [15.75, 80.0], size: [0.6, 0.4, 0.6], start: 0.0}
+  # Taken away at 420 s: the tractor must wait for it (dense trees: no avoidance).
+  - {type: box, position: [15.75, 80.0], size: [0.6, 0.4, 0.6], start: 0.0, end: 420.0}
 faults:
   # RTK position jump of 2 m across the rows while under the canopy of lane d03|d04.
   - {sensor: gps, type: step, start: 100.0, duration: 8.0, magnitude: [2.0, 0.0]}

@@ -64,4 +64,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # Closed-loop missions of the whole stack in the simulated orchard (check_mission_run.py).
   add_rostest(test/mission_dense_obstacle.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_headland_person.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_map_error.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()
