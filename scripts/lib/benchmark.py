@@ -108,6 +108,86 @@ def bench_drivers(root, quick):
     print('  (%.0f points per stereo frame)' % v['stereo_points_per_frame'])
 
 
+def bench_semantic(root, quick):
+    """Issue 6: the shipped semantic model on HELD-OUT simulated runs (scenarios/default.yaml
+    and winter.yaml: other actors and faults than scenarios/training/, seeds that training
+    does not use), against the per-frame classifier on the same quantised features and naive
+    Bayes on the continuous features. Targets: frame accuracy >= 98 %, state changes detected
+    within 1 s, ahead of both baselines."""
+    import filecmp
+    import json
+    print('semantic observer (held-out runs, automaton vs per-frame baselines):', flush=True)
+    ws = os.path.join(root, 'catkin_ws')
+    shipped = os.path.join(root, 'src', 'orchard_semantic', 'config', 'semantic_model.yaml')
+    data = os.path.join(ws, 'semantic_training')
+    runs = [('default', 101), ('winter', 101)] if quick else \
+        [('default', 101), ('winter', 101), ('default', 102), ('winter', 102)]
+    with tempfile.TemporaryDirectory() as tmp:
+        # The training CSVs (cached in catkin_ws/semantic_training) for the baselines, and a
+        # retrained model: the shipped one must come out again (reproducibility).
+        model = os.path.join(tmp, 'model.yaml')
+        out = subprocess.run([os.path.join(root, 'scripts', 'train_semantic'), '--data', data,
+                              '--out', model], capture_output=True, text=True)
+        if out.returncode != 0:
+            print('  train_semantic failed: ' + out.stderr.strip()[-500:])
+            return
+        train = sorted(os.path.join(data, f) for f in os.listdir(data) if f.endswith('.csv'))
+        held = []
+        frame_ms = []
+        for name, seed in runs:
+            csv = os.path.join(tmp, '%s_seed%d.csv' % (name, seed))
+            tool = os.path.join(ws, 'devel', 'lib', 'orchard_evaluation', 'semantic_dataset')
+            r = subprocess.run([tool, '--scenario', os.path.join(root, 'scenarios', name + '.yaml'),
+                                '--seed', str(seed), '--repo-root', root, '--out', csv, '--quiet'],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                print('  semantic_dataset failed: ' + r.stderr.strip()[-500:])
+                return
+            m = re.search(r'indicators ([\d.]+) ms per frame mean, ([\d.]+) ms max', r.stdout)
+            if m:
+                frame_ms.append((float(m.group(1)), float(m.group(2))))
+            held.append(csv)
+        js = os.path.join(tmp, 'eval.json')
+        cmd = [os.path.join(ws, 'devel', 'lib', 'orchard_semantic', 'evaluate_semantic'),
+               '--model', shipped, '--json', js]
+        for t in train:
+            cmd += ['--train', t]
+        for h in held:
+            cmd += ['--samples', h]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            print('  evaluate_semantic failed: ' + r.stderr.strip()[-500:])
+            return
+        with open(js) as f:
+            ev = json.load(f)
+        reproduced = filecmp.cmp(model, shipped, shallow=False)
+    a, fc, kd = ev['automaton'], ev['frame_classifier'], ev['kde_naive_bayes']
+    row('automaton: frame accuracy', 100.0 * a['accuracy'], '%', 98.0, 'target')
+    row('automaton / per-frame (quantised) accuracy', a['accuracy'], '', fc['accuracy'],
+        'baseline')
+    row('automaton / KDE naive Bayes accuracy', a['accuracy'], '', kd['accuracy'], 'baseline')
+    for name, s in (('automaton', a), ('per-frame (quantised)', fc), ('KDE naive Bayes', kd)):
+        if s['delay_mean'] is not None:
+            row('%s: mean change detection delay' % name, s['delay_mean'], 's', 1.0, 'target',
+                higher_is_better=False)
+        if s['delay_max'] is not None:
+            row('%s: max change detection delay' % name, s['delay_max'], 's', 1.0, 'target',
+                higher_is_better=False)
+        row('%s: changes detected within 1 s' % name,
+            s['detected_within_1s'] / max(1, s['changes']), '', 1.0, 'all')
+    if frame_ms:
+        mean = sum(m for m, _ in frame_ms) / len(frame_ms)
+        row('indicators: time per frame (mean)', mean, 'ms', 1000.0 / 37.5, 'laser period',
+            higher_is_better=False)
+        row('indicators: time per frame (max)', max(x for _, x in frame_ms), 'ms',
+            1000.0 / 37.5, 'laser period', higher_is_better=False)
+    print('  (%d held-out frames, %d true state changes; recall automaton %s)' % (
+        a['frames'], a['changes'],
+        ', '.join('%s %.3f' % (k, v) for k, v in a['recall'].items() if v is not None)))
+    print('  (training CSVs: %d; retrained model identical to the shipped one: %s)' % (
+        len(train), 'yes' if reproduced else 'NO'))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
@@ -117,6 +197,7 @@ def main():
     bench_simulator(a.root, a.quick)
     bench_simulator_live(a.root, a.quick)
     bench_drivers(a.root, a.quick)
+    bench_semantic(a.root, a.quick)
     print('%d figures measured' % len(ROWS))
 
 

@@ -4,10 +4,12 @@ project(orchard_evaluation)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS orchard_common orchard_localisation orchard_map orchard_sim)
+find_package(catkin REQUIRED COMPONENTS orchard_common orchard_localisation orchard_map orchard_semantic
+  orchard_sim)
 find_package(Eigen3 REQUIRED)
 
-catkin_package(CATKIN_DEPENDS orchard_common orchard_localisation orchard_map orchard_sim
+catkin_package(CATKIN_DEPENDS orchard_common orchard_localisation orchard_map orchard_semantic
+  orchard_sim
   DEPENDS EIGEN3)
 
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
@@ -19,4 +21,10 @@ target_compile_options(evaluate_localisation PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(evaluate_localisation PRIVATE
   ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
 
-install(TARGETS evaluate_localisation RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Samples of the semantic observer from a simulated run (scripts/train_semantic, benchmark).
+add_executable(semantic_dataset tools/semantic_dataset.cpp)
+target_link_libraries(semantic_dataset ${catkin_LIBRARIES})
+target_compile_options(semantic_dataset PRIVATE -Wall -Wextra -Werror)
+target_compile_definitions(semantic_dataset PRIVATE ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
+
+install(TARGETS evaluate_localisation semantic_dataset RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -11,6 +11,7 @@
   <depend>orchard_map</depend>
   <depend>orchard_sim</depend>
   <depend>orchard_localisation</depend>
+  <depend>orchard_semantic</depend>
   <depend>eigen</depend>
   <test_depend>gtest</test_depend>
 </package>

@@ -9,8 +9,15 @@
   <buildtool_depend>catkin</buildtool_depend>
   <depend>orchard_common</depend>
   <depend>orchard_map</depend>
+  <depend>orchard_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>rosbag</depend>
+  <depend>sensor_msgs</depend>
+  <depend>tf2</depend>
+  <depend>tf2_msgs</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>
   <depend>octomap</depend>
   <test_depend>gtest</test_depend>
+  <test_depend>python3-pytest</test_depend>
 </package>
