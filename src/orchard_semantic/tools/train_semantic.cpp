@@ -3,8 +3,8 @@
 //
 // usage: train_semantic --samples CSV [--samples CSV ...] --out MODEL.yaml
 //          [--features y_gp,y_fs,...] [--max-levels N] [--estimator factorised|joint]
-//          [--transition-alpha A] [--output-alpha A] [--speed-boundaries B,..]
-//          [--yaw-rate-boundaries B,..] [--max-gap S] [--quiet]
+//          [--transition-alpha A] [--output-alpha A] [--speed-boundaries B,..|none]
+//          [--yaw-rate-boundaries B,..|none] [--max-gap S] [--quiet]
 #include <unistd.h>
 
 #include <cstdio>
@@ -24,8 +24,8 @@ void usage() {
   std::cerr
       << "usage: train_semantic --samples CSV [--samples CSV ...] --out MODEL.yaml\n"
          "         [--features y_gp,y_fs,...] [--max-levels N] [--estimator factorised|joint]\n"
-         "         [--transition-alpha A] [--output-alpha A] [--speed-boundaries B,...]\n"
-         "         [--yaw-rate-boundaries B,...] [--max-gap S] [--quiet]\n";
+         "         [--transition-alpha A] [--output-alpha A] [--speed-boundaries B,...|none]\n"
+         "         [--yaw-rate-boundaries B,...|none] [--max-gap S] [--quiet]\n";
 }
 
 std::vector<std::string> splitList(const std::string& s) {
@@ -40,6 +40,7 @@ std::vector<std::string> splitList(const std::string& s) {
 
 std::vector<double> numbers(const std::string& s) {
   std::vector<double> out;
+  if (s == "none") return out;  // a single level
   for (const auto& x : splitList(s)) out.push_back(std::stod(x));
   return out;
 }
