@@ -119,11 +119,11 @@ def bench_semantic(root, quick):
     print('semantic observer (held-out runs, automaton vs per-frame baselines):', flush=True)
     ws = os.path.join(root, 'catkin_ws')
     shipped = os.path.join(root, 'src', 'orchard_semantic', 'config', 'semantic_model.yaml')
-    data = os.path.join(ws, 'semantic_training')
+    data = os.path.join(ws, 'build', 'semantic_training')
     runs = [('default', 101), ('winter', 101)] if quick else \
         [('default', 101), ('winter', 101), ('default', 102), ('winter', 102)]
     with tempfile.TemporaryDirectory() as tmp:
-        # The training CSVs (cached in catkin_ws/semantic_training) for the baselines, and a
+        # The training CSVs (cached in catkin_ws/build/semantic_training) for the baselines, and a
         # retrained model: the shipped one must come out again (reproducibility).
         model = os.path.join(tmp, 'model.yaml')
         out = subprocess.run([os.path.join(root, 'scripts', 'train_semantic'), '--data', data,
