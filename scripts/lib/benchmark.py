@@ -166,6 +166,11 @@ def bench_semantic(root, quick):
     row('automaton / per-frame (quantised) accuracy', a['accuracy'], '', fc['accuracy'],
         'baseline')
     row('automaton / KDE naive Bayes accuracy', a['accuracy'], '', kd['accuracy'], 'baseline')
+    # Where the misses are: end_of_row is a 5 m band around the row ends at base_link, partly
+    # outside what the forward-looking laser (1.9 m ahead, 180 deg) and camera can see.
+    c = a['confusion']
+    outside = sum(c[i][i] for i in range(4)) / max(1, sum(sum(c[i]) for i in range(4)))
+    row('automaton: frame accuracy outside end_of_row', 100.0 * outside, '%', 98.0, 'target')
     for name, s in (('automaton', a), ('per-frame (quantised)', fc), ('KDE naive Bayes', kd)):
         if s['delay_mean'] is not None:
             row('%s: mean change detection delay' % name, s['delay_mean'], 's', 1.0, 'target',
