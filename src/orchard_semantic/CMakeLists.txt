@@ -5,8 +5,8 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS diagnostic_updater nav_msgs nodelet orchard_common
-  orchard_map orchard_msgs pluginlib roscpp roslib sensor_msgs tf2 tf2_eigen tf2_ros
-  visualization_msgs)
+  orchard_map orchard_msgs pluginlib rosbag roscpp roslib sensor_msgs tf2 tf2_eigen tf2_msgs
+  tf2_ros visualization_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(PCL REQUIRED COMPONENTS common sample_consensus)
 find_package(octomap REQUIRED)
@@ -25,6 +25,7 @@ include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
 # ROS-free core. PCL stays in src/indicators.cpp, OctoMap in src/obstacle_grid.cpp.
 add_library(${PROJECT_NAME}_core
   src/automaton.cpp
+  src/dataset.cpp
   src/indicators.cpp
   src/obstacle_grid.cpp
   src/quantiser.cpp
@@ -42,9 +43,27 @@ target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIB
 add_dependencies(${PROJECT_NAME}_nodelets ${catkin_EXPORTED_TARGETS})
 target_compile_options(${PROJECT_NAME}_nodelets PRIVATE -Wall -Wextra)
 
+# ROS-free tools: training and evaluation of the semantic model (scripts/train_semantic).
+add_executable(evaluate_semantic tools/evaluate_semantic.cpp)
+target_link_libraries(evaluate_semantic ${PROJECT_NAME}_core)
+target_compile_options(evaluate_semantic PRIVATE -Wall -Wextra -Wpedantic -Werror)
+add_executable(train_semantic tools/train_semantic.cpp)
+target_link_libraries(train_semantic ${PROJECT_NAME}_core)
+target_compile_options(train_semantic PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+# ROS side: samples from a recorded bag (rosbag C++ API).
+add_executable(extract_indicators tools/extract_indicators.cpp)
+add_dependencies(extract_indicators ${catkin_EXPORTED_TARGETS})
+target_link_libraries(extract_indicators ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+target_compile_options(extract_indicators PRIVATE -Wall -Wextra -Werror)
+target_compile_definitions(extract_indicators PRIVATE
+  ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
+
+install(TARGETS evaluate_semantic extract_indicators train_semantic
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config/ DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/config)
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -52,6 +71,7 @@ install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_${PROJECT_NAME}_core
     test/test_automaton.cpp
+    test/test_dataset.cpp
     test/test_indicators.cpp
     test/test_obstacle_grid.cpp
     test/test_quantiser.cpp
@@ -63,4 +83,8 @@ if(CATKIN_ENABLE_TESTING)
     ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
     ORCHARD_SHARED_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/data"
     ORCHARD_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  # The training and evaluation tools on small CSVs, pytest.
+  catkin_run_tests_target("pytest" "semantic_tools" "pytest-semantic_tools.xml"
+    COMMAND "/usr/bin/env TRAIN_SEMANTIC=$<TARGET_FILE:train_semantic> EVALUATE_SEMANTIC=$<TARGET_FILE:evaluate_semantic> /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/test_semantic_tools.py --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-semantic_tools.xml"
+    DEPENDENCIES evaluate_semantic train_semantic)
 endif()

@@ -14,17 +14,20 @@
   <depend>nav_msgs</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
+  <depend>rosbag</depend>
   <depend>roscpp</depend>
   <depend>roslib</depend>
   <depend>sensor_msgs</depend>
   <depend>tf2</depend>
   <depend>tf2_eigen</depend>
+  <depend>tf2_msgs</depend>
   <depend>tf2_ros</depend>
   <depend>visualization_msgs</depend>
   <depend>eigen</depend>
   <depend>libpcl-all-dev</depend>
   <depend>octomap</depend>
   <test_depend>gtest</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
