@@ -15,6 +15,7 @@
   <arg name="semantic" default="true"/>
   <arg name="initial_pose" default=""/>
   <arg name="mission" default=""/>
+  <arg name="trailer" default="false"/>
   <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
 
   <include file="$(dirname)/sim.launch">
@@ -34,6 +35,7 @@
     <arg name="mission" value="$(arg mission)"/>
     <arg name="initial_pose" value="$(arg initial_pose)"/>
     <arg name="semantic" value="$(arg semantic)"/>
+    <arg name="trailer" value="$(arg trailer)"/>
     <arg name="shutdown_when_finished" value="true"/>
   </include>
 

@@ -16,6 +16,8 @@ season: summer
 # Where the tractor stands at t = 0 (the default route's start, south end of lane d01|d02,
 # facing north); also the operator's initial pose for the localiser (scripts/demo).
 start: [2.25, -4.0, 1.5707963]
+# A sprayer trailer is hitched: no reversing (the mission plans forward-only Dubins turns).
+trailer: true
 actors:
   # Walks east across the south headland 12 m in front of the tractor leaving lane d03|d04
   # (t ~ 139 s), then south to the road, where it stays.

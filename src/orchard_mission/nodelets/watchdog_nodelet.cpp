@@ -22,12 +22,12 @@ class WatchdogNodelet : public nodelet::Nodelet {
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
-    pnh.param("timeout", timeout_, 0.15);
+    pnh.param("timeout", timeout_, 0.3);
     pnh.param("rate", rate_, 50.0);
     if (!(timeout_ > 0.0) || !(rate_ > 0.0)) {
       NODELET_ERROR_STREAM("watchdog: ~timeout = " << timeout_ << " and ~rate = " << rate_
-                                                   << " must be > 0; using 0.15 s and 50 Hz");
-      timeout_ = 0.15;
+                                                   << " must be > 0; using 0.3 s and 50 Hz");
+      timeout_ = 0.3;
       rate_ = 50.0;
     }
     cmd_pub_ = nh.advertise<orchard_msgs::DriveCommand>("drive/command", 10);
@@ -83,7 +83,7 @@ class WatchdogNodelet : public nodelet::Nodelet {
     stat.add("trips", trips_);
   }
 
-  double timeout_ = 0.15, rate_ = 50.0;
+  double timeout_ = 0.3, rate_ = 50.0;
   bool tripped_ = false;
   long trips_ = 0;
   ros::Time last_;

@@ -179,8 +179,10 @@ class MissionRun(unittest.TestCase):
         self.assertIsNotNone(self.kill_time, 'the supervisor was not killed')
         before = [s for s in self.sprayer if self.kill_time - 2.0 < self.t(s) < self.kill_time]
         self.assertTrue(before and any(s.on for s in before), 'sprayer was not on before the kill')
+        # The valve's dead-man is 0.2 s (orchard_sim ~sprayer_timeout) from the last command it
+        # received; + one ground-truth period (0.02 s) and the message latency (< 0.03 s).
         late = [self.t(s) - self.kill_time for s in self.sprayer
-                if s.on and self.t(s) > self.kill_time + 0.2]
+                if s.on and self.t(s) > self.kill_time + 0.25]
         self.assertFalse(late, 'sprayer still on %.2f s after the kill' % (max(late) if late else 0))
         v0 = max(abs(m.twist.twist.linear.x) for m in self.truth
                  if self.kill_time - 0.5 < self.t(m) < self.kill_time)
