@@ -87,4 +87,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target("pytest" "semantic_tools" "pytest-semantic_tools.xml"
     COMMAND "/usr/bin/env TRAIN_SEMANTIC=$<TARGET_FILE:train_semantic> EVALUATE_SEMANTIC=$<TARGET_FILE:evaluate_semantic> /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/test_semantic_tools.py --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-semantic_tools.xml"
     DEPENDENCIES evaluate_semantic train_semantic)
+  find_package(rostest REQUIRED)
+  # Bag replay through the localisation and the semantic level (accuracy, fields, grid).
+  add_rostest(test/semantic_replay.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()

@@ -28,6 +28,10 @@
   <depend>octomap</depend>
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>orchard_localisation</test_depend>
+  <test_depend>orchard_sim</test_depend>
+  <test_depend>rospy</test_depend>
+  <test_depend>rostest</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

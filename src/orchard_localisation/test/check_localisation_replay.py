@@ -81,7 +81,7 @@ class LocalisationReplay(unittest.TestCase):
         cls.listener = tf2_ros.TransformListener(cls.tf)
         time.sleep(3.0)  # wall clock: no /clock before the bag plays; let the nodes subscribe
         rate = rospy.get_param('~rate', 2.0)
-        play = subprocess.run(['rosbag', 'play', '--clock', '--quiet', '-r', str(rate), cls.bag,
+        play = subprocess.run(['rosbag', 'play', '--clock', '--quiet', '-d', '1', '-r', str(rate), cls.bag,
                                '/tf:=/sim/truth_tf'], capture_output=True, text=True,
                               timeout=DURATION / rate + 120)
         assert play.returncode == 0, play.stderr

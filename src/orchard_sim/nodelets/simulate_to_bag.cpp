@@ -83,7 +83,16 @@ int main(int argc, char** argv) {
     bag.setCompression(rosbag::compression::LZ4);
     tf2_msgs::TFMessage statics;
     statics.transforms = orchard_sim::staticMounts(params, frames, t0);
-    bag.write("/tf_static", t0, statics);
+    // Latched, as tf2's static broadcaster publishes it: `rosbag play` then re-sends it to
+    // every late subscriber (otherwise a listener that connects after the first
+    // publication never learns the sensor mounts).
+    auto latched = boost::make_shared<ros::M_string>();
+    (*latched)["latching"] = "1";
+    (*latched)["callerid"] = "/simulate_to_bag";
+    (*latched)["type"] = ros::message_traits::datatype<tf2_msgs::TFMessage>();
+    (*latched)["md5sum"] = ros::message_traits::md5sum<tf2_msgs::TFMessage>();
+    (*latched)["message_definition"] = ros::message_traits::definition<tf2_msgs::TFMessage>();
+    bag.write("/tf_static", t0, statics, latched);
 
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     const auto wall0 = std::chrono::steady_clock::now();
