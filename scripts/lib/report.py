@@ -6,7 +6,9 @@ writes DIR/index.html (plots), DIR/metrics.json and prints a summary on the term
 Plots: trajectory over the map, semantic labels over time, injected faults, sensor health
 (message rates per topic and the GNSS fix quality), GNSS error against ground truth, and
 (report_localisation.py) the localiser's estimate against truth, the residual tests and the
-sensor-validity timeline.
+sensor-validity timeline, (report_semantic.py) the semantic estimate against truth with the
+confusion matrix, and (report_mission.py) the planned and driven paths with the sprayer map
+and the mission-event timeline.
 """
 import argparse
 import html
@@ -26,6 +28,8 @@ from tqdm import tqdm  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.realpath(__file__)))
 import report_localisation  # noqa: E402
+import report_mission  # noqa: E402
+import report_semantic  # noqa: E402
 
 LABELS = {1: 'open_field', 2: 'headland', 3: 'dense_trees', 4: 'sparse_trees', 5: 'end_of_row'}
 LABEL_COLOURS = {1: '#9e9e94', 2: '#d9b86b', 3: '#0d661f', 4: '#73cc4d', 5: '#e65a26'}
@@ -74,6 +78,10 @@ def read_bag(path):
                                        tuple(zip(msg.sensors, msg.types))))
             elif topic in report_localisation.TOPICS:
                 report_localisation.collect(topic, msg, data)
+            if topic in report_semantic.TOPICS:
+                report_semantic.collect(topic, msg, data)
+            elif topic in report_mission.TOPICS:
+                report_mission.collect(topic, msg, data)
     return data
 
 
@@ -257,6 +265,9 @@ def main():
     windows_all = fault_windows(d['faults'])
     loc_summary = report_localisation.section(plt, d, truth, t0, windows_all, a.dir, metrics,
                                               figs)
+    sem_summary = report_semantic.section(plt, d, t0, a.dir, metrics, figs)
+    mission_summary = report_mission.section(plt, d, truth, t0, m, draw_map, a.dir, metrics,
+                                             figs)
 
     with open(os.path.join(a.dir, 'metrics.json'), 'w') as f:
         json.dump(metrics, f, indent=2, sort_keys=True)
@@ -284,7 +295,7 @@ def main():
     for w in metrics['faults']:
         print('  fault %-8s %-8s %6.1f .. %6.1f s' % (w['sensor'], w['type'], w['start_s'],
                                                      w['end_s']))
-    for line in loc_summary:
+    for line in loc_summary + sem_summary + mission_summary:
         print(line)
 
 
