@@ -9,6 +9,7 @@ Silent when the bag has none of these topics."""
 import os
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 TOPICS = ('/mission/state', '/mission/path', '/mission/driven_path', '/sim/sprayer',
           '/drive/command')
@@ -132,7 +133,7 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
             x = np.where(seg_on, truth[:-1, 1], np.nan)
             y = np.where(seg_on, truth[:-1, 2], np.nan)
             ax.plot(x, y, color='#d91abf', lw=3.0, alpha=0.7, solid_capstyle='butt',
-                    label='sprayer on (%.0f m)' % out['sprayed_distance_m'])
+                    label='sprayer on (%.1f m)' % out['sprayed_distance_m'])
         if seg_unsafe is not None and seg_unsafe.any():
             ax.plot(truth[:-1, 1][seg_unsafe], truth[:-1, 2][seg_unsafe], '.', color='#e00000',
                     ms=6, label='sprayer on where not allowed')
@@ -187,6 +188,12 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
         axs[2].set_ylabel('path', fontsize=8)
         axs[3].step(st - t0, task_index, where='post', color='k', lw=1.0)
         axs[3].set_ylabel('task index', fontsize=8)
+        axs[3].yaxis.set_major_locator(MaxNLocator(integer=True))
+        changes = [i for i in range(len(ms)) if i == 0 or task_index[i] != task_index[i - 1]]
+        if len(changes) <= 40:  # task names at their start, while they stay legible
+            for i in changes:
+                axs[3].text(st[i] - t0, task_index[i], ' ' + ms[i][1], fontsize=6,
+                            va='bottom')
         axs[4].step(st - t0, max_speed, where='post', color='#c62828', lw=1.0,
                     label='max speed (rules)')
         if d.get('drive'):

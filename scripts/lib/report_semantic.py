@@ -113,7 +113,8 @@ def section(plt, d, t0, outdir, metrics, figs):
                 for j in range(N):
                     v = mat[i, j]
                     dark = v > 0.6 * mat.max() if mat.max() > 0 else False
-                    ax.text(j, i, fmt % v, ha='center', va='center', fontsize=8,
+                    txt = fmt % v if rows[i, 0] > 0 or fmt == '%d' else '-'  # no such true frame
+                    ax.text(j, i, txt, ha='center', va='center', fontsize=8,
                             color='w' if dark else 'k')
             ax.set_xticks(range(N))
             ax.set_xticklabels(names, rotation=30, ha='right', fontsize=8)
@@ -136,7 +137,7 @@ def section(plt, d, t0, outdir, metrics, figs):
     metrics['semantic'] = m
 
     # Timeline against truth and the probabilities.
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(11, 6), sharex=True,
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12.5, 6), sharex=True,
                                    gridspec_kw={'height_ratios': [1.2, 1]})
     end = float(st[-1])
     for k, (b, e) in enumerate(intervals(st, ~consistent, end)):
@@ -151,12 +152,12 @@ def section(plt, d, t0, outdir, metrics, figs):
              label='map at estimated pose')
     restarts = st[~input_ok]
     if len(restarts):
-        ax1.plot(restarts - t0, np.full(len(restarts), 5.4), 'v', color='#6a1b9a', ms=4,
+        ax1.plot(restarts - t0, np.full(len(restarts), 5.35), 'v', color='#6a1b9a', ms=4,
                  label='observer restarted')
     ax1.set_yticks(list(LABELS))
     ax1.set_yticklabels([LABELS[k] for k in LABELS], fontsize=8)
     ax1.set_ylim(0.5, 5.7)
-    ax1.legend(loc='upper right', fontsize=7, ncol=3)
+    ax1.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=7)
     ax1.set_title('Semantic state: estimate against truth (inconsistency shaded)')
     ok = np.all(np.isfinite(prob), axis=1)
     if ok.any():
@@ -165,7 +166,7 @@ def section(plt, d, t0, outdir, metrics, figs):
     ax2.set_ylim(0, 1)
     ax2.set_ylabel('P(state)')
     ax2.set_xlabel('time (s)')
-    ax2.legend(loc='lower left', fontsize=7, ncol=5)
+    ax2.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=7)
     ax2.set_title('State probabilities (stacked)')
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, 'semantic_timeline.png'), dpi=110)
