@@ -118,7 +118,7 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
 
     # Planned / driven / true path with the sprayer over the map.
     if m is not None and (len(planned) or len(driven) or len(truth)):
-        fig, ax = plt.subplots(figsize=(9, 9))
+        fig, ax = plt.subplots(figsize=(11.5, 9))
         draw_map(ax, m)
         if len(planned):
             ax.plot(planned[:, 0], planned[:, 1], color='#1565c0', lw=2.2, alpha=0.45,
@@ -143,7 +143,7 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
         ax.set_aspect('equal')
         ax.set_xlabel('x east (m, map)')
         ax.set_ylabel('y north (m, map)')
-        ax.legend(loc='upper right', fontsize=8)
+        ax.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0), fontsize=8)
         ax.set_title('Mission: planned path, driven path and sprayer')
         fig.tight_layout()
         fig.savefig(os.path.join(outdir, 'mission_path.png'), dpi=110)
@@ -175,6 +175,9 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
         out['time_by_mode_s'] = by_mode
         out['time_halted_s'] = float(sum(e - b for b, e in halted))
         out['halts'] = int(len(halted))
+        out['longest_halt_s'] = float(max((e - b for b, e in halted), default=0.0))
+        last_change = [i for i in range(1, len(ms)) if task_index[i] != task_index[i - 1]]
+        out['time_on_last_task_s'] = float(end - st[last_change[-1] if last_change else 0])
         out['avoidance_episodes'] = int(len(avoid))
         out['mission_duration_s'] = float(end - st[0])
 
@@ -201,7 +204,7 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
             axs[4].plot(dr[:, 0] - t0, dr[:, 1], color='#1565c0', lw=0.6,
                         label='commanded speed')
         if len(truth):
-            axs[4].plot(truth[:, 0] - t0, np.abs(truth[:, 4]), color='#777', lw=0.5,
+            axs[4].plot(truth[:, 0] - t0, truth[:, 4], color='#777', lw=0.5,
                         alpha=0.7, label='true speed')
         axs[4].set_ylabel('m/s', fontsize=8)
         axs[4].legend(loc='upper right', fontsize=7, ncol=3)
@@ -219,10 +222,12 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
         figs.append(('mission_timeline.png', 'Mission events: mode, obstacle behaviour, path '
                      'status, task, speeds'))
         summary.append('  mission: %s (last mode %s, task %d "%s"), %d tasks reached, halted '
-                       '%.1f s in %d halts, %d avoidance episodes' % (
+                       '%.1f s in %d halts (longest %.1f s), %d avoidance episodes, %.0f s '
+                       'on the last task' % (
                            'finished' if out['finished'] else 'NOT finished', out['last_mode'],
                            out['last_task_index'], out['last_task'], out['tasks_reached'],
-                           out['time_halted_s'], out['halts'], out['avoidance_episodes']))
+                           out['time_halted_s'], out['halts'], out['longest_halt_s'],
+                           out['avoidance_episodes'], out['time_on_last_task_s']))
     if 'sprayed_distance_m' in out or 'sprayer_unsafe_events' in out:
         summary.append('  sprayer: sprayed %.1f m of %.1f m allowed, unsafe events %d%s' % (
             out.get('sprayed_distance_m', float('nan')),

@@ -171,6 +171,8 @@ def test_semantic_and_mission_metrics_from_a_known_bag(tmp_path):
     assert mi['sprayer_unsafe_events'] == 1 and mi['sprayer_unsafe_frames'] == 3
     # Stamps are nanosecond-rounded floats: 1e-6 s.
     assert mi['time_halted_s'] == pytest.approx(1.0, abs=1e-6) and mi['halts'] == 1
+    assert mi['longest_halt_s'] == pytest.approx(1.0, abs=1e-6)
+    assert mi['time_on_last_task_s'] == pytest.approx(DT * (FRAMES - 1 - 100), abs=1e-6)
     assert mi['avoidance_episodes'] == 2
     assert mi['planned_path_length_m'] == pytest.approx(30.0)
     assert mi['driven_path_length_m'] == pytest.approx(SPEED * DT * (FRAMES - 1), abs=1e-9)
