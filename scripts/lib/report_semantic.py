@@ -146,10 +146,12 @@ def section(plt, d, t0, outdir, metrics, figs):
                        label='inconsistent with the map' if (k == 0 and ax is ax1) else None)
     if d.get('labels'):
         lab = np.array(d['labels'], dtype=float)
-        ax1.step(lab[:, 0] - t0, lab[:, 1], where='post', color='k', lw=1.6, label='truth')
-    ax1.step(st - t0, est, where='post', color='#1565c0', lw=0.9, label='estimate')
-    ax1.step(st - t0, map_state, where='post', color='#ff6f00', lw=0.7, ls=':',
+        # Truth as a wide translucent band underneath, so that the estimate stays readable.
+        ax1.step(lab[:, 0] - t0, lab[:, 1], where='post', color='k', lw=5, alpha=0.3,
+                 zorder=1, label='truth')
+    ax1.step(st - t0, map_state, where='post', color='#ff6f00', lw=1.0, ls='--', zorder=2,
              label='map at estimated pose')
+    ax1.step(st - t0, est, where='post', color='#1565c0', lw=0.8, zorder=3, label='estimate')
     restarts = st[~input_ok]
     if len(restarts):
         ax1.plot(restarts - t0, np.full(len(restarts), 5.35), 'v', color='#6a1b9a', ms=4,
