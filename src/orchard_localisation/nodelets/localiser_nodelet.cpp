@@ -337,18 +337,21 @@ class LocaliserNodelet : public nodelet::Nodelet {
     tf2::Quaternion q;
     q.setRPY(0.0, 0.0, e.pose.z());
     o.pose.pose.orientation = tf2::toMsg(q);
-    // Pose covariance (x, y, z, roll, pitch, yaw): planar filter, z/roll/pitch unobserved.
+    // Pose covariance (x, y, z, roll, pitch, yaw): a planar filter; z, roll and pitch are
+    // not estimated but fixed by construction (base_link on the ground plane), reported as
+    // (1 cm)^2 and (0.01 rad)^2 -- as robot_localization's two_d_mode does -- so that
+    // consumers (and rviz's ellipsoid) see a planar uncertainty, not a 1 km sphere.
     const int idx[3] = {0, 1, 5};
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) o.pose.covariance[idx[r] * 6 + idx[c]] = e.covariance(r, c);
-    o.pose.covariance[2 * 6 + 2] = o.pose.covariance[3 * 6 + 3] = o.pose.covariance[4 * 6 + 4] =
-        1e6;
+    o.pose.covariance[2 * 6 + 2] = 1e-4;
+    o.pose.covariance[3 * 6 + 3] = o.pose.covariance[4 * 6 + 4] = 1e-4;
     if (e.gives != ModeGives::kPose) o.pose.covariance[5 * 6 + 5] = 1e6;  // heading not known
     o.twist.twist.linear.x = e.speed;
     o.twist.twist.angular.z = e.yaw_rate;
     o.twist.covariance[0] = e.var_speed;
     o.twist.covariance[35] = e.var_yaw_rate;
-    for (int i = 1; i < 5; ++i) o.twist.covariance[i * 6 + i] = 1e6;
+    for (int i = 1; i < 5; ++i) o.twist.covariance[i * 6 + i] = 1e-4;  // planar, as above
     odom_pub_.publish(o);
     if (!publish_tf_) return;
     // map -> odom = map_T_base * (odom_T_base)^-1 at the estimate's stamp.

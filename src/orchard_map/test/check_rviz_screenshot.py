@@ -50,7 +50,9 @@ class RvizScreenshot(unittest.TestCase):
                 time.sleep(0.2)
             else:
                 self.fail('no rviz window within 60 s')
-            time.sleep(8.0)  # markers arrive latched; give software GL a few frames
+            # markers arrive latched; give software GL a few frames (~settle: longer for a
+            # scene that has to develop, e.g. a closed-loop run)
+            time.sleep(rospy.get_param('~settle', 8.0))
             os.makedirs(os.path.dirname(shot), exist_ok=True)
             subprocess.run(['import', '-window', 'root', shot], env=env, check=True)
         finally:

@@ -22,10 +22,12 @@
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/Marker.h>
 
 #include <chrono>
 #include <memory>
 #include <pluginlib/class_list_macros.hpp>
+#include <sstream>
 
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_semantic/automaton.hpp"
@@ -58,6 +60,7 @@ class SemanticNodelet : public nodelet::Nodelet {
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
     state_pub_ = nh.advertise<orchard_msgs::SemanticState>("semantic/state", 20);
     ind_pub_ = nh.advertise<orchard_msgs::SemanticIndicators>("semantic/indicators", 20);
+    marker_pub_ = nh.advertise<visualization_msgs::Marker>("semantic/marker", 5);
     scan_sub_ = nh.subscribe("scan", 20, &SemanticNodelet::onScan, this);
     cloud_sub_ = nh.subscribe("stereo/points", 2, &SemanticNodelet::onCloud, this);
     pose_sub_ = nh.subscribe("localisation/odometry", 20, &SemanticNodelet::onPose, this);
@@ -178,12 +181,38 @@ class SemanticNodelet : public nodelet::Nodelet {
     ind.motion = static_cast<std::uint8_t>(v);
     ind.compute_time = static_cast<float>(dt);
     ind_pub_.publish(ind);
+    if (marker_pub_.getNumSubscribers() > 0) publishMarker(s, sup.map_state);
     ++frames_;
     time_sum_ += dt;
     time_max_ = std::max(time_max_, dt);
     last_state_ = z;
     last_consistent_ = sup.consistent;
     mission_fault_ = sup.mission_fault;
+  }
+
+  // The state as text above the tractor for rviz: estimate, map, probability; orange when
+  // the semantic supervisor declares an inconsistency.
+  void publishMarker(const orchard_msgs::SemanticState& s, orchard_map::Label map_state) {
+    visualization_msgs::Marker m;
+    m.header.stamp = s.header.stamp;
+    m.header.frame_id = base_frame_;
+    m.ns = "semantic_state";
+    m.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+    m.pose.position.x = 1.0;
+    m.pose.position.z = 3.5;
+    m.pose.orientation.w = 1.0;
+    m.scale.z = 0.8;
+    m.color.a = 1.0f;
+    m.color.r = 1.0f;
+    m.color.g = s.consistent ? 1.0f : 0.5f;
+    m.color.b = s.consistent ? 1.0f : 0.0f;
+    m.lifetime = ros::Duration(1.0);
+    std::ostringstream text;
+    text << orchard_map::labelName(static_cast<orchard_map::Label>(s.state)) << " "
+         << static_cast<int>(100.0f * s.probabilities[s.state - 1] + 0.5f) << "%"
+         << (s.consistent ? "" : " (map: " + std::string(orchard_map::labelName(map_state)) + ")");
+    m.text = text.str();
+    marker_pub_.publish(m);
   }
 
   void lookupLaserMount(const std::string& frame) {
@@ -244,7 +273,7 @@ class SemanticNodelet : public nodelet::Nodelet {
   bool last_consistent_ = true, mission_fault_ = false;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  ros::Publisher state_pub_, ind_pub_;
+  ros::Publisher state_pub_, ind_pub_, marker_pub_;
   ros::Subscriber scan_sub_, cloud_sub_, pose_sub_;
   ros::WallTimer diag_timer_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
