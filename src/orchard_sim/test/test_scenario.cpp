@@ -51,14 +51,18 @@ TEST(Scenario, ShippedDefaultLoads) {
   EXPECT_EQ(fs::path(s.map_file).filename(), "default_orchard.yaml");
   EXPECT_FALSE(s.mission_file.has_value());  // the default serpentine mission
   EXPECT_TRUE(s.mission_yaml.empty());
-  EXPECT_DOUBLE_EQ(s.duration, 600.0);
+  EXPECT_DOUBLE_EQ(s.duration, 1500.0);  // the whole mission; the run ends with it
   EXPECT_EQ(s.seed, 1u);
   EXPECT_EQ(s.season, Season::kSummer);
-  EXPECT_FALSE(s.trailer);
+  EXPECT_TRUE(s.trailer);  // a sprayer trailer: forward-only turns
+  ASSERT_TRUE(s.start.has_value());
+  EXPECT_NEAR(s.start->x(), 2.25, 1e-12);  // the default route's start, facing north
+  EXPECT_NEAR(s.start->z(), M_PI / 2, 1e-6);
   ASSERT_EQ(s.actors.size(), 2u);
   EXPECT_EQ(s.actors[0].type, ActorSpec::Type::kPerson);
   EXPECT_NEAR(s.actors[0].start, 125.0, 1e-12);
   EXPECT_EQ(s.actors[1].type, ActorSpec::Type::kBox);
+  EXPECT_NEAR(s.actors[1].end, 420.0, 1e-12);  // the crate is taken away
   // The brief's fault list: each of these at least once, and a 2 m GPS step.
   auto has = [&](const char* sensor, const char* type) {
     for (const auto& f : s.faults) {

@@ -22,7 +22,7 @@ struct ObstacleCellParams {
   /// m around mapped canopies, trunks and structures: two grid cells (a porous canopy's
   /// edge is hit up to a cell beyond its radius, and a cell centre is half a cell off).
   double map_margin = 0.45;
-  void validate() const;    ///< std::invalid_argument naming the field and value
+  void validate() const;  ///< std::invalid_argument naming the field and value
 };
 
 class ObstacleCells : public ObstacleQuery {
