@@ -93,16 +93,21 @@ void IndicatorParams::validate() const {
           "must be finite and > 0");
   require(finitePositive(side_bin) && side_bin <= side_window, "side_bin", side_bin,
           "must be finite, > 0 and <= side_window");
+  require(std::isfinite(side_lateral_min) && side_lateral_min >= 0.0 &&
+              side_lateral_min < side_lateral_max,
+          "side_lateral_min", side_lateral_min, "must be finite, >= 0 and < side_lateral_max");
 }
 
 const std::vector<std::string>& IndicatorFrame::names() {
-  static const std::vector<std::string> kNames{"y_gp",      "y_fs",     "y_o",   "y_ls",
-                                               "y_re_dist", "y_re_glr", "y_gap", "y_sides"};
+  static const std::vector<std::string> kNames{
+      "y_gp",  "y_fs",    "y_o",       "y_ls",    "y_re_dist",    "y_re_glr",
+      "y_gap", "y_sides", "y_re_near", "y_re_mu", "y_side_start", "y_side_end"};
   return kNames;
 }
 
 std::vector<double> IndicatorFrame::values() const {
-  return {y_gp, y_fs, y_o, y_ls, y_re_dist, y_re_glr, y_gap, y_sides};
+  return {y_gp,  y_fs,    y_o,       y_ls,    y_re_dist,    y_re_glr,
+          y_gap, y_sides, y_re_near, y_re_mu, y_side_start, y_side_end};
 }
 
 // ------------------------------------------------------------------------------ y_fs
@@ -413,6 +418,11 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
   }
   out.density.assign(n, std::numeric_limits<double>::quiet_NaN());
   out.looks = looks;
+  const double base_to_laser = sigma * (sL - query->along);
+  std::size_t first_hit = n;
+  for (std::size_t i = 0; i < n && first_hit == n; ++i)
+    if (hits[i] > 0) first_hit = i;
+  out.nearest = base_to_laser + static_cast<double>(first_hit) * p.slice_length;
   double sum = 0.0;
   std::size_t observed = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -437,7 +447,7 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
   }
   out.valid = true;
   out.statistic = g_best - g;
-  out.distance = sigma * (sL - query->along) + static_cast<double>(k_best + 1) * p.slice_length;
+  out.distance = base_to_laser + static_cast<double>(k_best + 1) * p.slice_length;
   return out;
 }
 
@@ -469,6 +479,26 @@ void corridorIndicators(const std::vector<Eigen::Vector3f>& laser_base, const In
   sides = std::min(fl, fr);
 }
 
+// ------------------------------------------------------------------------------ side extent
+
+void sideExtent(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
+                double& start, double& end) {
+  const double x0 = p.laser_mount.x;
+  double first[2] = {p.side_window, p.side_window};
+  double last[2] = {0.0, 0.0};
+  for (const auto& q : laser_base) {
+    const double dx = q.x() - x0;
+    if (!(dx >= 0.0 && dx < p.side_window)) continue;
+    const double ay = std::abs(q.y());
+    if (ay < p.side_lateral_min || ay > p.side_lateral_max) continue;
+    const int s = q.y() >= 0.0 ? 0 : 1;
+    first[s] = std::min(first[s], dx);
+    last[s] = std::max(last[s], dx);
+  }
+  start = std::max(first[0], first[1]);
+  end = std::min(last[0], last[1]);
+}
+
 // ------------------------------------------------------------------------------ frame
 
 IndicatorFrame computeIndicators(const PlanarScan& scan,
@@ -494,9 +524,12 @@ IndicatorFrame computeIndicators(const PlanarScan& scan,
     if (f.row_end.valid) {
       f.y_re_dist = f.row_end.distance;
       f.y_re_glr = f.row_end.statistic;
+      f.y_re_near = f.row_end.nearest;
+      f.y_re_mu = f.row_end.mu_row;
     }
   }
   corridorIndicators(laser, p, f.y_gap, f.y_sides);
+  sideExtent(laser, p, f.y_side_start, f.y_side_end);
   return f;
 }
 

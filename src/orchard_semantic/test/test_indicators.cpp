@@ -146,11 +146,19 @@ TEST(IndicatorFrame, NamesMatchValues) {
   f.y_re_glr = 6;
   f.y_gap = 7;
   f.y_sides = 8;
+  f.y_re_near = 9;
+  f.y_re_mu = 10;
+  f.y_side_start = 11;
+  f.y_side_end = 12;
   const auto v = f.values();
   ASSERT_EQ(v.size(), IndicatorFrame::names().size());
   for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(v[i], static_cast<double>(i + 1));
   EXPECT_EQ(IndicatorFrame::names()[0], "y_gp");
   EXPECT_EQ(IndicatorFrame::names()[3], "y_ls");
+  // Appended, never reordered: shipped models select their features by name, and the first
+  // eight keep their positions.
+  EXPECT_EQ(IndicatorFrame::names()[7], "y_sides");
+  EXPECT_EQ(IndicatorFrame::names()[11], "y_side_end");
 }
 
 // ----------------------------------------------------------------------- y_fs
@@ -425,6 +433,31 @@ TEST(RowEnd, TrunkRowEndsAtTheLastTreeAndReverseDrivingLooksTheOtherWay) {
   EXPECT_THROW(detectRowEnd(huge, pose, map, p), std::invalid_argument);
 }
 
+TEST(RowEnd, NearestDetectionIsTheRowStartAheadOrTheLaserInsideTheRow) {
+  IndicatorParams p;
+  const OrchardMap map = rowMap(15.0);
+  const auto trunks = trunksUpTo(15.0);  // first tree at x = 0
+  // In the headland 5 m before the row start, driving in along the lane 2 m beside it: the
+  // first returns lie on the first trunk's facing surface, x in [-r, r] = [-0.08, 0.08], and
+  // y_re_near is the near edge of their slice: within one slice plus the trunk radius of 5 m.
+  const Pose2 in{-5.0, 2.0, 0.0};
+  const IndicatorFrame f = computeIndicators(castScan(in, p, trunks, 0.08, {}), {}, in, &map, p);
+  ASSERT_TRUE(f.row_end.valid);
+  EXPECT_NEAR(f.y_re_near, 5.0, p.slice_length + 0.08);
+  EXPECT_DOUBLE_EQ(f.y_re_near, f.row_end.nearest);
+  EXPECT_DOUBLE_EQ(f.y_re_mu, f.row_end.mu_row);
+  // Inside the row at x = 10 (laser at 11.9): the next trunk is at x = 12, 0.1 m ahead of the
+  // laser, so the nearest detection is 1.9 + 0.1 m ahead of base_link, again within one slice
+  // plus the trunk radius.
+  const Pose2 mid{10.0, 2.0, 0.0};
+  const RowEnd rm = detectRowEnd(castScan(mid, p, trunks, 0.08, {}), mid, map, p);
+  EXPECT_NEAR(rm.nearest, p.laser_mount.x + 0.1, p.slice_length + 0.08);
+  // Past the end: no detection, the window's far end: laser offset + 50 slices of 0.16 m.
+  const Pose2 past{25.0, 2.0, 0.0};
+  const RowEnd rp = detectRowEnd(castScan(past, p, trunks, 0.08, {}), past, map, p);
+  EXPECT_NEAR(rp.nearest, p.laser_mount.x + 50 * p.slice_length, 1e-9);
+}
+
 TEST(RowEnd, SpecLiteralReferenceStillFindsAnEndButNotAContinuingRow) {
   // glr_reference_fraction = 1 (SPEC's literal sum of (rho - mu_row)): with mu_row estimated
   // over a window that holds an end, the drift is positive before it and the end is found;
@@ -454,6 +487,42 @@ TEST(Corridor, GapAndSidesInALaneAndAtAHeadland) {
   const IndicatorFrame h = computeIndicators(one, {}, pose, nullptr, p);
   EXPECT_NEAR(h.y_gap, 1.5 + p.side_lateral_max, 1e-3);
   EXPECT_DOUBLE_EQ(h.y_sides, 0.0);
+}
+
+TEST(SideExtent, WallsEndingAndStartingAtKnownDistancesAheadOfTheLaser) {
+  IndicatorParams p;
+  const Pose2 pose{0.0, 0.0, 0.0};  // laser at x = 1.9
+  // Driving out: hedges 2.25 m left and right from x = -5 to x = 5. The beams at exactly
+  // +-90 deg (361 beams, 0.5 deg) hit beside the laser: start = 0 within one beam spacing there
+  // (2.25 m * 0.5 deg = 0.0196 m; rounding can put the 90 deg return a hair behind). The last
+  // return is on the beam nearest the hedge end, 5 - 1.9 = 3.1 m ahead; beams there are 2.25 /
+  // sin^2(36 deg)
+  // * 0.5 deg = 0.057 m apart along the hedge: tolerance 0.06 m.
+  const PlanarScan out = castScan(pose, p, {}, 0.0, {{2.25, -5.0, 5.0}, {-2.25, -5.0, 5.0}});
+  double start = -1.0, end = -1.0;
+  sideExtent(laserPoints(out, p.laser_mount), p, start, end);
+  EXPECT_NEAR(start, 0.0, 0.02);
+  EXPECT_NEAR(end, 3.1, 0.06);
+  EXPECT_LE(end, 3.1 + 1e-6);
+  // Driving in: the left wall starts 4 m ahead of base_link (2.1 m ahead of the laser, beams
+  // 2.25 / sin^2(47 deg) * 0.5 deg = 0.037 m apart), the right one beside the laser; both run
+  // past the 6 m window, whose last returns lie within one beam spacing (0.16 m at 20.6 deg) of
+  // its end. A person in the own path (on the centre line 5.5 m ahead of the laser, inside
+  // side_lateral_min, hiding only beams within 3 deg of straight ahead) is not a wall.
+  const PlanarScan in = castScan(pose, p, {Eigen::Vector2d(7.4, 0.0)}, 0.25,
+                                 {{2.25, 4.0, 30.0}, {-2.25, -5.0, 30.0}});
+  sideExtent(laserPoints(in, p.laser_mount), p, start, end);
+  EXPECT_NEAR(start, 2.1, 0.04);
+  EXPECT_GE(start, 2.1 - 1e-6);
+  EXPECT_NEAR(end, p.side_window, 0.17);
+  EXPECT_LT(end, p.side_window);
+  // One wall only (a headland along a fence): start = side_window, end = 0.
+  const PlanarScan one = castScan(pose, p, {}, 0.0, {{-2.25, -5.0, 30.0}});
+  const IndicatorFrame f = computeIndicators(one, {}, pose, nullptr, p);
+  EXPECT_DOUBLE_EQ(f.y_side_start, p.side_window);
+  EXPECT_DOUBLE_EQ(f.y_side_end, 0.0);
+  p.side_lateral_min = p.side_lateral_max;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
 }
 
 // ----------------------------------------------------------------------- a whole frame

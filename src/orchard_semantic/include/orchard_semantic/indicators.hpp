@@ -24,6 +24,23 @@
 //             ahead (each side clamped at side_lateral_max);
 //  y_sides    two-sided structure: min over left/right of the fraction of along-bins ahead that
 //             hold a laser return within side_lateral_max.
+//  y_re_near  row start: distance ahead along the nearest mapped row from base_link to the near
+//             edge of the first slice holding a detection of the row (laser offset + the window
+//             length when none does);
+//  y_re_mu    in-row detection density mu_row of the row-end test (0 when it is not valid);
+//  y_side_start  the later of the two side walls' starts: max over left/right of the along
+//             distance ahead of the laser to the nearest return on that side (side_window when
+//             a side has none);
+//  y_side_end the shorter of the two side walls: min over left/right of the along distance
+//             ahead of the laser to the farthest return on that side (0 when a side has none).
+// The last four see where the tractor is relative to the row ends: inside a lane the walls
+// start beside the laser (y_side_start below one tree spacing, y_re_near near the laser offset)
+// and run to the window's end; driving out, y_side_end and y_re_dist shrink to 0 / the laser
+// offset as the last trees pass the laser; driving in, y_side_start and y_re_near shrink as the
+// first trees approach. Sides count returns with side_lateral_min <= |y| <= side_lateral_max
+// (a person in the tractor's own path is not a wall). The fan sees nothing behind the laser,
+// so the last metres of a row end (laser past the end driving out, or inside the row driving
+// in) look like the headland / the lane: the transition model has to carry them.
 // y_gap and y_sides are additions to the chapter's list: inside a lane both sides are walls of
 // trees (y_sides high) and the gap is the free lane width between canopies (narrow in dense
 // trees, wide in sparse trees); a headland has structure at most on one side (row ends or a
@@ -133,6 +150,9 @@ struct IndicatorParams {
   /// m, along-bins of y_sides: longer than the tree spacing of dense rows (1.25-1.5 m), so
   /// every bin beside a planted row holds a trunk; sparse rows (3 m, gaps) fill fewer.
   double side_bin = 2.0;
+  /// m, returns nearer than this to the tractor's centre line are not side walls (y_side_start,
+  /// y_side_end): half the tractor width (about 0.6 m); anything there is in the own path.
+  double side_lateral_min = 0.6;
 
   /// Throws std::invalid_argument naming the field and value.
   void validate() const;
@@ -140,10 +160,13 @@ struct IndicatorParams {
 
 /// The row-end detector's details.
 struct RowEnd {
-  bool valid = false;              ///< a mapped row and observed slices exist
-  std::size_t row = 0;             ///< index into OrchardMap::rows()
-  double distance = 0.0;           ///< m ahead of base_link along the row to the detected end
-  double statistic = 0.0;          ///< GLR: max_k g_k - g_last (>= 0)
+  bool valid = false;      ///< a mapped row and observed slices exist
+  std::size_t row = 0;     ///< index into OrchardMap::rows()
+  double distance = 0.0;   ///< m ahead of base_link along the row to the detected end
+  double statistic = 0.0;  ///< GLR: max_k g_k - g_last (>= 0)
+  /// m ahead of base_link along the row to the near edge of the first slice with a detection
+  /// (the window's far end when there is none)
+  double nearest = 0.0;
   double mu_row = 0.0;             ///< in-row detection density used
   std::vector<double> density;     ///< rho per slice (NaN: slice not observed)
   std::vector<std::size_t> looks;  ///< beams observing each slice
@@ -159,12 +182,18 @@ struct IndicatorFrame {
   double y_re_glr = 0.0;
   double y_gap = 0.0;
   double y_sides = 0.0;
+  double y_re_near = 0.0;
+  double y_re_mu = 0.0;
+  double y_side_start = 0.0;
+  double y_side_end = 0.0;
 
   Plane ground;  ///< in base_link
   Line2 line;    ///< the y_ls line in base_link
   RowEnd row_end;
 
-  /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides"}.
+  /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides", "y_re_near",
+  /// "y_re_mu", "y_side_start", "y_side_end"} (new indicators are appended: models select
+  /// their features by name).
   static const std::vector<std::string>& names();
   /// Values in the order of names().
   std::vector<double> values() const;
@@ -214,6 +243,10 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
 /// y_gap and y_sides from the laser returns (base_link).
 void corridorIndicators(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
                         double& gap, double& sides);
+
+/// y_side_start and y_side_end from the laser returns (base_link), see the file comment.
+void sideExtent(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
+                double& start, double& end);
 
 /// All indicators of a frame. `cloud_base` may be empty (stereo dropout: y_gp = 0, the fallback
 /// plane). `map` may be null (no row-end test: y_re_dist = y_re_glr = 0).
