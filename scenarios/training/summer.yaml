@@ -1,5 +1,6 @@
 # Training run of the semantic model (scripts/train_semantic): the default orchard and the
-# default route (600 s: dense block, headland turns, sparse block), full summer foliage, people
+# whole default route (every lane: dense, sparse and cherry blocks, headland turns; the run
+# ends with the route, about 1090 s), full summer foliage, people
 # walking and standing in the field of view (SPEC.md section 4 "Validation condition"), a crate
 # in a headland, and the two sensor faults that change the indicators (a stereo dropout: frames
 # without a cloud; a laser blackout). GPS/odometry faults are left out: the samples use the true
@@ -10,7 +11,7 @@
 # 79-145 (south), d05|d06 157-223, d02|d03 237-303, d04|d05 316-381, d06|s01 399-458,
 # s02|s03 472-531, s04|s05 543-602.
 map: ../../maps/default_orchard.yaml
-duration: 600
+duration: 1500  # s; the run ends earlier, when the route does (as scenarios/default.yaml)
 seed: 1
 season: summer
 actors:
