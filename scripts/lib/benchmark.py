@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Benchmarks of Orchard Supervisor (see scripts/benchmark)."""
 import argparse
+import math
 import os
 import re
 import subprocess
@@ -12,7 +13,12 @@ ROWS = []
 
 
 def row(name, value, unit, reference, ref_label, higher_is_better=True):
-    ratio = value / reference if higher_is_better else reference / value
+    if higher_is_better:
+        ratio = value / reference if reference else float('inf')
+    elif value:
+        ratio = reference / value
+    else:  # a target of zero (unsafe events) met, or a zero time
+        ratio = 1.0 if reference == 0 else float('inf')
     ROWS.append((name, value, unit, reference, ref_label, ratio))
     print('  %-46s %10.2f %-8s %-28s ratio %.2f' % (name, value, unit,
                                                    '%s %.2f' % (ref_label, reference), ratio),
@@ -266,6 +272,307 @@ def bench_semantic(root, quick):
         len(train), 'yes' if reproduced else 'NO'))
 
 
+# --- Issue 7: mission execution -------------------------------------------------------------
+
+SIM_T0 = 1781517600.0  # the simulator's epoch of t = 0 (orchard_sim; check_mission_run.py)
+LANE_X = (65.5, 70.5, 75.5)  # cherry lane centre lines c01|c02, c02|c03, c03|c04
+FOOT_FRONT, FOOT_REAR, FOOT_HALF = 2.8, 0.8, 0.9  # orchard_mission Footprint (base_link)
+PERSON_RADIUS = 0.3  # orchard_sim WorldParams::person_radius
+
+
+def _pct(values, q):
+    v = sorted(values)
+    return v[min(len(v) - 1, max(0, int(math.ceil(q * len(v))) - 1))] if v else float('nan')
+
+
+def bench_planner(root, quick):
+    """Planning time per headland turn (target <= 50 ms) and per avoidance request, with the
+    Mission nodelet's planner parameters (src/orchard_mission/tools/bench_planner.cpp)."""
+    print('mission planner (bench_planner, default mission on maps/default_orchard.yaml):',
+          flush=True)
+    tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_mission', 'bench_planner')
+    out = subprocess.run([tool, '--map', os.path.join(root, 'maps', 'default_orchard.yaml'),
+                          '--samples', '2' if quick else '5'], capture_output=True, text=True)
+    if out.returncode != 0:
+        print('  bench_planner failed: ' + out.stderr.strip()[-500:])
+        return
+    v = {}
+    for line in out.stdout.splitlines():
+        k, _, x = line.partition(' ')
+        v[k] = float(x)
+    for tag, label in (('trailer', 'trailer, Dubins'), ('notrailer', 'no trailer, Reeds-Shepp')):
+        for part, what in (('turn_direct', 'headland turn'),
+                           ('turn_obstacle', 'turn, obstacle on curve'),
+                           ('avoid', 'avoidance request')):
+            key = '%s_%s' % (part, tag)
+            if not v.get(key + '_n'):
+                continue
+            row('%s (%s): p95' % (what, label), v[key + '_p95_ms'], 'ms', 50.0, 'target',
+                higher_is_better=False)
+            row('%s (%s): max' % (what, label), v[key + '_max_ms'], 'ms', 50.0, 'target',
+                higher_is_better=False)
+        print('  (%s: %d turns, mean %.2f ms; with obstacle %d, mean %.1f ms, sampled %d, '
+              'none %d, colliding %d; avoidance %d, mean %.1f ms: direct %d, avoidance %d, '
+              'none %d, sampled %d, colliding %d)' % (
+                  label, v['turn_direct_%s_n' % tag], v['turn_direct_%s_mean_ms' % tag],
+                  v['turn_obstacle_%s_n' % tag], v['turn_obstacle_%s_mean_ms' % tag],
+                  v['turn_obstacle_%s_sampled' % tag], v['turn_obstacle_%s_none' % tag],
+                  v['turn_obstacle_%s_colliding' % tag], v['avoid_%s_n' % tag],
+                  v['avoid_%s_mean_ms' % tag], v['avoid_%s_direct' % tag],
+                  v['avoid_%s_avoidance' % tag], v['avoid_%s_none' % tag],
+                  v['avoid_%s_sampled' % tag], v['avoid_%s_colliding' % tag]), flush=True)
+
+
+def campaign_scenario(rnd, map_path, mission_path):
+    """One short faulted mission in the cherry block (the treatment area): lane c01|c02
+    north, the headland turn, lane c03|c04 south (~125 s without stops), a random subset of
+    the scenario format's faults at random times and random actors."""
+    # Rough timeline (1.5 m/s in lanes): lane 1 at y = -6..74 in 0-55 s, turn 55-70 s, lane 2
+    # 70-125 s (y = 74 -> -4).
+    faults = []
+    pool = [
+        lambda: {'sensor': 'gps', 'type': 'step', 'duration': rnd.uniform(5.0, 10.0),
+                 'magnitude': rnd.choice([[rnd.choice([-1, 1]) * rnd.uniform(1.0, 2.0), 0.0],
+                                          [0.0, rnd.choice([-1, 1]) * rnd.uniform(1.0, 2.0)]])},
+        lambda: {'sensor': 'gps', 'type': 'freeze', 'duration': rnd.uniform(4.0, 8.0)},
+        lambda: {'sensor': 'gps', 'type': 'dropout', 'duration': rnd.uniform(8.0, 15.0)},
+        lambda: {'sensor': 'gyro', 'type': 'bias', 'duration': rnd.uniform(15.0, 30.0),
+                 'magnitude': rnd.choice([-1, 1]) * rnd.uniform(0.008, 0.02)},
+        lambda: {'sensor': 'steering', 'type': 'offset', 'duration': rnd.uniform(10.0, 20.0),
+                 'magnitude': rnd.choice([-1, 1]) * rnd.uniform(0.02, 0.04)},
+        lambda: {'sensor': 'laser', 'type': 'blackout', 'duration': rnd.uniform(2.0, 4.0)},
+        lambda: {'sensor': 'stereo', 'type': 'dropout', 'duration': rnd.uniform(4.0, 8.0)},
+    ]
+    for make in rnd.sample(pool, rnd.randint(2, 4)):
+        f = make()
+        f['start'] = round(rnd.uniform(8.0, 120.0), 1)
+        f['duration'] = round(f['duration'], 1)
+        if 'magnitude' in f:
+            f['magnitude'] = ([round(x, 3) for x in f['magnitude']]
+                              if isinstance(f['magnitude'], list) else round(f['magnitude'], 4))
+        faults.append(f)
+    faults.sort(key=lambda f: f['start'])
+    actors = []
+    kinds = rnd.sample(['crossing', 'standing', 'box'], rnd.randint(1, 2))
+    if 'crossing' in kinds:
+        # Across the north headland during the turn (y = 77-80), east to west or back.
+        y = round(rnd.uniform(77.0, 80.0), 2)
+        xs = [84.0, 60.0] if rnd.random() < 0.5 else [60.0, 84.0]
+        actors.append({'type': 'person', 'path': [[xs[0], y], [xs[1], y]],
+                       'speed': round(rnd.uniform(0.8, 1.4), 2),
+                       'start': round(rnd.uniform(35.0, 60.0), 1)})
+    if 'standing' in kinds:
+        # Stands on the centre line of lane 1 or 2 before the tractor gets there, then leaves.
+        lane2 = rnd.random() < 0.5
+        y = round(rnd.uniform(15.0, 55.0), 1)
+        reach = 70.0 + (74.0 - y) / 1.5 if lane2 else (y + 6.0) / 1.5
+        actors.append({'type': 'person', 'path': [[75.5 if lane2 else 65.5, y],
+                                                  [75.55 if lane2 else 65.55, y]],
+                       'speed': 0.01, 'start': round(max(0.0, reach - 15.0), 1),
+                       'end': round(reach + rnd.uniform(5.0, 15.0), 1)})
+    if 'box' in kinds:
+        lane2 = 'standing' not in kinds or rnd.random() < 0.5
+        y = round(rnd.uniform(15.0, 55.0), 1)
+        reach = 70.0 + (74.0 - y) / 1.5 if lane2 else (y + 6.0) / 1.5
+        actors.append({'type': 'box', 'position': [75.5 if lane2 else 65.5, y],
+                       'size': [0.6, 0.4, 0.6], 'start': 0.0,
+                       'end': round(reach + rnd.uniform(5.0, 15.0), 1)})
+    return {'map': map_path, 'mission': mission_path, 'duration': 175.0,
+            'seed': rnd.randint(1, 10000), 'season': 'summer', 'trailer': True,
+            'start': [65.5, -6.0, 1.5707963], 'actors': actors, 'faults': faults}
+
+
+CAMPAIGN_MISSION = """# Campaign mission (scripts/benchmark): cherry block, trailer hitched (Dubins turns).
+tractor: {trailer: true}
+lead_in: 4.0
+tasks:
+  - {lane: c01|c02, direction: north, spray: auto}
+  - {turn: headland}
+  - {lane: c03|c04, direction: south, spray: auto}
+"""
+
+
+def actor_shapes(actor, t):
+    """Points (x, y, radius) standing for the actor at scenario time t, or [] when absent.
+    A person: its centre with PERSON_RADIUS; a box: its footprint sampled every 5 cm."""
+    start, end = actor.get('start', 0.0), actor.get('end', float('inf'))
+    if t < start or t >= end:
+        return []
+    if actor['type'] == 'box':
+        (cx, cy), (sx, sy) = actor['position'], actor['size'][:2]
+        nx, ny = int(sx / 0.05) + 1, int(sy / 0.05) + 1
+        return [(cx - sx / 2 + sx * i / (nx - 1), cy - sy / 2 + sy * j / (ny - 1), 0.0)
+                for i in range(nx) for j in range(ny)]
+    d = actor.get('speed', 0.8) * (t - start)
+    path = actor['path']
+    for (x0, y0), (x1, y1) in zip(path, path[1:]):
+        seg = math.hypot(x1 - x0, y1 - y0)
+        if d <= seg:
+            f = d / seg if seg > 0 else 0.0
+            return [(x0 + f * (x1 - x0), y0 + f * (y1 - y0), PERSON_RADIUS)]
+        d -= seg
+    return [(path[-1][0], path[-1][1], PERSON_RADIUS)]
+
+
+def footprint_distance(x, y, yaw, q):
+    """Signed distance from the disc q = (x, y, r) to the true footprint (< 0: contact)."""
+    dx, dy = q[0] - x, q[1] - y
+    lx = math.cos(yaw) * dx + math.sin(yaw) * dy
+    ly = -math.sin(yaw) * dx + math.cos(yaw) * dy
+    ex = max(-FOOT_REAR - lx, lx - FOOT_FRONT)
+    ey = abs(ly) - FOOT_HALF
+    outside = math.hypot(max(ex, 0.0), max(ey, 0.0))
+    inside = min(max(ex, ey), 0.0)
+    return outside + inside - q[2]
+
+
+def describe_scenario(scen):
+    """'gps step@95, ..., crossing@59, standing@8-28, box@0-100' (faults, then actors)."""
+    parts = ['%s %s@%.0f' % (f['sensor'], f['type'], f['start']) for f in scen['faults']]
+    for a in scen['actors']:
+        kind = a['type']
+        if kind == 'person':
+            (x0, y0), (x1, y1) = a['path'][0], a['path'][-1]
+            kind = 'crossing' if math.hypot(x1 - x0, y1 - y0) > 1.0 else 'standing'
+        parts.append('%s@%.0f%s' % (kind, a.get('start', 0.0),
+                                    '-%.0f' % a['end'] if 'end' in a else ''))
+    return ', '.join(parts)
+
+
+def analyse_campaign_bag(bag_path, scen):
+    import rosbag
+    res = {'unsafe_events': 0, 'unsafe_frames': 0, 'sprayer_frames': 0, 'sprayer_on': 0,
+           'finished_at': None, 'min_gap': float('inf'), 'min_gap_t': None, 'contacts': 0,
+           'lateral': [], 'last_t': 0.0, 'modes': {}, 'fault_msgs': 0}
+    in_contact = False
+    with rosbag.Bag(bag_path) as b:
+        for topic, m, _ in b.read_messages(topics=['/sim/sprayer', '/sim/ground_truth',
+                                                   '/mission/state', '/sim/faults']):
+            t = m.header.stamp.to_sec() - SIM_T0 if hasattr(m, 'header') else 0.0
+            if topic == '/sim/sprayer':
+                res['sprayer_frames'] += 1
+                res['unsafe_events'] = max(res['unsafe_events'], m.unsafe_events)
+                res['unsafe_frames'] += 1 if m.unsafe else 0
+                res['sprayer_on'] += 1 if m.on else 0
+            elif topic == '/mission/state':
+                res['modes'][m.mode] = res['modes'].get(m.mode, 0) + 1
+                if m.mode == 'finished' and res['finished_at'] is None:
+                    res['finished_at'] = t
+            elif topic == '/sim/faults':
+                res['fault_msgs'] += 1
+            else:
+                p, o = m.pose.pose.position, m.pose.pose.orientation
+                yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
+                res['last_t'] = max(res['last_t'], t)
+                gap = float('inf')
+                for a in scen['actors']:
+                    for q in actor_shapes(a, t):
+                        gap = min(gap, footprint_distance(p.x, p.y, yaw, q))
+                if gap < res['min_gap']:
+                    res['min_gap'], res['min_gap_t'] = gap, t
+                if gap < 0.0 and not in_contact:
+                    res['contacts'] += 1
+                in_contact = gap < 0.0
+                # In a row: 3 < y < 67, near a lane centre line, heading along it (10 deg).
+                c = min(LANE_X, key=lambda cx: abs(p.x - cx))
+                if 3.0 < p.y < 67.0 and abs(p.x - c) < 1.5 and abs(math.cos(yaw)) < 0.17:
+                    res['lateral'].append(p.x - c)
+    return res
+
+
+def bench_mission(root, quick):
+    """Issue 7: planning time per headland turn (<= 50 ms), and a randomised campaign of
+    faulted closed-loop missions of the whole stack (launch/demo.launch, stack:=true) in the
+    cherry block: unsafe sprayer events (target 0), collisions with actors (target 0),
+    missions finished, lateral tracking error in the rows (target <= 5 cm)."""
+    import random
+    import yaml
+    bench_planner(root, quick)
+    runs = 2 if quick else 6
+    factor = 5.0
+    seed = 20267  # the campaign seed: the same scenarios every time
+    print('mission campaign (%d faulted closed-loop runs, demo.launch stack:=true, %.0fx, '
+          'campaign seed %d):' % (runs, factor, seed), flush=True)
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        mission = os.path.join(tmp, 'campaign_mission.yaml')
+        with open(mission, 'w') as f:
+            f.write(CAMPAIGN_MISSION)
+        for k in range(runs):
+            rnd = random.Random(seed * 100 + k)
+            scen = campaign_scenario(rnd, os.path.join(root, 'maps', 'default_orchard.yaml'),
+                                     mission)
+            path = os.path.join(tmp, 'campaign_%d.yaml' % k)
+            with open(path, 'w') as f:
+                yaml.safe_dump(scen, f, default_flow_style=None)
+            desc = describe_scenario(scen)
+            port = str(11900 + (os.getpid() + k) % 80)
+            env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
+            bag = os.path.join(tmp, 'campaign_%d.bag' % k)
+            start = time.time()
+            try:
+                out = subprocess.run(
+                    ['roslaunch', '-p', port, os.path.join(root, 'launch', 'demo.launch'),
+                     'scenario:=' + path, 'realtime_factor:=%g' % factor, 'record:=' + bag,
+                     'record_args:=/sim/sprayer /sim/ground_truth /mission/state '
+                     '/localisation/supervisor /sim/faults',
+                     'stack:=true', 'semantic:=true', 'trailer:=true', 'mission:=' + mission,
+                     'initial_pose:=65.5 -6.0 1.5707963'],
+                    env=env, capture_output=True, text=True,
+                    timeout=scen['duration'] / factor * 4 + 180)
+                log = out.stdout + out.stderr
+            except subprocess.TimeoutExpired as e:
+                log = 'TIMEOUT ' + str(e.stdout or '')[-300:]
+            wall = time.time() - start
+            if not os.path.exists(bag):
+                print('  run %d: no bag (%s)' % (k, log.strip()[-400:]))
+                results.append(None)
+                continue
+            try:
+                r = analyse_campaign_bag(bag, scen)
+            except Exception as e:  # an unindexed bag of a killed recorder
+                print('  run %d: bag unreadable: %s' % (k, e))
+                results.append(None)
+                continue
+            r['wall'] = wall
+            lat = r['lateral']
+            rms = 100.0 * math.sqrt(sum(x * x for x in lat) / len(lat)) if lat else float('nan')
+            p95 = 100.0 * _pct([abs(x) for x in lat], 0.95) if lat else float('nan')
+            print('  run %d: %s' % (k, desc))
+            print('         finished %s, sim %.0f s in %.0f s wall, unsafe events %d (frames %d, '
+                  'sprayer on %.0f s), min gap to actors %.2f m at t = %s, contacts %d, '
+                  'lateral RMS %.1f cm p95 %.1f cm (%d samples)' % (
+                      'at t = %.0f s' % r['finished_at'] if r['finished_at'] is not None
+                      else 'NO', r['last_t'], wall, r['unsafe_events'], r['unsafe_frames'],
+                      r['sprayer_on'] / 50.0, r['min_gap'],
+                      '%.1f' % r['min_gap_t'] if r['min_gap_t'] is not None else '-',
+                      r['contacts'], rms, p95, len(lat)), flush=True)
+            results.append(r)
+    ok = [r for r in results if r is not None]
+    if not ok:
+        print('  no run produced a bag')
+        return
+    lat = [x for r in ok for x in r['lateral']]
+    row('unsafe sprayer events (all runs)', sum(r['unsafe_events'] for r in ok), '', 0.0,
+        'target', higher_is_better=False)
+    row('unsafe sprayer frames (all runs)', sum(r['unsafe_frames'] for r in ok), '', 0.0,
+        'target', higher_is_better=False)
+    row('collisions with actors (all runs)', sum(r['contacts'] for r in ok), '', 0.0, 'target',
+        higher_is_better=False)
+    row('missions finished', sum(1 for r in ok if r['finished_at'] is not None), '',
+        float(runs), 'runs')
+    if lat:
+        row('lateral tracking error in rows: RMS',
+            100.0 * math.sqrt(sum(x * x for x in lat) / len(lat)), 'cm', 5.0, 'target',
+            higher_is_better=False)
+        row('lateral tracking error in rows: p95', 100.0 * _pct([abs(x) for x in lat], 0.95),
+            'cm', 5.0, 'target', higher_is_better=False)
+        row('lateral tracking error in rows: max', 100.0 * max(abs(x) for x in lat), 'cm', 5.0,
+            'target', higher_is_better=False)
+    print('  (%d of %d runs analysed, %d in-row samples; closest approach to an actor %.2f m)' % (
+        len(ok), runs, len(lat), min(r['min_gap'] for r in ok)))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
@@ -277,6 +584,7 @@ def main():
     bench_drivers(a.root, a.quick)
     bench_localisation(a.root, a.quick)
     bench_semantic(a.root, a.quick)
+    bench_mission(a.root, a.quick)
     print('%d figures measured' % len(ROWS))
 
 

@@ -41,7 +41,13 @@ target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIB
 add_dependencies(${PROJECT_NAME}_nodelets ${catkin_EXPORTED_TARGETS})
 target_compile_options(${PROJECT_NAME}_nodelets PRIVATE -Wall -Wextra)
 
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+# Planning-time benchmark (scripts/benchmark), ROS-free.
+add_executable(bench_planner tools/bench_planner.cpp)
+target_link_libraries(bench_planner ${PROJECT_NAME}_core)
+target_compile_options(bench_planner PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
+install(TARGETS bench_planner ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
