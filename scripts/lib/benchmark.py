@@ -300,10 +300,10 @@ def bench_planner(root, quick):
     for line in out.stdout.splitlines():
         k, _, x = line.partition(' ')
         v[k] = float(x)
-    for tag, label in (('trailer', 'trailer, Dubins'), ('notrailer', 'no trailer, Reeds-Shepp')):
+    for tag, label in (('trailer', 'Dubins'), ('notrailer', 'Reeds-Shepp')):
         for part, what in (('turn_direct', 'headland turn'),
-                           ('turn_obstacle', 'turn, obstacle on curve'),
-                           ('avoid', 'avoidance request')):
+                           ('turn_obstacle', 'turn, obstacle'),
+                           ('avoid', 'avoidance')):
             key = '%s_%s' % (part, tag)
             if not v.get(key + '_n'):
                 continue
