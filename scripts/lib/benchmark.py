@@ -443,7 +443,8 @@ def analyse_campaign_bag(bag_path, scen):
     import rosbag
     res = {'unsafe_events': 0, 'unsafe_frames': 0, 'sprayer_frames': 0, 'sprayer_on': 0,
            'finished_at': None, 'min_gap': float('inf'), 'min_gap_t': None, 'contacts': 0,
-           'lateral': [], 'last_t': 0.0, 'modes': {}, 'fault_msgs': 0}
+           'lateral': [], 'lateral_clean': [], 'last_t': 0.0, 'modes': {}, 'fault_msgs': 0,
+           'last_pose': (float('nan'), float('nan'))}
     in_contact = False
     with rosbag.Bag(bag_path) as b:
         for topic, m, _ in b.read_messages(topics=['/sim/sprayer', '/sim/ground_truth',
@@ -477,6 +478,11 @@ def analyse_campaign_bag(bag_path, scen):
                 c = min(LANE_X, key=lambda cx: abs(p.x - cx))
                 if 3.0 < p.y < 67.0 and abs(p.x - c) < 1.5 and abs(math.cos(yaw)) < 0.17:
                     res['lateral'].append(p.x - c)
+                    # Outside the fault windows (and 5 s after each: recovery).
+                    if not any(f['start'] <= t < f['start'] + f['duration'] + 5.0
+                               for f in scen['faults']):
+                        res['lateral_clean'].append(p.x - c)
+                res['last_pose'] = (p.x, p.y)
     return res
 
 
@@ -539,6 +545,9 @@ def bench_mission(root, quick):
             rms = 100.0 * math.sqrt(sum(x * x for x in lat) / len(lat)) if lat else float('nan')
             p95 = 100.0 * _pct([abs(x) for x in lat], 0.95) if lat else float('nan')
             print('  run %d: %s' % (k, desc))
+            modes = sorted(r['modes'].items(), key=lambda kv: -kv[1])
+            print('         last true pose (%.1f, %.1f); mission modes (messages): %s' % (
+                r['last_pose'][0], r['last_pose'][1], ', '.join('%s %d' % kv for kv in modes)))
             print('         finished %s, sim %.0f s in %.0f s wall, unsafe events %d (frames %d, '
                   'sprayer on %.0f s), min gap to actors %.2f m at t = %s, contacts %d, '
                   'lateral RMS %.1f cm p95 %.1f cm (%d samples)' % (
@@ -569,8 +578,17 @@ def bench_mission(root, quick):
             'cm', 5.0, 'target', higher_is_better=False)
         row('lateral tracking error in rows: max', 100.0 * max(abs(x) for x in lat), 'cm', 5.0,
             'target', higher_is_better=False)
-    print('  (%d of %d runs analysed, %d in-row samples; closest approach to an actor %.2f m)' % (
-        len(ok), runs, len(lat), min(r['min_gap'] for r in ok)))
+    clean = [x for r in ok for x in r['lateral_clean']]
+    if clean:
+        row('lateral error in rows outside faults: RMS',
+            100.0 * math.sqrt(sum(x * x for x in clean) / len(clean)), 'cm', 5.0, 'target',
+            higher_is_better=False)
+        row('lateral error in rows outside faults: p95',
+            100.0 * _pct([abs(x) for x in clean], 0.95), 'cm', 5.0, 'target',
+            higher_is_better=False)
+    print('  (%d of %d runs analysed, %d in-row samples, %d outside faults; closest approach to '
+          'an actor %.2f m)' % (len(ok), runs, len(lat), len(clean),
+                                min(r['min_gap'] for r in ok)))
 
 
 def main():
