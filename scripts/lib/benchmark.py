@@ -4,6 +4,7 @@ import argparse
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -444,18 +445,26 @@ def analyse_campaign_bag(bag_path, scen):
     res = {'unsafe_events': 0, 'unsafe_frames': 0, 'sprayer_frames': 0, 'sprayer_on': 0,
            'finished_at': None, 'min_gap': float('inf'), 'min_gap_t': None, 'contacts': 0,
            'lateral': [], 'lateral_clean': [], 'last_t': 0.0, 'modes': {}, 'fault_msgs': 0,
-           'last_pose': (float('nan'), float('nan'))}
+           'last_pose': (float('nan'), float('nan')), 'min_gap_speed': 0.0,
+           'last_moving_t': 0.0, 'last_state': '-', 'last_loc': '-'}
     in_contact = False
     with rosbag.Bag(bag_path) as b:
         for topic, m, _ in b.read_messages(topics=['/sim/sprayer', '/sim/ground_truth',
-                                                   '/mission/state', '/sim/faults']):
+                                                   '/mission/state', '/sim/faults',
+                                                   '/localisation/supervisor']):
             t = m.header.stamp.to_sec() - SIM_T0 if hasattr(m, 'header') else 0.0
             if topic == '/sim/sprayer':
                 res['sprayer_frames'] += 1
                 res['unsafe_events'] = max(res['unsafe_events'], m.unsafe_events)
                 res['unsafe_frames'] += 1 if m.unsafe else 0
                 res['sprayer_on'] += 1 if m.on else 0
+            elif topic == '/localisation/supervisor':
+                res['last_loc'] = '%s, untrusted [%s]' % (
+                    m.mode, ' '.join(n for n, v in zip(m.sensors, m.valid) if not v))
             elif topic == '/mission/state':
+                res['last_state'] = '%s / %s (%s, obstacle %s, path %s, max %.1f m/s)' % (
+                    m.mode, m.task, ' '.join(m.allowed_services), m.obstacle_behaviour,
+                    m.path_status, m.max_speed)
                 res['modes'][m.mode] = res['modes'].get(m.mode, 0) + 1
                 if m.mode == 'finished' and res['finished_at'] is None:
                     res['finished_at'] = t
@@ -465,18 +474,23 @@ def analyse_campaign_bag(bag_path, scen):
                 p, o = m.pose.pose.position, m.pose.pose.orientation
                 yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
                 res['last_t'] = max(res['last_t'], t)
+                moving = abs(m.twist.twist.linear.x) > 0.1  # tracking while driving only
                 gap = float('inf')
                 for a in scen['actors']:
                     for q in actor_shapes(a, t):
                         gap = min(gap, footprint_distance(p.x, p.y, yaw, q))
                 if gap < res['min_gap']:
                     res['min_gap'], res['min_gap_t'] = gap, t
+                    res['min_gap_speed'] = m.twist.twist.linear.x
+                if moving:
+                    res['last_moving_t'] = t
                 if gap < 0.0 and not in_contact:
                     res['contacts'] += 1
                 in_contact = gap < 0.0
                 # In a row: 3 < y < 67, near a lane centre line, heading along it (10 deg).
                 c = min(LANE_X, key=lambda cx: abs(p.x - cx))
-                if 3.0 < p.y < 67.0 and abs(p.x - c) < 1.5 and abs(math.cos(yaw)) < 0.17:
+                if (moving and 3.0 < p.y < 67.0 and abs(p.x - c) < 1.5 and
+                        abs(math.cos(yaw)) < 0.17):
                     res['lateral'].append(p.x - c)
                     # Outside the fault windows (and 5 s after each: recovery).
                     if not any(f['start'] <= t < f['start'] + f['duration'] + 5.0
@@ -514,7 +528,10 @@ def bench_mission(root, quick):
             desc = describe_scenario(scen)
             port = str(11900 + (os.getpid() + k) % 80)
             env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
-            bag = os.path.join(tmp, 'campaign_%d.bag' % k)
+            keep = os.environ.get('ORCHARD_BENCH_KEEP')  # a directory: keep scenarios, bags
+            bag = os.path.join(keep or tmp, 'campaign_%d.bag' % k)
+            if keep:
+                shutil.copy(path, keep)
             start = time.time()
             try:
                 out = subprocess.run(
@@ -548,13 +565,18 @@ def bench_mission(root, quick):
             modes = sorted(r['modes'].items(), key=lambda kv: -kv[1])
             print('         last true pose (%.1f, %.1f); mission modes (messages): %s' % (
                 r['last_pose'][0], r['last_pose'][1], ', '.join('%s %d' % kv for kv in modes)))
+            if r['finished_at'] is None:
+                print('         last moved at t = %.1f s; last mission state: %s; localisation: '
+                      '%s' % (r['last_moving_t'], r['last_state'], r['last_loc']))
             print('         finished %s, sim %.0f s in %.0f s wall, unsafe events %d (frames %d, '
-                  'sprayer on %.0f s), min gap to actors %.2f m at t = %s, contacts %d, '
+                  'sprayer on %.0f s), min gap to actors %.2f m at t = %s (speed %.2f m/s), '
+                  'contacts %d, '
                   'lateral RMS %.1f cm p95 %.1f cm (%d samples)' % (
                       'at t = %.0f s' % r['finished_at'] if r['finished_at'] is not None
                       else 'NO', r['last_t'], wall, r['unsafe_events'], r['unsafe_frames'],
                       r['sprayer_on'] / 50.0, r['min_gap'],
                       '%.1f' % r['min_gap_t'] if r['min_gap_t'] is not None else '-',
+                      r['min_gap_speed'],
                       r['contacts'], rms, p95, len(lat)), flush=True)
             results.append(r)
     ok = [r for r in results if r is not None]
