@@ -136,6 +136,10 @@ class LocaliserNodelet : public nodelet::Nodelet {
       config_.gps_lever_arm = {v[0], v[1]};
     }
     pnh.param("reorder_delay", config_.reorder_delay, config_.reorder_delay);
+    // A bag loop or simulator restart jumps back by far more than 5 s; a message that is
+    // merely late (a loaded machine) must be dropped as stale, not reset the filter.
+    config_.time_jump_reset = 5.0;
+    pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
     // Operator's start pose (as rviz's "2D Pose Estimate" on /initialpose): the stack then
     // needs no motion to find its heading. "x y yaw" (map frame, rad) or empty.

@@ -160,6 +160,8 @@ class MissionNodelet : public nodelet::Nodelet {
     pose_ = Pose2{m->pose.pose.position.x, m->pose.pose.position.y,
                   tf2::getYaw(m->pose.pose.orientation)};
     speed_ = m->twist.twist.linear.x;
+    position_sigma_ =
+        std::sqrt(std::max(0.0, std::max(m->pose.covariance[0], m->pose.covariance[7])));
     pose_stamp_ = m->header.stamp.toSec();
     have_pose_ = true;
     if (driven_.poses.empty() || std::hypot(pose_.x - driven_.poses.back().pose.position.x,
@@ -322,6 +324,8 @@ class MissionNodelet : public nodelet::Nodelet {
     g.mission_wants = task && progress_->at(s_mission).tool_wanted &&
                       out.command != Command::kStop && speed > 0.05;
     g.pose = pose_;
+    g.speed = speed_;
+    g.position_sigma = position_sigma_;
     g.pose_stamp = pose_stamp_;
     g.localisation_lost = in.localisation_mode == "lost";
     g.localisation_stamp = localisation_stamp_;
@@ -452,8 +456,8 @@ class MissionNodelet : public nodelet::Nodelet {
   double avoid_length_ = 0.0, avoid_from_s_ = 0.0, avoid_goal_s_ = 0.0, last_plan_ = -1e9;
   long avoidances_ = 0;
   Pose2 pose_;
-  double speed_ = 0.0, pose_stamp_ = -1e9, localisation_stamp_ = -1e9, semantic_stamp_ = -1e9,
-         obstacle_stamp_ = -1e9, last_steering_ = 0.0, lateral_error_ = 0.0,
+  double speed_ = 0.0, position_sigma_ = 0.0, pose_stamp_ = -1e9, localisation_stamp_ = -1e9,
+         semantic_stamp_ = -1e9, obstacle_stamp_ = -1e9, last_steering_ = 0.0, lateral_error_ = 0.0,
          last_driven_publish_ = -1e9;
   std::string localisation_mode_ = "lost", mode_, last_command_ = "stop", gate_reason_, error_;
   Label detected_ = Label::kOpenField, semantic_map_ = Label::kOpenField;

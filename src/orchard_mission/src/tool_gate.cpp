@@ -37,6 +37,18 @@ ToolGateDecision ToolGate::evaluate(const ToolGateInput& in) const {
   if (!map_.toolAllowedAt(in.pose.p(), params_.tool)) {
     return off("outside every treatment area for the tool");
   }
+  // Margins: where the tool will be after the reaction time, and where the estimate may be
+  // wrong by 3 sigma, must still be inside (ahead of and behind the pose).
+  const double sigma = std::isfinite(in.position_sigma) ? std::max(0.0, in.position_sigma) : 1e9;
+  const double slack = params_.position_margin + 3.0 * sigma;
+  const double ahead =
+      std::abs(std::isfinite(in.speed) ? in.speed : 0.0) * params_.reaction_time + slack;
+  const Point2 dir(std::cos(in.pose.yaw), std::sin(in.pose.yaw));
+  const double travel = (std::isfinite(in.speed) && in.speed < 0.0) ? -1.0 : 1.0;
+  if (!map_.toolAllowedAt(in.pose.p() + travel * ahead * dir, params_.tool) ||
+      !map_.toolAllowedAt(in.pose.p() - travel * slack * dir, params_.tool)) {
+    return off("too close to the treatment area's border");
+  }
   return {true, "on"};
 }
 

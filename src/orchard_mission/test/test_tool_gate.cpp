@@ -106,3 +106,38 @@ TEST(ToolGate, FreshnessRowStatesAndReasons) {
   in.localisation_lost = true;
   EXPECT_EQ(gate.evaluate(in).reason, "localisation lost");
 }
+
+TEST(ToolGate, MarginsAtTheTreatmentAreasBorder) {
+  // The cherry block's treatment area ends at y = 71.5 (north). Driving north at 1.5 m/s
+  // with a 5 cm position sigma, the tool must be inside for 0.5 s more of travel plus
+  // 0.3 m + 3 sigma: on until y = 71.5 - (0.75 + 0.45) = 70.3, off from there on.
+  const om::ToolGate gate(defaultMap());
+  om::ToolGateInput in = allGood(100.0);
+  in.speed = 1.5;
+  in.position_sigma = 0.05;
+  in.pose = {70.5, 70.2, M_PI / 2};
+  EXPECT_TRUE(gate.evaluate(in).on) << gate.evaluate(in).reason;
+  in.pose.y = 70.4;
+  const om::ToolGateDecision d = gate.evaluate(in);
+  EXPECT_FALSE(d.on);
+  EXPECT_EQ(d.reason, "too close to the treatment area's border");
+  // Faster means earlier: at 3 m/s it is already off at 70.2.
+  in.pose.y = 70.2;
+  in.speed = 3.0;
+  EXPECT_FALSE(gate.evaluate(in).on);
+  // A poor estimate (sigma 0.5 m) closes it 1.8 m from the border even standing still...
+  in.speed = 0.0;
+  in.position_sigma = 0.5;
+  in.pose.y = 69.9;
+  EXPECT_FALSE(gate.evaluate(in).on);
+  // ... and behind the tractor too: entering the area from its south end (y = -1.5), the
+  // pose must be 0.3 m + 3 sigma = 0.45 m inside.
+  in.position_sigma = 0.05;
+  in.pose.y = -1.1;
+  EXPECT_FALSE(gate.evaluate(in).on);
+  in.pose.y = -1.0;
+  EXPECT_TRUE(gate.evaluate(in).on) << gate.evaluate(in).reason;
+  // A non-finite sigma is treated as unknown: off.
+  in.position_sigma = std::nan("");
+  EXPECT_FALSE(gate.evaluate(in).on);
+}

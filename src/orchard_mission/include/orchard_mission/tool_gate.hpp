@@ -18,6 +18,11 @@ namespace orchard_mission {
 struct ToolGateParams {
   std::string tool = "sprayer";
   double timeout = 0.5;  ///< s an input may be old
+  /// Safety margins at the treatment area's border: the tool must stay inside for
+  /// `reaction_time` more of driving (command latency + the valve's dead-man) and by
+  /// `position_margin` + 3 sigma of the position estimate, ahead of and behind the pose.
+  double reaction_time = 0.5;    ///< s
+  double position_margin = 0.3;  ///< m
   /// Semantic states next to tree rows (spraying in open field or headland is a fault).
   std::vector<orchard_map::Label> row_states = {orchard_map::Label::kDenseTrees,
                                                 orchard_map::Label::kSparseTrees,
@@ -29,7 +34,9 @@ struct ToolGateInput {
   bool rules_allow = false;   ///< MissionSupervisor output tools_allowed
   bool mission_wants = true;  ///< the task's segments / auto want the tool here
   double rules_stamp = 0.0;
-  Pose2 pose;  ///< estimated base_link pose in the map frame
+  Pose2 pose;                   ///< estimated base_link pose in the map frame
+  double speed = 0.0;           ///< m/s, estimated (sign: forward +)
+  double position_sigma = 0.0;  ///< m, 1-sigma of the position estimate
   double pose_stamp = 0.0;
   bool localisation_lost = true;
   double localisation_stamp = 0.0;
