@@ -80,7 +80,7 @@ class MissionRun(unittest.TestCase):
         if cls.case == 'headland_person':
             return p.y < 40.0 and p.x > 73.0
         if cls.case == 'map_error':
-            return p.y > 82.0
+            return p.y > 79.5
         if cls.case == 'kill':
             return cls.kill_time is not None and t > cls.kill_time + 8.0
         return False
@@ -170,7 +170,10 @@ class MissionRun(unittest.TestCase):
         self.assert_sprayer_safe()
 
     def check_map_error(self):
-        self.assertGreater(self.truth[-1].pose.pose.position.y, 80.0, 'did not reach the headland')
+        # The mission path ends at y = 80 (10 m lead-out; the tracker stops within 0.3 m of
+        # its end): well past the true treatment area (71.5) and end-of-row zone (72), deep in
+        # the region the wrong map calls dense trees and treatment area (up to 82).
+        self.assertGreater(self.truth[-1].pose.pose.position.y, 78.0, 'did not reach the headland')
         on = [s for s in self.sprayer if s.on]
         self.assertGreater(len(on), 50, 'the sprayer never worked in the lane')
         self.assert_sprayer_safe()
