@@ -9,6 +9,8 @@ Silent when the bag has none of these topics."""
 import os
 
 import numpy as np
+
+from report_util import intervals
 from matplotlib.ticker import MaxNLocator
 
 TOPICS = ('/mission/state', '/mission/path', '/mission/driven_path', '/sim/sprayer',
@@ -53,20 +55,6 @@ def state_at(stamps, values, t):
     """values[i] of the last stamp at or before each t (the first value before the first)."""
     idx = np.clip(np.searchsorted(stamps, t, side='right') - 1, 0, len(stamps) - 1)
     return np.asarray(values)[idx]
-
-
-def durations(stamps, flags, end):
-    """[(start, end)] where flags holds, each flag holding from its stamp to the next."""
-    out, start = [], None
-    for t, f in zip(stamps, flags):
-        if f and start is None:
-            start = t
-        elif not f and start is not None:
-            out.append((start, t))
-            start = None
-    if start is not None:
-        out.append((start, end))
-    return out
 
 
 def categorical(ax, st, values, order, t0, colour):
@@ -161,8 +149,8 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
         obstacle = [s[7] for s in ms]
         path_status = [s[8] for s in ms]
         end = float(st[-1])
-        halted = durations(st, [md in HALT_MODES for md in modes], end)
-        avoid = durations(st, [md == 'avoiding' or ps == 'avoidance'
+        halted = intervals(st, [md in HALT_MODES for md in modes], end)
+        avoid = intervals(st, [md == 'avoiding' or ps == 'avoidance'
                                for md, ps in zip(modes, path_status)], end)
         by_mode = {}
         for i, md in enumerate(modes[:-1]):

@@ -8,6 +8,8 @@ import os
 
 import numpy as np
 
+from report_util import intervals
+
 TOPICS = ('/semantic/state',)
 LABELS = {1: 'open_field', 2: 'headland', 3: 'dense_trees', 4: 'sparse_trees', 5: 'end_of_row'}
 LABEL_COLOURS = {1: '#9e9e94', 2: '#d9b86b', 3: '#0d661f', 4: '#73cc4d', 5: '#e65a26'}
@@ -41,20 +43,6 @@ def confusion(truth, est):
         if 1 <= t <= N and 1 <= e <= N:
             c[t - 1, e - 1] += 1
     return c
-
-
-def intervals(stamps, flags, end):
-    """[(start, end)] where flags is true, flags holding from each stamp to the next."""
-    out, start = [], None
-    for t, f in zip(stamps, flags):
-        if f and start is None:
-            start = t
-        elif not f and start is not None:
-            out.append((start, t))
-            start = None
-    if start is not None:
-        out.append((start, end))
-    return out
 
 
 def section(plt, d, t0, outdir, metrics, figs):
