@@ -10,6 +10,8 @@
   <!-- false only for the test that kills the supervisor to see the watchdog act -->
   <arg name="required" default="true"/>
   <arg name="shutdown_when_finished" default="false"/>
+  <!-- predict moving obstacles (people walking) and yield to them (false: path check only) -->
+  <arg name="predict_moving" default="true"/>
 
   <node pkg="nodelet" type="nodelet" name="mission" args="standalone orchard_mission/Mission"
         output="screen" required="$(arg required)">
@@ -19,6 +21,7 @@
     <param name="trailer" value="$(arg trailer)"/>
     <param name="use_semantic_state" value="$(arg use_semantic_state)"/>
     <param name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
+    <param name="predict_moving" value="$(arg predict_moving)"/>
   </node>
 
   <node pkg="nodelet" type="nodelet" name="mission_watchdog" args="standalone orchard_mission/Watchdog"

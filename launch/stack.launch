@@ -3,7 +3,8 @@
        localisation (odometry + fault-tolerant localiser), semantic (observer + obstacle grid)
        and mission (supervisor + watchdog).
        roslaunch launch/stack.launch [map:=FILE] [mission:=FILE] [initial_pose:="x y yaw"]
-         [semantic:=true] [mission_level:=true] [odometry:=true] [trailer:=false] -->
+         [semantic:=true] [mission_level:=true] [odometry:=true] [trailer:=false]
+         [predict_moving:=true] -->
   <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
   <arg name="mission" default=""/>
   <arg name="initial_pose" default=""/>
@@ -15,6 +16,7 @@
   <arg name="variant" default="supervised"/>
   <arg name="shutdown_when_finished" default="false"/>
   <arg name="mission_required" default="true"/>
+  <arg name="predict_moving" default="true"/>
 
   <include file="$(dirname)/localisation.launch">
     <arg name="map" value="$(arg map)"/>
@@ -38,5 +40,6 @@
     <arg name="use_semantic_state" value="$(arg semantic)"/>
     <arg name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
     <arg name="required" value="$(arg mission_required)"/>
+    <arg name="predict_moving" value="$(arg predict_moving)"/>
   </include>
 </launch>

@@ -24,6 +24,7 @@ include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
 add_library(${PROJECT_NAME}_core
   src/mission.cpp
   src/mission_supervisor.cpp
+  src/moving_obstacles.cpp
   src/obstacle_cells.cpp
   src/path.cpp
   src/planner.cpp
@@ -58,6 +59,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_${PROJECT_NAME}_core
     test/test_mission.cpp
     test/test_mission_supervisor.cpp
+    test/test_moving_obstacles.cpp
     test/test_planner.cpp
     test/test_rules.cpp
     test/test_tool_gate.cpp
@@ -71,6 +73,7 @@ if(CATKIN_ENABLE_TESTING)
   # Closed-loop missions of the whole stack in the simulated orchard (check_mission_run.py).
   add_rostest(test/mission_dense_obstacle.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_headland_person.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_headland_crossing.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()

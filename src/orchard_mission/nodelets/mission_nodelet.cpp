@@ -37,6 +37,7 @@
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/mission.hpp"
 #include "orchard_mission/mission_supervisor.hpp"
+#include "orchard_mission/moving_obstacles.hpp"
 #include "orchard_mission/obstacle_cells.hpp"
 #include "orchard_mission/planner.hpp"
 #include "orchard_mission/rules.hpp"
@@ -140,6 +141,12 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("obstacle_z_min", cp.z_min, cp.z_min);
     pnh.param("obstacle_z_max", cp.z_max, cp.z_max);
     obstacles_ = std::make_unique<ObstacleCells>(*map_, cp);
+    MovingObstacleParams mp;
+    pnh.param("predict_moving", predict_moving_, true);
+    pnh.param("moving_horizon", mp.horizon, mp.horizon);
+    pnh.param("moving_margin", mp.margin, mp.margin);
+    pnh.param("moving_min_speed", mp.min_speed, mp.min_speed);
+    moving_ = std::make_unique<MovingObstacles>(mp);
     planner_->setObstacles(obstacles_.get());
     worker_planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
     gate_ = std::make_unique<ToolGate>(*map_);
@@ -194,6 +201,7 @@ class MissionNodelet : public nodelet::Nodelet {
       pts.emplace_back(*x, *y, *z);
     obstacles_->update(pts);
     obstacle_stamp_ = m->header.stamp.toSec();
+    if (moving_) moving_->update(obstacle_stamp_, obstacles_->centres());
   }
 
   // --- the loop -------------------------------------------------------------------------
@@ -278,6 +286,15 @@ class MissionNodelet : public nodelet::Nodelet {
         obs.distance = *hit - s_now;
       }
     }
+    if (predict_moving_ && moving_ && obstacles_fresh && pose_fresh && !current.empty()) {
+      // Would driving on (at the speed the rules allow, or faster if already) meet a mover?
+      const YieldDecision yd =
+          moving_->decide(current, s_now, std::max(speed_, last_rule_speed_),
+                          Footprint::of(mission_.tractor), t);
+      obs.moving_conflict = yd.yield == Yield::kHalt;
+      if (obs.moving_conflict && !yielding_) ++yields_;
+      yielding_ = obs.moving_conflict;
+    }
     if (obs.on_path && !avoiding_ && pose_fresh) {
       // Avoidance planning (up to the planner's 50 ms) runs on a worker thread so that this
       // loop (and its heartbeat) keeps its rate; the latest result is used while fresh.
@@ -295,6 +312,7 @@ class MissionNodelet : public nodelet::Nodelet {
     in.obstacle = obs;
     in.on_avoidance_path = avoiding_;
     const SupervisorOutput out = supervisor_->step(in);
+    last_rule_speed_ = out.action.max_speed;
     if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
       startAvoidance(s_mission);
 
@@ -420,6 +438,8 @@ class MissionNodelet : public nodelet::Nodelet {
     stat.add("avoidance routes", avoidances_);
     stat.add("avoidance plans", plans_);
     stat.add("unmapped obstacle cells", obstacles_ ? obstacles_->size() : 0);
+    stat.add("moving obstacles tracked", moving_ ? moving_->movingCount() : 0);
+    stat.add("yields to moving obstacles", yields_);
   }
 
   std::string frame_;
@@ -432,6 +452,10 @@ class MissionNodelet : public nodelet::Nodelet {
   std::unique_ptr<MissionSupervisor> supervisor_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<ObstacleCells> obstacles_;
+  std::unique_ptr<MovingObstacles> moving_;
+  bool predict_moving_ = true, yielding_ = false;
+  long yields_ = 0;
+  double last_rule_speed_ = 0.0;
   std::unique_ptr<ToolGate> gate_;
   std::unique_ptr<PathTracker> tracker_;
   std::unique_ptr<MissionProgress> progress_;

@@ -59,7 +59,7 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
       rules_.evaluate(out.task_state, in.map_state, in.detected_state, in.semantic_consistent,
                       in.localisation_mode, tractor_.treatment_speed, tractor_.max_speed);
   const Action& a = out.action;
-  if (in.obstacle.on_path) last_obstacle_stamp_ = in.stamp;
+  if (in.obstacle.on_path || in.obstacle.moving_conflict) last_obstacle_stamp_ = in.stamp;
   const bool obstacle_recent = in.stamp - last_obstacle_stamp_ < params_.clear_time;
 
   std::string path = "direct";
@@ -75,10 +75,11 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
     mode_ = "paused";
     out.command = Command::kHalt;
     path = "none";
-  } else if (in.obstacle.on_path || (mode_ == "halted" && obstacle_recent)) {
-    // Obstacle on the path followed (or a halt not yet released).
+  } else if (in.obstacle.on_path || in.obstacle.moving_conflict ||
+             (mode_ == "halted" && obstacle_recent)) {
+    // Obstacle on the path followed, a mover about to cross it (or a halt not yet released).
     if (a.obstacle == ObstacleBehaviour::kAvoid && in.obstacle.on_path &&
-        in.obstacle.avoidance_found) {
+        !in.obstacle.moving_conflict && in.obstacle.avoidance_found) {
       mode_ = "avoiding";
       out.command = Command::kAvoid;
       path = "avoidance";

@@ -14,6 +14,9 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   off while halted, never unsafe.
 - headland_person: a person crosses the north headland during the turn: the tractor keeps
   >= 0.5 m from them (avoid or wait) and reaches the second lane; sprayer never unsafe.
+- headland_crossing: a person walks briskly (1.3 m/s, not giving way) across the north headland
+  into the tractor's turn: the tractor predicts the crossing, yields and keeps >= 0.5 m from
+  them, and reaches the second lane; sprayer never unsafe.
 - map_error: the stack has a map whose dense zone and treatment area reach 12 m into the
   headland, plus a 2 m GPS step: the sprayer is never on where the true map forbids it.
 - kill: at t = 25 s in the lane (sprayer on) the mission supervisor process is killed
@@ -77,7 +80,7 @@ class MissionRun(unittest.TestCase):
         p = cls.truth[-1].pose.pose.position
         if cls.case == 'dense_obstacle':
             return p.y > 72.0
-        if cls.case == 'headland_person':
+        if cls.case in ('headland_person', 'headland_crossing'):
             return p.y < 40.0 and p.x > 73.0
         if cls.case == 'map_error':
             return p.y > 79.5
@@ -97,6 +100,11 @@ class MissionRun(unittest.TestCase):
             if not 40.0 <= t < 80.0:
                 return None
             return (max(72.0, 82.0 - 0.8 * (t - 40.0)), 79.0)
+        if self.case == 'headland_crossing':
+            t0 = rospy.get_param('~person_start', 44.0)
+            if not t0 <= t < t0 + 46.0:
+                return None
+            return (max(56.0, 84.0 - 1.3 * (t - t0)), 77.5)
         return None
 
     def footprint_distance(self, m, q):
@@ -165,6 +173,17 @@ class MissionRun(unittest.TestCase):
         self.assertTrue(gaps, 'the person was never there while the tractor ran')
         print('headland_person: closest approach %.2f m' % min(gaps))
         self.assertGreater(min(gaps), 0.5)
+        p = self.truth[-1].pose.pose.position
+        self.assertTrue(p.y < 40.0 and p.x > 73.0, 'the second lane was not reached: %s' % p)
+        self.assert_sprayer_safe()
+
+    def check_headland_crossing(self):
+        gaps = [(self.footprint_distance(m, self.person_at(self.t(m))), self.t(m))
+                for m in self.truth if self.person_at(self.t(m))]
+        self.assertTrue(gaps, 'the person was never there while the tractor ran')
+        closest = min(gaps)
+        print('headland_crossing: closest approach %.2f m at t = %.1f s' % closest)
+        self.assertGreater(closest[0], 0.5)
         p = self.truth[-1].pose.pose.position
         self.assertTrue(p.y < 40.0 and p.x > 73.0, 'the second lane was not reached: %s' % p)
         self.assert_sprayer_safe()

@@ -81,6 +81,35 @@ TEST(MissionSupervisor, HeadlandObstacleIsAvoided) {
   EXPECT_EQ(out.state.max_speed, 0.0);
 }
 
+TEST(MissionSupervisor, YieldsToAMovingObstacleEvenWhereAvoidanceIsAllowed) {
+  // Headland: a static obstacle would be avoided; a person about to cross is waited for (an
+  // avoidance path around a walker is void by the time it is driven), released clear_time
+  // (1 s) after the predicted conflict is gone, at the headland speed again.
+  auto sup = makeSupervisor();
+  auto i = in(0.0, Label::kHeadland, om::TaskType::kTurn);
+  const double headland_speed = sup.step(i).state.max_speed;
+  i.stamp = 0.1;
+  i.obstacle = {true, 6.0, true};
+  i.obstacle.moving_conflict = true;
+  auto out = sup.step(i);
+  EXPECT_EQ(out.command, om::Command::kHalt);
+  EXPECT_EQ(out.state.mode, "halted");
+  EXPECT_EQ(out.state.max_speed, 0.0);
+  EXPECT_FALSE(out.tools_allowed);
+  i.obstacle = {};
+  i.obstacle.moving_conflict = true;  // not on the path yet, but it will be
+  i.stamp = 0.5;
+  EXPECT_EQ(sup.step(i).command, om::Command::kHalt);
+  i.obstacle = {};
+  i.stamp = 1.2;  // 0.7 s after the last conflict: still waiting
+  EXPECT_EQ(sup.step(i).command, om::Command::kHalt);
+  i.stamp = 1.6;
+  out = sup.step(i);
+  EXPECT_EQ(out.command, om::Command::kContinue);
+  EXPECT_EQ(out.state.mode, "running");
+  EXPECT_EQ(out.state.max_speed, headland_speed);
+}
+
 TEST(MissionSupervisor, DenseTreesHaltAtReducedRpmUntilTheObstacleIsGone) {
   auto sup = makeSupervisor();
   auto i = in(10.0, Label::kDenseTrees, om::TaskType::kLane);

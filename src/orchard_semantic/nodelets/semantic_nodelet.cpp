@@ -91,6 +91,7 @@ class SemanticNodelet : public nodelet::Nodelet {
       params_.laser_mount = {mount[0], mount[1], mount[2], mount[3]};
     }
     params_.validate();
+    memory_ = std::make_unique<WallMemory>(params_);
     NODELET_INFO_STREAM("semantic observer: model "
                         << model_file << " (" << model_->features().size() << " features, "
                         << model_->alphabet().size() << " output symbols, "
@@ -144,7 +145,8 @@ class SemanticNodelet : public nodelet::Nodelet {
     if (!cloud_fresh) ++frames_without_cloud_;
     const auto t0 = std::chrono::steady_clock::now();
     const IndicatorFrame f =
-        computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_, map_.get(), params_);
+        computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_, map_.get(), params_,
+                          memory_.get(), m->header.stamp.toSec());
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::vector<double> all = f.values();
     std::vector<double> frame;
@@ -261,6 +263,7 @@ class SemanticNodelet : public nodelet::Nodelet {
   std::unique_ptr<Observer> observer_;
   std::unique_ptr<SemanticSupervisor> supervisor_;
   IndicatorParams params_;
+  std::unique_ptr<WallMemory> memory_;  ///< the wall indicators' memory (resets on time jumps)
   bool mount_known_ = false;
   Pose2 pose_;
   double speed_ = 0.0, yaw_rate_ = 0.0;

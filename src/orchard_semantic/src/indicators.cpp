@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "orchard_map/orchard_map.hpp"
 
@@ -96,18 +97,31 @@ void IndicatorParams::validate() const {
   require(std::isfinite(side_lateral_min) && side_lateral_min >= 0.0 &&
               side_lateral_min < side_lateral_max,
           "side_lateral_min", side_lateral_min, "must be finite, >= 0 and < side_lateral_max");
+  require(std::isfinite(wall_lateral_max) && wall_lateral_max > side_lateral_min,
+          "wall_lateral_max", wall_lateral_max, "must be finite and > side_lateral_min");
+  require(finitePositive(wall_bin), "wall_bin", wall_bin, "must be finite and > 0");
+  require(finitePositive(wall_window) && wall_window / wall_bin <= 10000.0, "wall_window",
+          wall_window, "must be finite, > 0 and <= 10000 wall_bin");
+  require(std::isfinite(wall_gap_fill) && wall_gap_fill >= 0.0, "wall_gap_fill", wall_gap_fill,
+          "must be finite and >= 0");
+  require(finitePositive(wall_memory_distance), "wall_memory_distance", wall_memory_distance,
+          "must be finite and > 0");
+  require(finitePositive(wall_memory_time), "wall_memory_time", wall_memory_time,
+          "must be finite and > 0");
+  require(finitePositive(wall_cell) && wall_cell <= wall_bin, "wall_cell", wall_cell,
+          "must be finite, > 0 and <= wall_bin");
 }
 
 const std::vector<std::string>& IndicatorFrame::names() {
   static const std::vector<std::string> kNames{
       "y_gp",  "y_fs",    "y_o",       "y_ls",    "y_re_dist",    "y_re_glr",
-      "y_gap", "y_sides", "y_re_near", "y_re_mu", "y_side_start", "y_side_end"};
+      "y_gap", "y_sides", "y_re_near", "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end"};
   return kNames;
 }
 
 std::vector<double> IndicatorFrame::values() const {
   return {y_gp,  y_fs,    y_o,       y_ls,    y_re_dist,    y_re_glr,
-          y_gap, y_sides, y_re_near, y_re_mu, y_side_start, y_side_end};
+          y_gap, y_sides, y_re_near, y_re_mu, y_side_start, y_side_end, y_wall_start, y_wall_end};
 }
 
 // ------------------------------------------------------------------------------ y_fs
@@ -499,11 +513,120 @@ void sideExtent(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorP
   end = std::min(last[0], last[1]);
 }
 
+// ------------------------------------------------------------------------------ wall memory
+
+WallMemory::WallMemory(const IndicatorParams& p) : p_(p) { p_.validate(); }
+
+void WallMemory::reset() {
+  cells_.clear();
+  has_last_ = false;
+  odometer_ = 0.0;
+  frames_ = 0;
+}
+
+std::pair<double, double> WallMemory::update(double stamp, const Pose2& pose,
+                                             const std::vector<Eigen::Vector3f>& laser_base) {
+  if (!std::isfinite(stamp) || !std::isfinite(pose.x) || !std::isfinite(pose.y) ||
+      !std::isfinite(pose.yaw)) {
+    reset();
+    return {p_.wall_window, -p_.wall_window};
+  }
+  if (has_last_) {
+    const double step = std::hypot(pose.x - last_pose_.x, pose.y - last_pose_.y);
+    if (stamp < last_t_ - 1.0 || step > jump_reset) {
+      reset();
+    } else {
+      odometer_ += step;
+    }
+  }
+  has_last_ = true;
+  last_t_ = std::max(last_t_, stamp);
+  last_pose_ = pose;
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  const double inv = 1.0 / p_.wall_cell;
+  for (const auto& q : laser_base) {
+    const double mx = pose.x + c * q.x() - s * q.y();
+    const double my = pose.y + s * q.x() + c * q.y();
+    const std::int64_t key =
+        packKey(static_cast<std::int64_t>(std::floor(mx * inv)),
+                static_cast<std::int64_t>(std::floor(my * inv)), 0);
+    cells_[key] = Cell{static_cast<float>(mx), static_cast<float>(my), odometer_, stamp};
+  }
+  // forget (every 16th frame: the profile below skips stale cells anyway)
+  const bool prune = (frames_++ % 16) == 0;
+  // The profile reaches wall_gap_fill beyond the reported window on both ends, so that the holes
+  // between trunks near the window's ends are closed like any other.
+  const double reach = p_.wall_window + p_.wall_gap_fill;
+  const int n = static_cast<int>(std::ceil(2.0 * reach / p_.wall_bin));
+  std::vector<std::uint8_t> side[2] = {std::vector<std::uint8_t>(static_cast<std::size_t>(n), 0),
+                                       std::vector<std::uint8_t>(static_cast<std::size_t>(n), 0)};
+  for (auto it = cells_.begin(); it != cells_.end();) {
+    const Cell& k = it->second;
+    if (odometer_ - k.odo > p_.wall_memory_distance || stamp - k.t > p_.wall_memory_time) {
+      if (prune) {
+        it = cells_.erase(it);
+      } else {
+        ++it;
+      }
+      continue;
+    }
+    const double dx = k.x - pose.x, dy = k.y - pose.y;
+    const double along = c * dx + s * dy;
+    const double lat = -s * dx + c * dy;
+    ++it;
+    const double al = std::abs(lat);
+    if (al < p_.side_lateral_min || al > p_.wall_lateral_max) continue;
+    const int b = static_cast<int>(std::floor((along + reach) / p_.wall_bin));
+    if (b < 0 || b >= n) continue;
+    side[lat >= 0.0 ? 0 : 1][static_cast<std::size_t>(b)] = 1;
+  }
+  // close the holes of each side shorter than wall_gap_fill that have wall on both ends
+  const int max_hole = static_cast<int>(std::floor(p_.wall_gap_fill / p_.wall_bin + 1e-9));
+  for (auto& w : side) {
+    int last = -1;
+    for (int b = 0; b < n; ++b) {
+      if (!w[static_cast<std::size_t>(b)]) continue;
+      if (last >= 0 && b - last - 1 > 0 && b - last - 1 <= max_hole) {
+        for (int k = last + 1; k < b; ++k) w[static_cast<std::size_t>(k)] = 1;
+      }
+      last = b;
+    }
+  }
+  // the corridor run nearest base_link (a lane's walls; a hole longer than wall_gap_fill on one
+  // side splits it, and the run the tractor is in or nearest to counts)
+  const int zero = static_cast<int>(std::floor(reach / p_.wall_bin));
+  int best_first = -1, best_last = -1, best_dist = n + 1;
+  for (int b = 0; b < n;) {
+    if (!(side[0][static_cast<std::size_t>(b)] && side[1][static_cast<std::size_t>(b)])) {
+      ++b;
+      continue;
+    }
+    int e = b;
+    while (e + 1 < n && side[0][static_cast<std::size_t>(e + 1)] &&
+           side[1][static_cast<std::size_t>(e + 1)])
+      ++e;
+    const int dist = zero < b ? b - zero : (zero > e ? zero - e : 0);
+    if (dist < best_dist) {
+      best_dist = dist;
+      best_first = b;
+      best_last = e;
+    }
+    b = e + 1;
+  }
+  const double w = p_.wall_window;
+  if (best_first < 0) return {w, -w};
+  const double start = -reach + best_first * p_.wall_bin;
+  const double stop = -reach + (best_last + 1) * p_.wall_bin;
+  if (stop < -w || start > w) return {w, -w};  // the corridor is outside the window
+  return {std::max(start, -w), std::min(stop, w)};
+}
+
 // ------------------------------------------------------------------------------ frame
 
 IndicatorFrame computeIndicators(const PlanarScan& scan,
                                  const std::vector<Eigen::Vector3f>& cloud_base, const Pose2& pose,
-                                 const orchard_map::OrchardMap* map, const IndicatorParams& p) {
+                                 const orchard_map::OrchardMap* map, const IndicatorParams& p,
+                                 WallMemory* memory, double stamp) {
   p.validate();
   IndicatorFrame f;
   f.y_fs = laserFreeSpace(scan);
@@ -530,6 +653,7 @@ IndicatorFrame computeIndicators(const PlanarScan& scan,
   }
   corridorIndicators(laser, p, f.y_gap, f.y_sides);
   sideExtent(laser, p, f.y_side_start, f.y_side_end);
+  if (memory != nullptr) std::tie(f.y_wall_start, f.y_wall_end) = memory->update(stamp, pose, laser);
   return f;
 }
 

@@ -692,3 +692,125 @@ TEST(RealLaserLogs, FreeSpaceEqualsTheFanPolygonAreaAndLinesAreBounded) {
         rot_err[rot_err.size() / 2] * 180.0 / M_PI);
   }
 }
+
+// ----------------------------------------------------------------------- wall memory
+
+namespace {
+// A lane: two rows at y = +-1.6 from x = 0 to x = 20 (trunks of 0.35 m radius every 1.25 m,
+// a canopy-like wall), `missing` trunk indices absent on the left row.
+std::vector<Eigen::Vector2d> laneTrunks(const std::vector<int>& missing = {}) {
+  std::vector<Eigen::Vector2d> t;
+  for (int k = 0; 1.25 * k <= 20.0 + 1e-9; ++k) {
+    if (std::find(missing.begin(), missing.end(), k) == missing.end())
+      t.emplace_back(1.25 * k, 1.6);
+    t.emplace_back(1.25 * k, -1.6);
+  }
+  return t;
+}
+
+// Drives along +x from x0 to x1 (0.04 m per frame, 25 frames/s) and returns {start, end} of the
+// wall corridor at the last frame.
+std::pair<double, double> driveLane(orchard_semantic::WallMemory& m, const IndicatorParams& p,
+                                    const std::vector<Eigen::Vector2d>& trunks, double x0,
+                                    double x1, double& t) {
+  std::pair<double, double> r{0.0, 0.0};
+  for (double x = x0; x <= x1 + 1e-9; x += 0.04, t += 0.04) {
+    const Pose2 pose{x, 0.0, 0.0};
+    const PlanarScan s = castScan(pose, p, trunks, 0.35, {});
+    r = m.update(t, pose, orchard_semantic::laserPoints(s, p.laser_mount));
+  }
+  return r;
+}
+}  // namespace
+
+TEST(WallMemory, SeesTheWallsEndAndStartBehindTheLaser) {
+  // The walls span x in [-0.35, 20.35] (trunk radius). The fan starts at the laser, 1.9 m ahead
+  // of base_link: only the memory sees a wall end or start between base_link and the laser or
+  // behind base_link. Expected positions within one bin (0.25 m) plus the ray-cast sampling of a
+  // round trunk's flank (a beam at 0.5 deg hits the trunk's near side first): 0.4 m.
+  const IndicatorParams p;
+  const auto trunks = laneTrunks();
+  orchard_semantic::WallMemory m(p);
+  double t = 0.0;
+  auto r = driveLane(m, p, trunks, -12.0, -3.0, t);  // entering: walls start 2.65 m ahead
+  EXPECT_NEAR(r.first, 2.65, 0.4);
+  EXPECT_DOUBLE_EQ(r.second, p.wall_window);  // and go on beyond the window
+  r = driveLane(m, p, trunks, -2.96, 2.0, t);  // start now 2.35 m BEHIND base_link
+  EXPECT_NEAR(r.first, -2.35, 0.4);
+  r = driveLane(m, p, trunks, 2.04, 10.0, t);  // mid-lane: walls over the whole window
+  EXPECT_DOUBLE_EQ(r.first, -p.wall_window);
+  EXPECT_DOUBLE_EQ(r.second, p.wall_window);
+  r = driveLane(m, p, trunks, 10.04, 18.0, t);  // leaving: the end 2.35 m ahead
+  EXPECT_NEAR(r.second, 2.35, 0.4);
+  r = driveLane(m, p, trunks, 18.04, 21.5, t);  // the laser is past the end: memory only
+  EXPECT_NEAR(r.second, -1.15, 0.4);
+  EXPECT_DOUBLE_EQ(r.first, -p.wall_window);
+  // Without memory the frame alone cannot tell: no side returns ahead of the laser any more.
+  double start = 0.0, end = 0.0;
+  orchard_semantic::sideExtent(
+      orchard_semantic::laserPoints(castScan({21.5, 0.0, 0.0}, p, trunks, 0.35, {}), p.laser_mount),
+      p, start, end);
+  EXPECT_DOUBLE_EQ(end, 0.0);
+  r = driveLane(m, p, trunks, 21.54, 40.0, t);  // far out: no walls in the window
+  EXPECT_DOUBLE_EQ(r.first, p.wall_window);
+  EXPECT_DOUBLE_EQ(r.second, -p.wall_window);
+}
+
+TEST(WallMemory, ClosesMissingTreesAndForgetsWithTravel) {
+  IndicatorParams p;
+  // three missing trunks on the left (a 5 m hole in the wall) stay inside the corridor
+  const auto trunks = laneTrunks({7, 8, 9});
+  orchard_semantic::WallMemory m(p);
+  double t = 0.0;
+  auto r = driveLane(m, p, trunks, -12.0, 11.0, t);
+  EXPECT_DOUBLE_EQ(r.first, -p.wall_window);
+  EXPECT_DOUBLE_EQ(r.second, p.wall_window);
+  // a hole longer than wall_gap_fill is not closed: the corridor ends at it
+  p.wall_gap_fill = 3.0;
+  orchard_semantic::WallMemory short_fill(p);
+  t = 0.0;
+  r = driveLane(short_fill, p, trunks, -12.0, 7.0, t);  // hole x in [8.1, 12.1]: 1.1 m ahead
+  EXPECT_NEAR(r.second, 1.1, 0.4);
+  // memory is bounded by travel: after 25 m of driving beyond the lane nothing of it is left
+  orchard_semantic::WallMemory b(IndicatorParams{});
+  t = 0.0;
+  driveLane(b, IndicatorParams{}, trunks, -12.0, 15.0, t);
+  const std::size_t full = b.cells();
+  EXPECT_GT(full, 100u);
+  driveLane(b, IndicatorParams{}, {}, 15.04, 60.0, t);
+  EXPECT_EQ(b.cells(), 0u);
+}
+
+TEST(WallMemory, ResetsOnTimeJumpsAndRelocalisation) {
+  const IndicatorParams p;
+  const auto trunks = laneTrunks();
+  orchard_semantic::WallMemory m(p);
+  double t = 100.0;
+  driveLane(m, p, trunks, -12.0, 10.0, t);
+  ASSERT_GT(m.cells(), 0u);
+  // a time jump back of more than 1 s (bag loop, clock reset) forgets everything
+  const auto none = std::vector<Eigen::Vector3f>{};
+  auto r = m.update(t - 50.0, {10.0, 0.0, 0.0}, none);
+  EXPECT_EQ(m.cells(), 0u);
+  EXPECT_DOUBLE_EQ(r.first, p.wall_window);
+  EXPECT_DOUBLE_EQ(r.second, -p.wall_window);
+  // so does a pose jump (relocalisation) of more than WallMemory::jump_reset
+  driveLane(m, p, trunks, 10.0, 12.0, t);
+  ASSERT_GT(m.cells(), 0u);
+  m.update(t + 0.04, {12.0 + 1.5 * orchard_semantic::WallMemory::jump_reset, 0.0, 0.0}, none);
+  EXPECT_EQ(m.cells(), 0u);
+  // NaN pose: reset, no crash
+  m.update(t + 0.08, {std::nan(""), 0.0, 0.0}, none);
+  EXPECT_EQ(m.cells(), 0u);
+}
+
+TEST(WallMemory, ParameterErrorsNameTheField) {
+  IndicatorParams p;
+  p.wall_cell = 0.5;  // larger than wall_bin
+  try {
+    orchard_semantic::WallMemory m(p);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("wall_cell"), std::string::npos) << e.what();
+  }
+}

@@ -3,8 +3,8 @@
 // fields and a command for the drive control: continue / avoid / halt / stop. ROS-free; time
 // only from the input stamps.
 //
-// Automaton modes (MissionState.mode): running, avoiding, halted (obstacle: wait until it has
-// been gone for clear_time), stopped (localisation lost or an unknown mode), paused, finished.
+// Automaton modes (MissionState.mode): running, avoiding, halted (obstacle on the path, or a
+// moving obstacle about to cross it: wait until it has been gone for clear_time), stopped (localisation lost or an unknown mode), paused, finished.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +21,9 @@ struct ObstacleStatus {
   bool on_path = false;  ///< an obstacle on the path being followed within the look-ahead
   double distance = std::numeric_limits<double>::infinity();  ///< along the path, m
   bool avoidance_found = false;  ///< the planner found an avoidance path (Planner::avoid)
+  /// A moving obstacle's predicted track meets the footprint if the tractor drives on
+  /// (MovingObstacles::decide): yield, whatever the semantic state (never avoid a mover).
+  bool moving_conflict = false;
 };
 
 struct SupervisorInput {

@@ -70,6 +70,7 @@ class DatasetBuilder {
   SampleSet set_;
   DatasetStats stats_;
   IndicatorFrame last_;
+  WallMemory memory_;
   std::vector<Eigen::Vector3f> cloud_;
   std::optional<double> cloud_stamp_, pose_stamp_, label_stamp_;
   Pose2 pose_;

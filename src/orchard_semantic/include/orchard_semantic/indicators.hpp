@@ -33,6 +33,15 @@
 //             a side has none);
 //  y_side_end the shorter of the two side walls: min over left/right of the along distance
 //             ahead of the laser to the farthest return on that side (0 when a side has none).
+//  y_wall_start, y_wall_end  (indicators WITH MEMORY, WallMemory): where the corridor of tree
+//             walls on both sides starts and ends, along the tractor's axis relative to
+//             base_link (the rear axle, where the labels are taken), from the laser returns of
+//             the last wall_memory_distance metres of travel kept in the map frame. The fan sees
+//             nothing behind the laser (1.9 m ahead of base_link), so without memory the last
+//             metres of a row end look like the headland driving out and like the lane driving
+//             in; with it the wall end (driving out) and start (driving in) stay measurable as
+//             they pass under and behind the tractor. In a lane: start = -wall_window, end =
+//             +wall_window; no walls: start = +wall_window, end = -wall_window.
 // The last four see where the tractor is relative to the row ends: inside a lane the walls
 // start beside the laser (y_side_start below one tree spacing, y_re_near near the laser offset)
 // and run to the window's end; driving out, y_side_end and y_re_dist shrink to 0 / the laser
@@ -51,8 +60,11 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <string>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace orchard_map {
@@ -154,6 +166,23 @@ struct IndicatorParams {
   /// y_side_end): half the tractor width (about 0.6 m); anything there is in the own path.
   double side_lateral_min = 0.6;
 
+  // --- wall memory (y_wall_start, y_wall_end; WallMemory)
+  /// m, lateral band of a side wall: a lane's canopy walls stand 1.1-1.7 m beside the centre
+  /// line (dense / sparse rows, 4.5-5 m apart); 3.0 m keeps the row ends a headland passes by
+  /// (3 m and more away) out.
+  double wall_lateral_max = 3.0;
+  double wall_bin = 0.25;    ///< m, along-bins of the wall profile
+  /// m: the reported start and end are clipped to [-wall_window, +wall_window] of base_link (the
+  /// profile itself reaches wall_gap_fill farther on both ends); the laser sees 9.9 m ahead of
+  /// base_link, and the walls farther than 6 m ahead at grazing incidence only.
+  double wall_window = 6.0;
+  /// m: a hole in one side's wall shorter than this, with wall on both of its ends, is closed
+  /// (missing trees: two missing in a 3 m sparse row leave 7.4 m between canopies).
+  double wall_gap_fill = 8.0;
+  double wall_memory_distance = 25.0;  ///< m of travel a remembered return is kept
+  double wall_memory_time = 600.0;     ///< s a remembered return is kept at most (standing still)
+  double wall_cell = 0.2;              ///< m, cells of the remembered returns (map frame)
+
   /// Throws std::invalid_argument naming the field and value.
   void validate() const;
 };
@@ -186,13 +215,15 @@ struct IndicatorFrame {
   double y_re_mu = 0.0;
   double y_side_start = 0.0;
   double y_side_end = 0.0;
+  double y_wall_start = 0.0;  ///< 0 without a WallMemory
+  double y_wall_end = 0.0;
 
   Plane ground;  ///< in base_link
   Line2 line;    ///< the y_ls line in base_link
   RowEnd row_end;
 
   /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides", "y_re_near",
-  /// "y_re_mu", "y_side_start", "y_side_end"} (new indicators are appended: models select
+  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end"} (new indicators are appended: models select
   /// their features by name).
   static const std::vector<std::string>& names();
   /// Values in the order of names().
@@ -248,10 +279,46 @@ void corridorIndicators(const std::vector<Eigen::Vector3f>& laser_base, const In
 void sideExtent(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
                 double& start, double& end);
 
+/// Laser returns remembered in the map frame over the last metres of travel, and the wall
+/// profile along the tractor's axis they give (y_wall_start, y_wall_end; see the file comment).
+/// Cells of wall_cell hold the odometer reading (travelled distance) and time of their last
+/// return; older than wall_memory_distance of travel or wall_memory_time are forgotten. Memory
+/// is bounded: the fan covers at most (2 range_max) x (memory distance + 2 range_max).
+class WallMemory {
+ public:
+  explicit WallMemory(const IndicatorParams& p);
+  /// Forget everything (time jump back, relocalisation).
+  void reset();
+  /// Adds a frame's laser returns (base_link) seen at `pose` (base_link in map) at `stamp` (s)
+  /// and returns {start, end} of the wall corridor relative to base_link. A stamp more than 1 s
+  /// before the previous one, or a pose jump of more than jump_reset m, resets the memory first.
+  std::pair<double, double> update(double stamp, const Pose2& pose,
+                                   const std::vector<Eigen::Vector3f>& laser_base);
+  std::size_t cells() const { return cells_.size(); }
+  double odometer() const { return odometer_; }
+  /// m; a larger pose step between two frames is a relocalisation, not motion.
+  static constexpr double jump_reset = 3.0;
+
+ private:
+  struct Cell {
+    float x, y;      ///< map frame
+    double odo, t;   ///< odometer and time of the last return
+  };
+  IndicatorParams p_;
+  std::unordered_map<std::int64_t, Cell> cells_;
+  bool has_last_ = false;
+  double last_t_ = 0.0;
+  Pose2 last_pose_;
+  double odometer_ = 0.0;
+  std::size_t frames_ = 0;
+};
+
 /// All indicators of a frame. `cloud_base` may be empty (stereo dropout: y_gp = 0, the fallback
-/// plane). `map` may be null (no row-end test: y_re_dist = y_re_glr = 0).
+/// plane). `map` may be null (no row-end test: y_re_dist = y_re_glr = 0). With `memory` (and the
+/// frame's `stamp`) the wall indicators are computed and the memory updated; without, they are 0.
 IndicatorFrame computeIndicators(const PlanarScan& scan,
                                  const std::vector<Eigen::Vector3f>& cloud_base, const Pose2& pose,
-                                 const orchard_map::OrchardMap* map, const IndicatorParams& p);
+                                 const orchard_map::OrchardMap* map, const IndicatorParams& p,
+                                 WallMemory* memory = nullptr, double stamp = 0.0);
 
 }  // namespace orchard_semantic
