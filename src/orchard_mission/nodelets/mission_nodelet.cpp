@@ -134,7 +134,21 @@ class MissionNodelet : public nodelet::Nodelet {
                                    "gps_only", "position_only", "lost"};
     pnh.param("localisation_modes", modes, modes);
     rules.requireModes(modes);
-    supervisor_ = std::make_unique<MissionSupervisor>(rules, mission_.tractor);
+    // Speed cap: stop within what the sensors see, before a walker coming head on (README).
+    double sensing_range = 8.0, deceleration = 0.8, reaction = 0.6, walker = 1.4, margin = 0.5;
+    pnh.param("sensing_range", sensing_range, sensing_range);
+    pnh.param("deceleration", deceleration, deceleration);
+    pnh.param("reaction_time", reaction, reaction);
+    pnh.param("walker_speed", walker, walker);
+    pnh.param("stop_margin", margin, margin);
+    double laser_x = 1.9;
+    pnh.param("sensor_x", laser_x, laser_x);
+    SupervisorParams sp;
+    const double ahead = sensing_range - (Footprint::of(mission_.tractor).front - laser_x);
+    sp.speed_cap = sensingSpeedLimit(ahead, deceleration, reaction, walker, margin);
+    NODELET_INFO_STREAM("mission supervisor: speed cap " << sp.speed_cap << " m/s (stops within "
+                        << ahead << " m ahead of the front, walker " << walker << " m/s)");
+    supervisor_ = std::make_unique<MissionSupervisor>(rules, mission_.tractor, sp);
     planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
     ObstacleCellParams cp;
     pnh.param("obstacle_resolution", cp.resolution, cp.resolution);
@@ -312,7 +326,7 @@ class MissionNodelet : public nodelet::Nodelet {
     in.obstacle = obs;
     in.on_avoidance_path = avoiding_;
     const SupervisorOutput out = supervisor_->step(in);
-    last_rule_speed_ = out.action.max_speed;
+    last_rule_speed_ = std::min(out.action.max_speed, supervisor_->params().speed_cap);
     if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
       startAvoidance(s_mission);
 

@@ -111,7 +111,7 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
   s.task_index = static_cast<std::uint32_t>(in.task_index);
   s.semantic_state = static_cast<std::uint8_t>(a.semantic);
   s.mode = mode_;
-  s.max_speed = moving ? a.max_speed : 0.0;
+  s.max_speed = moving ? std::min(a.max_speed, params_.speed_cap) : 0.0;
   s.obstacle_behaviour = obstacleBehaviourName(a.obstacle);
   s.path_status = path;
   if (moving && s.max_speed > 0.0) s.allowed_services.push_back("drive");

@@ -91,7 +91,27 @@ void MovingObstacleParams::validate() const {
   require(pos(step) && horizon / step <= 1000.0, "step", step,
           "must be finite, > 0 and >= horizon / 1000");
   require(std::isfinite(margin) && margin >= 0.0, "margin", margin, "must be finite and >= 0");
+  require(std::isfinite(prefer_moving_by) && prefer_moving_by >= 0.0, "prefer_moving_by",
+          prefer_moving_by, "must be finite and >= 0");
   require(max_cells >= 1, "max_cells", static_cast<double>(max_cells), "must be >= 1");
+}
+
+double sensingSpeedLimit(double range_ahead, double deceleration, double reaction,
+                         double walker_speed, double margin) {
+  if (!pos(range_ahead) || !pos(deceleration) || !(std::isfinite(reaction) && reaction >= 0.0) ||
+      !(std::isfinite(walker_speed) && walker_speed >= 0.0) ||
+      !(std::isfinite(margin) && margin >= 0.0)) {
+    throw std::invalid_argument(
+        "sensingSpeedLimit: range_ahead " + std::to_string(range_ahead) + ", deceleration " +
+        std::to_string(deceleration) + ", reaction " + std::to_string(reaction) +
+        ", walker_speed " + std::to_string(walker_speed) + ", margin " + std::to_string(margin) +
+        ": range and deceleration must be > 0, the others >= 0");
+  }
+  const double a = 1.0 / (2.0 * deceleration);
+  const double b = reaction + walker_speed / deceleration;
+  const double c = walker_speed * reaction + margin - range_ahead;
+  if (c >= 0.0) return 0.0;
+  return (-b + std::sqrt(b * b - 4.0 * a * c)) / (2.0 * a);
 }
 
 MovingObstacles::MovingObstacles(MovingObstacleParams p) : p_(p) { p_.validate(); }
@@ -208,9 +228,16 @@ YieldDecision MovingObstacles::decide(const Path& path, double s_now, double spe
     d.time = go->first;
     d.track = go->second;
   }
-  // continuing conflicts: yield (also when standing would too: a stopped tractor is what a
-  // person can see and walk around); only standing conflicts: go on, it passes behind
-  d.yield = d.conflict_moving ? Yield::kHalt : Yield::kNone;
+  // Continuing conflicts and standing does not: yield. Both conflict (the mover would walk into
+  // a standing tractor too): whichever meets it later; a tie goes to standing (a stopped
+  // tractor is what a person can see and walk around).
+  if (!go) {
+    d.yield = Yield::kNone;
+  } else if (!stand) {
+    d.yield = Yield::kHalt;
+  } else {
+    d.yield = go->first > stand->first + p_.prefer_moving_by ? Yield::kNone : Yield::kHalt;
+  }
   return d;
 }
 

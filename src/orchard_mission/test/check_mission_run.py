@@ -101,7 +101,7 @@ class MissionRun(unittest.TestCase):
                 return None
             return (max(72.0, 82.0 - 0.8 * (t - 40.0)), 79.0)
         if self.case == 'headland_crossing':
-            t0 = rospy.get_param('~person_start', 44.0)
+            t0 = rospy.get_param('~person_start')
             if not t0 <= t < t0 + 46.0:
                 return None
             return (max(56.0, 84.0 - 1.3 * (t - t0)), 77.5)

@@ -297,3 +297,15 @@ TEST(MissionSupervisor, ClosedLoopDefaultMission) {
   EXPECT_LE(max_dense_speed, tractor.treatment_speed + 1e-9);
   EXPECT_GT(max_headland_speed, tractor.treatment_speed + 0.5);
 }
+
+TEST(MissionSupervisor, SpeedCapLimitsEveryRule) {
+  om::SupervisorParams p;
+  p.speed_cap = 1.7;
+  om::MissionSupervisor sup(
+      om::Rules::loadFile(std::string(ORCHARD_CONFIG_DIR) + "/mission_rules.yaml"),
+      om::TractorSpec{}, p);
+  auto out = sup.step(in(0.0, Label::kHeadland, om::TaskType::kTurn));  // rules: 2.5 m/s
+  EXPECT_DOUBLE_EQ(out.state.max_speed, 1.7);
+  out = sup.step(in(0.1, Label::kDenseTrees, om::TaskType::kLane));  // treatment 1.5 < cap
+  EXPECT_DOUBLE_EQ(out.state.max_speed, 1.5);
+}

@@ -65,7 +65,7 @@ TEST(MovingObstacles, YieldsToAPersonAboutToCrossThePathAhead) {
   EXPECT_TRUE(d.conflict_moving);
   EXPECT_FALSE(d.conflict_standing);
   EXPECT_NEAR(d.time, 2.5, 0.3);
-  // The same person 20 m up the lane: the tractor is not there within the 4 s horizon.
+  // The same person 20 m up the lane: the tractor is not there within the 6 s horizon (9 m + 2.8 m).
   om::MovingObstacles far;
   walk(far, 6.0, 20.0, -1.2, 1.0);
   EXPECT_EQ(far.decide(lane(), 0.0, 1.5, om::Footprint{}, 1.0).yield, om::Yield::kNone);
@@ -128,4 +128,42 @@ TEST(MovingObstacles, ParameterErrorsNameTheField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("horizon"), std::string::npos) << e.what();
   }
+}
+
+TEST(MovingObstacles, WhenBothConflictTheLaterConflictWins) {
+  // A person walking south along the lane's centre line towards the tractor (head on, 1.2 m/s,
+  // 8 m ahead at t = 1 s): standing, the front (2.8 m + 0.7 margin + the cells' 0.2 m) is met
+  // after (8 - 3.7) / 1.2 = 3.6 s; driving on at 1.5 m/s after (8 - 3.7) / 2.7 = 1.6 s:
+  // standing meets it later: halt.
+  om::MovingObstacles m;
+  for (int k = 0; k <= 10; ++k) m.update(0.1 * k, person(0.0, 9.2 - 1.2 * 0.1 * k));
+  auto d = m.decide(lane(), 0.0, 1.5, om::Footprint{}, 1.0);
+  EXPECT_TRUE(d.conflict_moving);
+  EXPECT_TRUE(d.conflict_standing);
+  EXPECT_NEAR(d.time, 1.6, 0.2);
+  EXPECT_EQ(d.yield, om::Yield::kHalt);
+  // Walking north ahead of the tractor, slower (0.5 m/s), 5 m ahead: standing is never met
+  // (it walks away); driving on at 1.5 m/s catches up: halt (follow at a distance).
+  om::MovingObstacles f;
+  for (int k = 0; k <= 10; ++k) f.update(0.1 * k, person(0.0, 4.5 + 0.05 * k));
+  d = f.decide(lane(), 0.0, 1.5, om::Footprint{}, 1.0);
+  EXPECT_TRUE(d.conflict_moving);
+  EXPECT_FALSE(d.conflict_standing);
+  EXPECT_EQ(d.yield, om::Yield::kHalt);
+}
+
+TEST(MovingObstacles, SensingSpeedLimitStopsBeforeAWalker) {
+  // 7.1 m seen ahead of the front (laser 8 m, 0.9 m behind the front), 0.8 m/s^2, 0.6 s
+  // reaction, walker 1.4 m/s head on, 0.5 m left: 0.625 v^2 + 2.35 v - 5.76 = 0 -> 1.69 m/s.
+  const double v = om::sensingSpeedLimit(7.1, 0.8, 0.6, 1.4, 0.5);
+  EXPECT_NEAR(v, 1.69, 0.01);
+  // Check by simulating the approach: both cover their distances, 0.5 m remain.
+  const double tractor = v * 0.6 + v * v / (2.0 * 0.8);
+  const double walker = 1.4 * (0.6 + v / 0.8);
+  EXPECT_NEAR(7.1 - tractor - walker, 0.5, 1e-9);
+  // No walker, no reaction: the plain stopping distance v^2 / 2a = range - margin.
+  EXPECT_NEAR(om::sensingSpeedLimit(4.5, 0.5, 0.0, 0.0, 0.5), 2.0, 1e-9);
+  // Too little range: stand still. Bad input: an error naming the values.
+  EXPECT_EQ(om::sensingSpeedLimit(1.0, 0.8, 0.6, 1.4, 0.5), 0.0);
+  EXPECT_THROW(om::sensingSpeedLimit(7.1, 0.0, 0.6, 1.4, 0.5), std::invalid_argument);
 }

@@ -11,7 +11,6 @@
 #include <cstdint>
 #include <sstream>
 #include <stdexcept>
-#include <tuple>
 
 #include "orchard_map/orchard_map.hpp"
 
@@ -115,13 +114,13 @@ void IndicatorParams::validate() const {
 const std::vector<std::string>& IndicatorFrame::names() {
   static const std::vector<std::string> kNames{
       "y_gp",  "y_fs",    "y_o",       "y_ls",    "y_re_dist",    "y_re_glr",
-      "y_gap", "y_sides", "y_re_near", "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end"};
+      "y_gap", "y_sides", "y_re_near", "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"};
   return kNames;
 }
 
 std::vector<double> IndicatorFrame::values() const {
   return {y_gp,  y_fs,    y_o,       y_ls,    y_re_dist,    y_re_glr,
-          y_gap, y_sides, y_re_near, y_re_mu, y_side_start, y_side_end, y_wall_start, y_wall_end};
+          y_gap, y_sides, y_re_near, y_re_mu, y_side_start, y_side_end, y_wall_start, y_wall_end, y_wall_edge};
 }
 
 // ------------------------------------------------------------------------------ y_fs
@@ -524,12 +523,13 @@ void WallMemory::reset() {
   frames_ = 0;
 }
 
-std::pair<double, double> WallMemory::update(double stamp, const Pose2& pose,
-                                             const std::vector<Eigen::Vector3f>& laser_base) {
+WallExtent WallMemory::update(double stamp, const Pose2& pose,
+                              const std::vector<Eigen::Vector3f>& laser_base, double axis_yaw) {
+  const WallExtent none{p_.wall_window, -p_.wall_window, p_.wall_window};
   if (!std::isfinite(stamp) || !std::isfinite(pose.x) || !std::isfinite(pose.y) ||
       !std::isfinite(pose.yaw)) {
     reset();
-    return {p_.wall_window, -p_.wall_window};
+    return none;
   }
   if (has_last_) {
     const double step = std::hypot(pose.x - last_pose_.x, pose.y - last_pose_.y);
@@ -552,6 +552,9 @@ std::pair<double, double> WallMemory::update(double stamp, const Pose2& pose,
                 static_cast<std::int64_t>(std::floor(my * inv)), 0);
     cells_[key] = Cell{static_cast<float>(mx), static_cast<float>(my), odometer_, stamp};
   }
+  // the profile's axis
+  const double ayaw = std::isfinite(axis_yaw) ? axis_yaw : pose.yaw;
+  const double ca = std::cos(ayaw), sa = std::sin(ayaw);
   // forget (every 16th frame: the profile below skips stale cells anyway)
   const bool prune = (frames_++ % 16) == 0;
   // The profile reaches wall_gap_fill beyond the reported window on both ends, so that the holes
@@ -571,8 +574,8 @@ std::pair<double, double> WallMemory::update(double stamp, const Pose2& pose,
       continue;
     }
     const double dx = k.x - pose.x, dy = k.y - pose.y;
-    const double along = c * dx + s * dy;
-    const double lat = -s * dx + c * dy;
+    const double along = ca * dx + sa * dy;
+    const double lat = -sa * dx + ca * dy;
     ++it;
     const double al = std::abs(lat);
     if (al < p_.side_lateral_min || al > p_.wall_lateral_max) continue;
@@ -614,11 +617,21 @@ std::pair<double, double> WallMemory::update(double stamp, const Pose2& pose,
     b = e + 1;
   }
   const double w = p_.wall_window;
-  if (best_first < 0) return {w, -w};
+  if (best_first < 0) return none;
   const double start = -reach + best_first * p_.wall_bin;
   const double stop = -reach + (best_last + 1) * p_.wall_bin;
-  if (stop < -w || start > w) return {w, -w};  // the corridor is outside the window
-  return {std::max(start, -w), std::min(stop, w)};
+  if (stop < -w || start > w) return none;  // the corridor is outside the window
+  WallExtent out{std::max(start, -w), std::min(stop, w), 0.0};
+  // edges: the run's ends unless they touch the profile's reach (the corridor goes on)
+  const double to_start = best_first > 0 ? start : -reach;
+  const double to_end = best_last < n - 1 ? stop : reach;
+  if (to_start <= 0.0 && to_end >= 0.0) {
+    out.edge = -std::min(-to_start, to_end);  // inside: minus the distance to the nearer edge
+  } else {
+    out.edge = to_start > 0.0 ? to_start : -to_end;  // outside: the distance to the run
+  }
+  out.edge = std::clamp(out.edge, -w, w);
+  return out;
 }
 
 // ------------------------------------------------------------------------------ frame
@@ -653,7 +666,20 @@ IndicatorFrame computeIndicators(const PlanarScan& scan,
   }
   corridorIndicators(laser, p, f.y_gap, f.y_sides);
   sideExtent(laser, p, f.y_side_start, f.y_side_end);
-  if (memory != nullptr) std::tie(f.y_wall_start, f.y_wall_end) = memory->update(stamp, pose, laser);
+  if (memory != nullptr) {
+    double axis = std::numeric_limits<double>::quiet_NaN();
+    if (map != nullptr && std::isfinite(pose.x) && std::isfinite(pose.y) &&
+        std::isfinite(pose.yaw)) {
+      if (const auto q = map->nearestRow(orchard_common::Point2(pose.x, pose.y), pose.yaw)) {
+        const Eigen::Vector2d u = map->rows()[q->index].direction() * (q->forward ? 1.0 : -1.0);
+        axis = std::atan2(u.y(), u.x());
+      }
+    }
+    const WallExtent e = memory->update(stamp, pose, laser, axis);
+    f.y_wall_start = e.start;
+    f.y_wall_end = e.end;
+    f.y_wall_edge = e.edge;
+  }
   return f;
 }
 

@@ -710,14 +710,17 @@ std::vector<Eigen::Vector2d> laneTrunks(const std::vector<int>& missing = {}) {
 
 // Drives along +x from x0 to x1 (0.04 m per frame, 25 frames/s) and returns {start, end} of the
 // wall corridor at the last frame.
-std::pair<double, double> driveLane(orchard_semantic::WallMemory& m, const IndicatorParams& p,
-                                    const std::vector<Eigen::Vector2d>& trunks, double x0,
-                                    double x1, double& t) {
-  std::pair<double, double> r{0.0, 0.0};
+struct Extent {
+  double first, second, edge;
+};
+Extent driveLane(orchard_semantic::WallMemory& m, const IndicatorParams& p,
+                 const std::vector<Eigen::Vector2d>& trunks, double x0, double x1, double& t) {
+  Extent r{0.0, 0.0, 0.0};
   for (double x = x0; x <= x1 + 1e-9; x += 0.04, t += 0.04) {
     const Pose2 pose{x, 0.0, 0.0};
     const PlanarScan s = castScan(pose, p, trunks, 0.35, {});
-    r = m.update(t, pose, orchard_semantic::laserPoints(s, p.laser_mount));
+    const auto e = m.update(t, pose, orchard_semantic::laserPoints(s, p.laser_mount));
+    r = {e.start, e.end, e.edge};
   }
   return r;
 }
@@ -735,16 +738,21 @@ TEST(WallMemory, SeesTheWallsEndAndStartBehindTheLaser) {
   auto r = driveLane(m, p, trunks, -12.0, -3.0, t);  // entering: walls start 2.65 m ahead
   EXPECT_NEAR(r.first, 2.65, 0.4);
   EXPECT_DOUBLE_EQ(r.second, p.wall_window);  // and go on beyond the window
+  EXPECT_NEAR(r.edge, 2.65, 0.4);             // outside: + distance to the corridor
   r = driveLane(m, p, trunks, -2.96, 2.0, t);  // start now 2.35 m BEHIND base_link
   EXPECT_NEAR(r.first, -2.35, 0.4);
+  EXPECT_NEAR(r.edge, -2.35, 0.4);  // inside: - distance to the nearer edge
   r = driveLane(m, p, trunks, 2.04, 10.0, t);  // mid-lane: walls over the whole window
   EXPECT_DOUBLE_EQ(r.first, -p.wall_window);
   EXPECT_DOUBLE_EQ(r.second, p.wall_window);
+  EXPECT_DOUBLE_EQ(r.edge, -p.wall_window);
   r = driveLane(m, p, trunks, 10.04, 18.0, t);  // leaving: the end 2.35 m ahead
   EXPECT_NEAR(r.second, 2.35, 0.4);
+  EXPECT_NEAR(r.edge, -2.35, 0.4);
   r = driveLane(m, p, trunks, 18.04, 21.5, t);  // the laser is past the end: memory only
   EXPECT_NEAR(r.second, -1.15, 0.4);
   EXPECT_DOUBLE_EQ(r.first, -p.wall_window);
+  EXPECT_NEAR(r.edge, 1.15, 0.4);
   // Without memory the frame alone cannot tell: no side returns ahead of the laser any more.
   double start = 0.0, end = 0.0;
   orchard_semantic::sideExtent(
@@ -754,6 +762,26 @@ TEST(WallMemory, SeesTheWallsEndAndStartBehindTheLaser) {
   r = driveLane(m, p, trunks, 21.54, 40.0, t);  // far out: no walls in the window
   EXPECT_DOUBLE_EQ(r.first, p.wall_window);
   EXPECT_DOUBLE_EQ(r.second, -p.wall_window);
+  EXPECT_DOUBLE_EQ(r.edge, p.wall_window);
+}
+
+TEST(WallMemory, TheProfileFollowsTheGivenAxisNotTheYaw) {
+  // Leaving the lane as before, then turning on the spot by 60 deg at x = 21.5: along the
+  // tractor's yaw the walls slide sideways out of the corridor band; along the row axis (yaw 0,
+  // as computeIndicators takes it from the map) the end stays 1.15 m behind base_link.
+  const IndicatorParams p;
+  const auto trunks = laneTrunks();
+  orchard_semantic::WallMemory along_row(p), along_yaw(p);
+  double t = 0.0, t2 = 0.0;
+  driveLane(along_row, p, trunks, -12.0, 21.5, t);
+  driveLane(along_yaw, p, trunks, -12.0, 21.5, t2);
+  const Pose2 turned{21.5, 0.0, M_PI / 3.0};
+  const auto pts = orchard_semantic::laserPoints(castScan(turned, p, trunks, 0.35, {}), p.laser_mount);
+  const auto a = along_row.update(t, turned, pts, 0.0);
+  const auto b = along_yaw.update(t2, turned, pts);
+  EXPECT_NEAR(a.end, -1.15, 0.4);
+  EXPECT_NEAR(a.edge, 1.15, 0.4);
+  EXPECT_DOUBLE_EQ(b.edge, p.wall_window);  // no corridor along the turned axis
 }
 
 TEST(WallMemory, ClosesMissingTreesAndForgetsWithTravel) {
@@ -792,8 +820,8 @@ TEST(WallMemory, ResetsOnTimeJumpsAndRelocalisation) {
   const auto none = std::vector<Eigen::Vector3f>{};
   auto r = m.update(t - 50.0, {10.0, 0.0, 0.0}, none);
   EXPECT_EQ(m.cells(), 0u);
-  EXPECT_DOUBLE_EQ(r.first, p.wall_window);
-  EXPECT_DOUBLE_EQ(r.second, -p.wall_window);
+  EXPECT_DOUBLE_EQ(r.start, p.wall_window);
+  EXPECT_DOUBLE_EQ(r.end, -p.wall_window);
   // so does a pose jump (relocalisation) of more than WallMemory::jump_reset
   driveLane(m, p, trunks, 10.0, 12.0, t);
   ASSERT_GT(m.cells(), 0u);

@@ -6,6 +6,9 @@
 //
 // usage: evaluate_semantic --model MODEL.yaml --train CSV [--train CSV ...]
 //          --samples CSV [--samples CSV ...] [--json OUT] [--observer-floor EPS] [--hold S]
+//          [--predictions PREFIX]
+// --predictions writes PREFIX<n>.csv per samples file n (0, 1, ...): t, true label, the three
+// classifiers' states (names; empty = unlabelled / no estimate), to see where they err.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -23,7 +26,7 @@ namespace {
 void usage() {
   std::cerr << "usage: evaluate_semantic --model MODEL.yaml --train CSV [--train CSV ...]\n"
                "         --samples CSV [--samples CSV ...] [--json OUT] [--observer-floor EPS]\n"
-               "         [--hold S]\n";
+               "         [--hold S] [--predictions PREFIX]\n";
 }
 
 std::string jnum(double x) {
@@ -77,7 +80,7 @@ void print(const char* name, const os::ClassifierScores& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string model_file, json_out;
+  std::string model_file, json_out, predictions;
   std::vector<std::string> train, samples;
   os::ObserverOptions oo;
   oo.floor = 1e-6;  // the semantic nodelet's ~observer_floor default
@@ -100,6 +103,8 @@ int main(int argc, char** argv) {
         json_out = next();
       } else if (a == "--observer-floor") {
         oo.floor = std::stod(next());
+      } else if (a == "--predictions") {
+        predictions = next();
       } else if (a == "--hold") {
         hold = std::stod(next());
       } else if (a == "-h" || a == "--help") {
@@ -128,9 +133,29 @@ int main(int argc, char** argv) {
     os::ClassifierScores s_auto, s_frame, s_kde;
     for (const auto& path : samples) {
       const os::SampleSet held = os::selectFeatures(os::readSamplesCsv(path), names);
-      s_auto.add(os::scorePredictions(os::classifySequence(model, held, oo), held, hold));
-      s_frame.add(os::scorePredictions(frame.classify(held), held, hold));
-      s_kde.add(os::scorePredictions(kde.classify(held), held, hold));
+      const std::vector<int> pa = os::classifySequence(model, held, oo);
+      const std::vector<int> pf = frame.classify(held);
+      const std::vector<int> pk = kde.classify(held);
+      s_auto.add(os::scorePredictions(pa, held, hold));
+      s_frame.add(os::scorePredictions(pf, held, hold));
+      s_kde.add(os::scorePredictions(pk, held, hold));
+      if (!predictions.empty()) {
+        const std::string out = predictions + std::to_string(&path - samples.data()) + ".csv";
+        std::ofstream f(out);
+        if (!f) throw std::runtime_error("cannot write " + out);
+        auto name = [](int z) {
+          return z >= 1 && z <= os::kNumStates ? os::stateNames()[static_cast<std::size_t>(z - 1)]
+                                               : std::string();
+        };
+        f << "t,label,automaton,frame_classifier,kde_naive_bayes\n";
+        for (std::size_t k = 0; k < held.samples.size(); ++k) {
+          char t[32];
+          std::snprintf(t, sizeof t, "%.4f", held.samples[k].t);
+          f << t << ',' << name(held.samples[k].label) << ',' << name(pa[k]) << ','
+            << name(pf[k]) << ',' << name(pk[k]) << '\n';
+        }
+        if (!f) throw std::runtime_error("error writing " + out);
+      }
       std::fprintf(stderr, "evaluate_semantic: %s done\n", path.c_str());
     }
     print("automaton", s_auto);

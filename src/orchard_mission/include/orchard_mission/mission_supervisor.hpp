@@ -67,6 +67,9 @@ struct SupervisorOutput {
 
 struct SupervisorParams {
   double clear_time = 1.0;  ///< s an obstacle must be gone before a halt is released
+  /// m/s, caps every rule's max_speed: the speed at which the tractor stops within what its
+  /// sensors see (sensingSpeedLimit); infinity = no cap
+  double speed_cap = std::numeric_limits<double>::infinity();
 };
 
 /// The fields of orchard_msgs/DriveCommand.
@@ -91,6 +94,7 @@ class MissionSupervisor {
   SupervisorOutput step(const SupervisorInput& in);
   const std::string& mode() const { return mode_; }
   const Rules& rules() const { return rules_; }
+  const SupervisorParams& params() const { return params_; }
   static TaskState taskState(const SupervisorInput& in);
 
  private:

@@ -3,9 +3,10 @@
 // centroids over the last `window` seconds, and each moving track predicted at constant velocity
 // against the tractor's own motion along its path. The mission supervisor yields (halts) when
 // continuing would bring a moving obstacle within `margin` of the footprint during the next
-// `horizon` seconds while standing still would not — or when both would (a stopped tractor is
-// the state a person can see and walk around). It goes on when only standing would conflict
-// (the obstacle crosses behind a tractor that keeps moving). ROS-free; time from the stamps.
+// `horizon` seconds while standing still would not. It goes on when only standing would
+// conflict (the obstacle crosses behind a tractor that keeps moving). When both would (a walker
+// heading for the spot where the tractor stands and where it is going), the later conflict
+// wins, a tie (within prefer_moving_by) going to standing. ROS-free; time from the stamps.
 //
 // The OctoMap grid keeps a hit for hit_ttl (3 s) unless a later beam carves it, so a walking
 // person leaves a short trail of cells: the whole cluster is shifted along the prediction,
@@ -32,11 +33,16 @@ struct MovingObstacleParams {
   /// m: a cluster wider than this is not a person or animal (a hedge the map lacks) and is not
   /// tracked as moving
   double max_extent = 4.0;
-  double horizon = 4.0;  ///< s of prediction
+  /// s of prediction: the braking time from the headland speed (2.5 m/s at 0.8 m/s^2: 3.1 s)
+  /// plus the time a walker needs to cross the footprint and its margins (1.3 m/s: 3 s)
+  double horizon = 6.0;
   double step = 0.1;     ///< s between predicted instants
   /// m between the predicted obstacle cells and the footprint: person radius (0.3) + the
-  /// velocity error over the horizon at 0.1 m/s (0.4)
+  /// velocity error of 0.1 m/s over 4 s (0.4)
   double margin = 0.7;
+  /// s: when standing still would be met as well, driving on is chosen only if its conflict
+  /// comes this much later than standing's (the tractor gets out of the mover's way)
+  double prefer_moving_by = 1.0;
   std::size_t max_cells = 24;  ///< cells of a cluster used in the prediction (evenly sampled)
   void validate() const;       ///< std::invalid_argument naming the field and value
 };
@@ -61,6 +67,16 @@ struct YieldDecision {
   double time = 0.0;               ///< s until the first predicted conflict when continuing
   int track = -1;                  ///< the track of that conflict
 };
+
+/// The highest speed (m/s) at which the tractor still stops before a walker coming head on at
+/// `walker_speed` from the edge of what the sensors see, `range_ahead` m ahead of the front:
+/// reaction (detection, tracking, actuation) at constant speed, then braking at `deceleration`,
+/// while the walker keeps coming, with `margin` m left. Solves
+///   v^2 / (2 a) + v (t_r + v_w / a) + v_w t_r + margin = range_ahead   for v >= 0
+/// (0 when even standing still leaves less than the margin). std::invalid_argument on
+/// non-finite or non-positive range / deceleration, negative times or speeds.
+double sensingSpeedLimit(double range_ahead, double deceleration, double reaction,
+                         double walker_speed, double margin);
 
 class MovingObstacles {
  public:

@@ -41,7 +41,14 @@
 //             metres of a row end look like the headland driving out and like the lane driving
 //             in; with it the wall end (driving out) and start (driving in) stay measurable as
 //             they pass under and behind the tractor. In a lane: start = -wall_window, end =
-//             +wall_window; no walls: start = +wall_window, end = -wall_window.
+//             +wall_window; no walls: start = +wall_window, end = -wall_window. The axis is the
+//             nearest mapped row's direction (oriented with the heading) when a map is given, so
+//             that the profile does not swing with the tractor's yaw in a headland turn; the
+//             tractor's heading without a map.
+//  y_wall_edge  signed along distance from base_link to the nearest edge (start or end) of the
+//             corridor: negative inside it, positive outside; -wall_window deep in a lane,
+//             +wall_window with no corridor near. Direction-free: the end_of_row band (the
+//             last / first metres of a row at the rear axle) is an interval of it.
 // The last four see where the tractor is relative to the row ends: inside a lane the walls
 // start beside the laser (y_side_start below one tree spacing, y_re_near near the laser offset)
 // and run to the window's end; driving out, y_side_end and y_re_dist shrink to 0 / the laser
@@ -167,10 +174,11 @@ struct IndicatorParams {
   double side_lateral_min = 0.6;
 
   // --- wall memory (y_wall_start, y_wall_end; WallMemory)
-  /// m, lateral band of a side wall: a lane's canopy walls stand 1.1-1.7 m beside the centre
-  /// line (dense / sparse rows, 4.5-5 m apart); 3.0 m keeps the row ends a headland passes by
-  /// (3 m and more away) out.
-  double wall_lateral_max = 3.0;
+  /// m, lateral band of a side wall (from side_lateral_min): a lane's canopy walls stand
+  /// 1.1-1.7 m beside the centre line (dense / sparse rows, 4.5-5 m apart), and up to 3.75 m in
+  /// the 7.5 m lanes between two blocks; a corridor needs walls on BOTH sides, so the row ends
+  /// a headland passes by (on one side) do not make one.
+  double wall_lateral_max = 4.0;
   double wall_bin = 0.25;    ///< m, along-bins of the wall profile
   /// m: the reported start and end are clipped to [-wall_window, +wall_window] of base_link (the
   /// profile itself reaches wall_gap_fill farther on both ends); the laser sees 9.9 m ahead of
@@ -217,13 +225,14 @@ struct IndicatorFrame {
   double y_side_end = 0.0;
   double y_wall_start = 0.0;  ///< 0 without a WallMemory
   double y_wall_end = 0.0;
+  double y_wall_edge = 0.0;
 
   Plane ground;  ///< in base_link
   Line2 line;    ///< the y_ls line in base_link
   RowEnd row_end;
 
   /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides", "y_re_near",
-  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end"} (new indicators are appended: models select
+  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"} (new indicators are appended: models select
   /// their features by name).
   static const std::vector<std::string>& names();
   /// Values in the order of names().
@@ -284,16 +293,24 @@ void sideExtent(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorP
 /// Cells of wall_cell hold the odometer reading (travelled distance) and time of their last
 /// return; older than wall_memory_distance of travel or wall_memory_time are forgotten. Memory
 /// is bounded: the fan covers at most (2 range_max) x (memory distance + 2 range_max).
+/// The wall corridor along an axis through base_link (see y_wall_start / _end / _edge).
+struct WallExtent {
+  double start = 0.0;
+  double end = 0.0;
+  double edge = 0.0;
+};
+
 class WallMemory {
  public:
   explicit WallMemory(const IndicatorParams& p);
   /// Forget everything (time jump back, relocalisation).
   void reset();
   /// Adds a frame's laser returns (base_link) seen at `pose` (base_link in map) at `stamp` (s)
-  /// and returns {start, end} of the wall corridor relative to base_link. A stamp more than 1 s
-  /// before the previous one, or a pose jump of more than jump_reset m, resets the memory first.
-  std::pair<double, double> update(double stamp, const Pose2& pose,
-                                   const std::vector<Eigen::Vector3f>& laser_base);
+  /// and returns the wall corridor along the axis of yaw `axis_yaw` (map frame; NaN: the pose's
+  /// yaw) through base_link. A stamp more than 1 s before the previous one, or a pose jump of
+  /// more than jump_reset m, resets the memory first.
+  WallExtent update(double stamp, const Pose2& pose, const std::vector<Eigen::Vector3f>& laser_base,
+                    double axis_yaw = std::numeric_limits<double>::quiet_NaN());
   std::size_t cells() const { return cells_.size(); }
   double odometer() const { return odometer_; }
   /// m; a larger pose step between two frames is a relocalisation, not motion.
