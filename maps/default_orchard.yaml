@@ -48,10 +48,13 @@ zones:
   - {label: dense_trees, polygon: [[-2.25, 0.0], [27.5, 0.0], [27.5, 90.0], [-2.25, 90.0]]}
   - {label: sparse_trees, polygon: [[27.5, 0.0], [57.5, 0.0], [57.5, 80.0], [27.5, 80.0]]}
   - {label: dense_trees, polygon: [[57.5, 0.0], [80.5, 0.0], [80.5, 70.0], [57.5, 70.0]]}
-  # row ends: last metres of the rows and the first of the headland
+  # row ends: the last 3 m of the planted rows and the first 2 m of the headland beyond their
+  # last trees. The sparse rows' 3 m spacing stops at y = 78 (26 x 3 m), short of their nominal
+  # end at 80: their band is 75..80 (it was 77..82, 2 m off the trees, until the semantic
+  # evaluation showed the sensors could not agree with it).
   - {label: end_of_row, polygon: [[-2.25, -2.0], [80.5, -2.0], [80.5, 3.0], [-2.25, 3.0]]}
   - {label: end_of_row, polygon: [[-2.25, 87.0], [27.5, 87.0], [27.5, 92.0], [-2.25, 92.0]]}
-  - {label: end_of_row, polygon: [[27.5, 77.0], [57.5, 77.0], [57.5, 82.0], [27.5, 82.0]]}
+  - {label: end_of_row, polygon: [[27.5, 75.0], [57.5, 75.0], [57.5, 80.0], [27.5, 80.0]]}
   - {label: end_of_row, polygon: [[57.5, 67.0], [80.5, 67.0], [80.5, 72.0], [57.5, 72.0]]}
 treatment_areas:
   # spraying from the lane s06|c01 (x = 59) would drift onto the pears: not in the area

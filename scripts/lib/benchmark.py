@@ -509,7 +509,7 @@ def bench_mission(root, quick):
     import yaml
     bench_planner(root, quick)
     runs = 2 if quick else 6
-    factor = 5.0
+    factor = 3.0  # what the 2-core machine sustains with the whole stack (5x starved it)
     seed = 20267  # the campaign seed: the same scenarios every time
     print('mission campaign (%d faulted closed-loop runs, demo.launch stack:=true, %.0fx, '
           'campaign seed %d):' % (runs, factor, seed), flush=True)
@@ -617,14 +617,22 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
     ap.add_argument('--quick', action='store_true', help='shorter runs')
+    parts = [('simulator', bench_simulator), ('simulator_live', bench_simulator_live),
+             ('drivers', bench_drivers), ('localisation', bench_localisation),
+             ('semantic', bench_semantic), ('mission', bench_mission)]
+    ap.add_argument('--only', default='',
+                    help='comma-separated parts to run (%s); default all' %
+                    ', '.join(n for n, _ in parts))
     a = ap.parse_args()
+    only = [x for x in a.only.split(',') if x]
+    unknown = [x for x in only if x not in dict(parts)]
+    if unknown:
+        ap.error('--only: unknown part(s) %s (parts: %s)' % (
+            ', '.join(unknown), ', '.join(n for n, _ in parts)))
     print('Orchard Supervisor benchmarks (%s)' % time.strftime('%Y-%m-%d %H:%M'))
-    bench_simulator(a.root, a.quick)
-    bench_simulator_live(a.root, a.quick)
-    bench_drivers(a.root, a.quick)
-    bench_localisation(a.root, a.quick)
-    bench_semantic(a.root, a.quick)
-    bench_mission(a.root, a.quick)
+    for name, bench in parts:
+        if not only or name in only:
+            bench(a.root, a.quick)
     print('%d figures measured' % len(ROWS))
 
 

@@ -1,17 +1,9 @@
 // Default coverage route (serpentine with row skipping) and a pure-pursuit follower.
 //
 // Route construction:
-//  1. Lanes are grouped into blocks: consecutive lanes of map.lanes() (sorted left to right
-//     across parallel rows) that are parallel, share a row (adjacent) and span the same
-//     extent along the rows (same row ends, within 1 m). Blocks of more than kMaxBlock lanes
-//     are split into chunks so the ordering search below stays small.
-//  2. Within a block the lane order is a Hamiltonian path over the lanes in which every
-//     consecutive pair is at least 2 * turning_radius apart laterally (a plain U-turn then
-//     fits); it minimises the lateral distance driven in the headland (Held-Karp dynamic
-//     programming over subsets). For 0..n-1 evenly spaced lanes at half the turn diameter
-//     this gives the classic skip-one pattern (0, 2, 4, 1, 3 for five lanes). Only when no
-//     such order exists (fewer than five lanes spaced closer than 2R) an omega turn joins
-//     two lanes closer than 2R.
+//  1.-2. The lane order and directions are orchard_map::coverageOrder (orchard_map/coverage.hpp:
+//     blocks of adjacent parallel lanes, Held-Karp order with lanes >= 2R apart, skip-one),
+//     shared with the mission's default mission.
 //  3. Each lane is driven along its full centre line, extended by lead_in beyond both row
 //     ends. Turns: both lanes are extended straight into the headland up to a common level
 //     past the ends of every row the turn crosses, then joined by the shortest Dubins path
@@ -19,6 +11,8 @@
 //     (RSR/LSL = two quarter arcs with a straight between for lanes >= 2R apart).
 //  4. Points are sampled every `spacing` m of arc length along the analytic path.
 #include "orchard_sim/route.hpp"
+
+#include "orchard_map/coverage.hpp"
 
 #include <ompl/base/ScopedState.h>
 #include <ompl/base/spaces/DubinsStateSpace.h>
@@ -45,9 +39,7 @@ namespace {
 using orchard_map::Lane;
 using orchard_map::OrchardMap;
 
-constexpr std::size_t kMaxBlock = 12;
 constexpr double kParallelCos = 0.9998;  // ~1 deg
-constexpr double kOmegaPenalty = 1e4;    // m-equivalent cost of an omega turn
 // Straight driven in the headland between a turn's arcs and a lane's lead-in (both ways):
 // a path follower has to settle after the arc before the rows. Pure pursuit with a 3 m
 // lookahead leaves 0.16 m of lateral error 4 m after a 4.5 m arc, 0.05 m after 8 m.
@@ -135,82 +127,6 @@ bool parallel(const Lane& a, const Lane& b) {
   return std::abs(a.direction().dot(b.direction())) > kParallelCos;
 }
 
-// Lateral coordinate of a lane across the rows of its direction group.
-double lateral(const Lane& l, const Point2& u) { return Point2(-u.y(), u.x()).dot(l.start); }
-
-std::vector<std::vector<std::size_t>> makeBlocks(const OrchardMap& map) {
-  const auto& lanes = map.lanes();
-  std::vector<std::vector<std::size_t>> blocks;
-  for (std::size_t i = 0; i < lanes.size(); ++i) {
-    bool join = false;
-    if (!blocks.empty() && blocks.back().back() + 1 == i) {
-      const Lane& prev = lanes[i - 1];
-      const Lane& cur = lanes[i];
-      const Point2 u = prev.direction();
-      join = parallel(prev, cur) && prev.right_row == cur.left_row &&
-             std::abs(u.dot(prev.start) - u.dot(cur.start)) < 1.0 &&
-             std::abs(u.dot(prev.end) - u.dot(cur.end)) < 1.0;
-    }
-    if (join) {
-      blocks.back().push_back(i);
-    } else {
-      blocks.push_back({i});
-    }
-  }
-  // Split big blocks into nearly equal chunks of contiguous lanes.
-  std::vector<std::vector<std::size_t>> out;
-  for (const auto& b : blocks) {
-    const std::size_t chunks = (b.size() + kMaxBlock - 1) / kMaxBlock;
-    std::size_t begin = 0;
-    for (std::size_t c = 0; c < chunks; ++c) {
-      const std::size_t end = (b.size() * (c + 1)) / chunks;
-      out.emplace_back(b.begin() + static_cast<long>(begin), b.begin() + static_cast<long>(end));
-      begin = end;
-    }
-  }
-  return out;
-}
-
-// Held-Karp: order of n lanes minimising start_cost[first] + sum edge[i][j].
-std::vector<std::size_t> bestOrder(const std::vector<double>& start_cost,
-                                   const std::vector<std::vector<double>>& edge) {
-  const std::size_t n = start_cost.size();
-  const std::size_t full = (std::size_t{1} << n) - 1;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<std::vector<double>> dp(full + 1, std::vector<double>(n, kInf));
-  std::vector<std::vector<int>> from(full + 1, std::vector<int>(n, -1));
-  for (std::size_t i = 0; i < n; ++i) dp[std::size_t{1} << i][i] = start_cost[i];
-  for (std::size_t mask = 1; mask <= full; ++mask) {
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!(mask & (std::size_t{1} << j)) || dp[mask][j] == kInf) continue;
-      for (std::size_t k = 0; k < n; ++k) {
-        if (mask & (std::size_t{1} << k)) continue;
-        const std::size_t next = mask | (std::size_t{1} << k);
-        const double c = dp[mask][j] + edge[j][k];
-        if (c < dp[next][k]) {
-          dp[next][k] = c;
-          from[next][k] = static_cast<int>(j);
-        }
-      }
-    }
-  }
-  std::size_t last = 0;
-  for (std::size_t j = 1; j < n; ++j) {
-    if (dp[full][j] < dp[full][last]) last = j;
-  }
-  std::vector<std::size_t> order;
-  std::size_t mask = full;
-  int cur = static_cast<int>(last);
-  while (cur >= 0) {
-    order.push_back(static_cast<std::size_t>(cur));
-    const int prev = from[mask][static_cast<std::size_t>(cur)];
-    mask &= ~(std::size_t{1} << static_cast<std::size_t>(cur));
-    cur = prev;
-  }
-  std::reverse(order.begin(), order.end());
-  return order;
-}
-
 // Appends the shortest Dubins path from `a` to `b` (OMPL) to the sampler.
 void appendDubins(PathSampler& sampler, const Pose& a, const Pose& b, double radius, double speed,
                   int task) {
@@ -234,11 +150,6 @@ void appendDubins(PathSampler& sampler, const Pose& a, const Pose& b, double rad
   }
   sampler.snap(b);
 }
-
-struct LaneDrive {
-  std::size_t lane = 0;
-  bool forward = true;  ///< start -> end
-};
 
 Pose laneEntry(const Lane& l, bool forward, double lead_in) {
   const Point2 u = l.direction();
@@ -264,69 +175,9 @@ Route makeSerpentineRoute(const OrchardMap& map, const RouteParams& params) {
   if (lanes.empty()) return route;
   const double two_r = 2.0 * params.turning_radius;
 
-  // Blocks, west (smallest x of a lane centre) to east.
-  auto blocks = makeBlocks(map);
-  auto west = [&](const std::vector<std::size_t>& b) {
-    double x = std::numeric_limits<double>::infinity();
-    for (std::size_t i : b) x = std::min(x, 0.5 * (lanes[i].start.x() + lanes[i].end.x()));
-    return x;
-  };
-  std::stable_sort(blocks.begin(), blocks.end(),
-                   [&](const auto& a, const auto& b) { return west(a) < west(b); });
-
-  // Lane order and driving directions.
-  std::vector<LaneDrive> drives;
-  for (const auto& block : blocks) {
-    const std::size_t n = block.size();
-    const Point2 u = lanes[block.front()].direction();
-    std::vector<double> c(n);
-    for (std::size_t i = 0; i < n; ++i) c[i] = lateral(lanes[block[i]], u);
-    auto cost = [&](double dc) {
-      return std::abs(dc) + (std::abs(dc) < two_r - 1e-6 ? kOmegaPenalty : 0.0);
-    };
-    std::vector<double> start_cost(n, 0.0);
-    if (drives.empty()) {
-      // The route starts at the south end of the westernmost lane.
-      std::size_t first = 0;
-      for (std::size_t i = 1; i < n; ++i) {
-        const Lane& a = lanes[block[i]];
-        const Lane& b = lanes[block[first]];
-        if (a.start.x() + a.end.x() < b.start.x() + b.end.x()) first = i;
-      }
-      std::fill(start_cost.begin(), start_cost.end(), std::numeric_limits<double>::infinity());
-      start_cost[first] = 0.0;
-    } else {
-      const Lane& prev = lanes[drives.back().lane];
-      const Point2 exit = laneExit(prev, drives.back().forward, params.lead_in).p;
-      for (std::size_t i = 0; i < n; ++i) {
-        const Lane& l = lanes[block[i]];
-        start_cost[i] = parallel(prev, l) ? cost(c[i] - lateral(prev, u))
-                                          : (exit - 0.5 * (l.start + l.end)).norm();
-      }
-    }
-    std::vector<std::vector<double>> edge(n, std::vector<double>(n, 0.0));
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < n; ++j) edge[i][j] = cost(c[i] - c[j]);
-    }
-    const auto order = bestOrder(start_cost, edge);
-    for (std::size_t k = 0; k < n; ++k) {
-      const Lane& l = lanes[block[order[k]]];
-      bool forward;
-      if (drives.empty()) {
-        forward = l.start.y() <= l.end.y();  // from the south end
-      } else {
-        // Enter from the headland where the previous lane left: same end of the rows.
-        const Pose exit =
-            laneExit(lanes[drives.back().lane], drives.back().forward, params.lead_in);
-        const double d_start = (exit.p - l.start).norm();
-        const double d_end = (exit.p - l.end).norm();
-        forward = parallel(lanes[drives.back().lane], l)
-                      ? heading(exit.yaw).dot(l.direction()) < 0.0
-                      : d_start <= d_end;
-      }
-      drives.push_back({block[order[k]], forward});
-    }
-  }
+  // Lane order and driving directions (shared with the mission's default mission).
+  const std::vector<orchard_map::LaneDrive> drives =
+      orchard_map::coverageOrder(map, params.turning_radius);
 
   // Path.
   PathSampler sampler(map, params, route);

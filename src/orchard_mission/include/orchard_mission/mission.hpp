@@ -4,15 +4,15 @@
 // headland turns between lanes, and go-to-point transits. ROS-free; every error is an
 // orchard_common::DataFileError naming file, field and value.
 //
-// The serpentine lane ordering with row skipping (coverageOrder) lives here; the simulator's
-// open-loop route (orchard_sim/route.cpp) used the same algorithm and can call this instead
-// (dependency direction: orchard_sim -> orchard_mission, never the reverse).
+// The serpentine lane ordering with row skipping (coverageOrder) is orchard_map's
+// (orchard_map/coverage.hpp), shared with the simulator's open-loop route.
 #pragma once
 
 #include <cstddef>
 #include <string>
 #include <vector>
 
+#include "orchard_map/coverage.hpp"
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/path.hpp"
 
@@ -86,20 +86,9 @@ class MissionProgress {
   double length_;
 };
 
-/// One lane in a coverage order: lane index and driving direction.
-struct LaneDrive {
-  std::size_t lane = 0;
-  bool forward = true;  ///< Lane::start -> Lane::end
-};
-
-/// Serpentine coverage of every lane of the map (block by block, west to east), starting at
-/// the south end of the westernmost lane. Within a block of adjacent, parallel lanes of the
-/// same extent the order is the Hamiltonian path (Held-Karp) minimising the lateral headland
-/// distance such that consecutive lanes are at least 2 * turning_radius apart (a U-turn
-/// fits); the skipped lanes are covered on the way back (0, 2, 4, 1, 3 for five lanes at
-/// half the turn diameter). Only when no such order exists two closer lanes are joined (the
-/// turn needs an omega/bulb manoeuvre, which the planner plans).
-std::vector<LaneDrive> coverageOrder(const orchard_map::OrchardMap& map, double turning_radius);
+/// Serpentine coverage of every lane (orchard_map/coverage.hpp).
+using orchard_map::coverageOrder;
+using orchard_map::LaneDrive;
 
 /// The default mission: coverageOrder() as lane tasks (tool `sprayer`, mode auto) joined by
 /// headland turn tasks.

@@ -53,7 +53,7 @@ zones:
   # row ends: last metres of the rows and the first of the headland
   - {label: end_of_row, polygon: [[-2.25, -2.0], [80.5, -2.0], [80.5, 3.0], [-2.25, 3.0]]}
   - {label: end_of_row, polygon: [[-2.25, 87.0], [27.5, 87.0], [27.5, 92.0], [-2.25, 92.0]]}
-  - {label: end_of_row, polygon: [[27.5, 77.0], [57.5, 77.0], [57.5, 82.0], [27.5, 82.0]]}
+  - {label: end_of_row, polygon: [[27.5, 75.0], [57.5, 75.0], [57.5, 80.0], [27.5, 80.0]]}
   - {label: end_of_row, polygon: [[57.5, 67.0], [80.5, 67.0], [80.5, 72.0], [57.5, 72.0]]}
 treatment_areas:
   # spraying from the lane s06|c01 (x = 59) would drift onto the pears: not in the area
