@@ -214,6 +214,14 @@ SemanticModel train(const SampleSet& set, const TrainerOptions& o, const Progres
     throw std::invalid_argument("train: smoothing constants and max_gap must be > 0");
   }
   if (set.features.empty()) throw std::invalid_argument("train: no feature");
+  for (const auto& [name, levels] : o.feature_max_levels) {
+    if (std::find(set.features.begin(), set.features.end(), name) == set.features.end())
+      throw std::invalid_argument("train: feature_max_levels names '" + name +
+                                  "', which is not a feature of the samples");
+    if (levels < 1)
+      throw std::invalid_argument("train: feature_max_levels " + name + " = " +
+                                  std::to_string(levels) + ": must be >= 1");
+  }
   for (std::size_t k = 0; k < set.samples.size(); ++k) {
     const Sample& s = set.samples[k];
     if (s.features.size() != set.features.size()) {
@@ -245,7 +253,10 @@ SemanticModel train(const SampleSet& set, const TrainerOptions& o, const Progres
       if (s.label > 0) per_class[static_cast<std::size_t>(s.label - 1)].push_back(s.features[i]);
     }
     QuantiserDesign d;
-    fq.push_back({set.features[i], Quantiser::design(per_class, o.quantiser, &d)});
+    QuantiserOptions qo = o.quantiser;
+    if (const auto it = o.feature_max_levels.find(set.features[i]); it != o.feature_max_levels.end())
+      qo.max_levels = it->second;
+    fq.push_back({set.features[i], Quantiser::design(per_class, qo, &d)});
     prov["training_error_" + set.features[i]] = number(d.training_error);
     rep.quantisers.push_back(d);
   }
@@ -359,6 +370,8 @@ SemanticModel train(const SampleSet& set, const TrainerOptions& o, const Progres
                       std::to_string(o.quantiser.max_levels) + ", min level fraction " +
                       number(o.quantiser.min_level_fraction) + ", min level samples " +
                       std::to_string(o.quantiser.min_level_samples);
+  for (const auto& [name, levels] : o.feature_max_levels)
+    prov["max_levels_" + name] = std::to_string(levels);
   for (int z = 1; z <= kNumStates; ++z) {
     prov["samples_" + stateNames()[static_cast<std::size_t>(z - 1)]] =
         std::to_string(static_cast<long>(n_z[static_cast<std::size_t>(z - 1)]));

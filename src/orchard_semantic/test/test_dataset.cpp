@@ -46,17 +46,20 @@ TEST(DatasetBuilder, UsesTheLatestCloudOnlyWhileFresh) {
   // 0.25 s after the cloud: fresh (nodelet's cloud_max_age 0.3 s).
   const auto a = b.addScan(0.25, scan);
   ASSERT_TRUE(a.has_value());
-  const IndicatorFrame direct =
-      computeIndicators(scan, groundCloud(), {0.0, 0.0, 0.0}, nullptr, b.options().indicators);
-  EXPECT_EQ(a->features, direct.values());  // bit-identical: same inputs, same code
+  // bit-identical: same inputs, same code (and a wall memory of its own, as the builder has)
+  orchard_semantic::WallMemory memory(b.options().indicators);
+  const IndicatorFrame direct = computeIndicators(scan, groundCloud(), {0.0, 0.0, 0.0}, nullptr,
+                                                  b.options().indicators, &memory, 0.25);
+  EXPECT_EQ(a->features, direct.values());
   EXPECT_GT(a->features[0], 100.0);         // y_gp: 4 x 4 m at 0.25 m cells = 256 cells
   // 0.35 s after it: stale, the frame is computed without a cloud (y_gp = 0).
   b.addPose(0.3, {0.0, 0.0, 0.0}, 1.5, 0.0);
   const auto c = b.addScan(0.35, scan);
   ASSERT_TRUE(c.has_value());
   EXPECT_EQ(c->features[0], 0.0);
-  EXPECT_EQ(c->features,
-            computeIndicators(scan, {}, {0.0, 0.0, 0.0}, nullptr, b.options().indicators).values());
+  EXPECT_EQ(c->features, computeIndicators(scan, {}, {0.0, 0.0, 0.0}, nullptr,
+                                           b.options().indicators, &memory, 0.35)
+                             .values());
   EXPECT_EQ(b.stats().without_cloud, 1u);
   EXPECT_EQ(b.samples().samples.size(), 2u);
   EXPECT_EQ(b.samples().features, IndicatorFrame::names());

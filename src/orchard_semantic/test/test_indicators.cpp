@@ -150,6 +150,9 @@ TEST(IndicatorFrame, NamesMatchValues) {
   f.y_re_mu = 10;
   f.y_side_start = 11;
   f.y_side_end = 12;
+  f.y_wall_start = 13;
+  f.y_wall_end = 14;
+  f.y_wall_edge = 15;
   const auto v = f.values();
   ASSERT_EQ(v.size(), IndicatorFrame::names().size());
   for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(v[i], static_cast<double>(i + 1));

@@ -270,5 +270,29 @@ TEST(Csv, BadIntervalLinesAreNamed) {
   expectCsvError("begin,end,label\n", ":1: header column 1 = 'begin': expected 'start'", true);
 }
 
+TEST(Trainer, PerFeatureLevelCapsOverrideTheGlobalOne) {
+  const SampleSet training = tour(3, 3);
+  TrainerOptions o;
+  o.quantiser.max_levels = 2;
+  const SemanticModel two = train(training, o);
+  for (const auto& f : two.features()) EXPECT_LE(f.quantiser.levels(), 2u) << f.name;
+  // one feature may have more levels; the others keep the global cap
+  const std::string first = training.features.front();
+  o.feature_max_levels[first] = 1;
+  const SemanticModel one = train(training, o);
+  EXPECT_EQ(one.features().front().quantiser.levels(), 1u);
+  EXPECT_EQ(one.provenance().at("max_levels_" + first), "1");
+  // errors name the feature
+  o.feature_max_levels = {{"y_nonexistent", 3}};
+  try {
+    train(training, o);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("y_nonexistent"), std::string::npos) << e.what();
+  }
+  o.feature_max_levels = {{first, 0}};
+  EXPECT_THROW(train(training, o), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace orchard_semantic

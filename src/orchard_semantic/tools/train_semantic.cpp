@@ -2,7 +2,8 @@
 // (trainer.hpp format, e.g. from semantic_dataset or extract_indicators). ROS-free.
 //
 // usage: train_semantic --samples CSV [--samples CSV ...] --out MODEL.yaml
-//          [--features y_gp,y_fs,...] [--max-levels N] [--estimator factorised|joint]
+//          [--features y_gp,y_fs,...] [--max-levels N] [--levels NAME=N,...]
+//          [--estimator factorised|joint]
 //          [--transition-alpha A] [--output-alpha A] [--speed-boundaries B,..|none]
 //          [--yaw-rate-boundaries B,..|none] [--max-gap S] [--quiet]
 #include <unistd.h>
@@ -23,7 +24,8 @@ namespace {
 void usage() {
   std::cerr
       << "usage: train_semantic --samples CSV [--samples CSV ...] --out MODEL.yaml\n"
-         "         [--features y_gp,y_fs,...] [--max-levels N] [--estimator factorised|joint]\n"
+         "         [--features y_gp,y_fs,...] [--max-levels N] [--levels NAME=N,...]\n"
+         "         [--estimator factorised|joint]\n"
          "         [--transition-alpha A] [--output-alpha A] [--speed-boundaries B,...|none]\n"
          "         [--yaw-rate-boundaries B,...|none] [--max-gap S] [--quiet]\n";
 }
@@ -72,6 +74,13 @@ int main(int argc, char** argv) {
         features = splitList(next());
       } else if (a == "--max-levels") {
         o.quantiser.max_levels = std::stoi(next());
+      } else if (a == "--levels") {
+        for (const auto& item : splitList(next())) {
+          const auto eq = item.find('=');
+          if (eq == std::string::npos || eq == 0)
+            throw std::invalid_argument("'" + item + "' is not NAME=LEVELS");
+          o.feature_max_levels[item.substr(0, eq)] = std::stoi(item.substr(eq + 1));
+        }
       } else if (a == "--estimator") {
         const std::string e = next();
         if (e == "factorised") {

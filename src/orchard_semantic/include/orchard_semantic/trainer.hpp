@@ -64,6 +64,9 @@ enum class LEstimator { kFactorised, kJoint };
 
 struct TrainerOptions {
   QuantiserOptions quantiser;
+  /// per-feature cap on the levels, overriding quantiser.max_levels (e.g. more levels for the
+  /// one indicator whose boundaries differ between blocks); names must be features
+  std::map<std::string, int> feature_max_levels;
   MotionQuantiser motion;
   LEstimator estimator = LEstimator::kFactorised;
   double transition_alpha = 1.0;  ///< a_T (> 0)
