@@ -17,6 +17,7 @@
 #include <orchard_msgs/DriveCommand.h>
 #include <orchard_msgs/LocalisationSupervisorState.h>
 #include <orchard_msgs/MissionState.h>
+#include <orchard_msgs/SemanticIndicators.h>
 #include <orchard_msgs/SemanticState.h>
 #include <ros/package.h>
 #include <ros/ros.h>
@@ -108,8 +109,11 @@ class MissionNodelet : public nodelet::Nodelet {
     subs_.push_back(nh.subscribe("localisation/odometry", 20, &MissionNodelet::onPose, this));
     subs_.push_back(
         nh.subscribe("localisation/supervisor", 10, &MissionNodelet::onLocalisation, this));
-    if (use_semantic_)
+    if (use_semantic_) {
       subs_.push_back(nh.subscribe("semantic/state", 10, &MissionNodelet::onSemantic, this));
+      subs_.push_back(
+          nh.subscribe("semantic/indicators", 10, &MissionNodelet::onIndicators, this));
+    }
     subs_.push_back(nh.subscribe("obstacle_grid/occupied", 2, &MissionNodelet::onObstacles, this));
     timer_ =
         nh.createTimer(ros::Duration(1.0 / std::max(rate_, 1.0)), &MissionNodelet::onTimer, this);
@@ -157,6 +161,7 @@ class MissionNodelet : public nodelet::Nodelet {
     obstacles_ = std::make_unique<ObstacleCells>(*map_, cp);
     MovingObstacleParams mp;
     pnh.param("predict_moving", predict_moving_, true);
+    pnh.param("canopy_sensing", use_canopy_, true);
     pnh.param("moving_horizon", mp.horizon, mp.horizon);
     pnh.param("moving_margin", mp.margin, mp.margin);
     pnh.param("moving_min_speed", mp.min_speed, mp.min_speed);
@@ -206,6 +211,18 @@ class MissionNodelet : public nodelet::Nodelet {
     semantic_consistent_ = m->consistent;
     semantic_stamp_ = m->header.stamp.toSec();
   }
+  // The sensed tree walls (canopy-sensing sprayer, ToolGate): y_wall_start / y_wall_end.
+  void onIndicators(const orchard_msgs::SemanticIndicators::ConstPtr& m) {
+    double start = std::nan(""), end = std::nan("");
+    for (std::size_t i = 0; i < m->names.size() && i < m->values.size(); ++i) {
+      if (m->names[i] == "y_wall_start") start = m->values[i];
+      if (m->names[i] == "y_wall_end") end = m->values[i];
+    }
+    canopy_start_ = start;
+    canopy_end_ = end;
+    canopy_stamp_ = m->header.stamp.toSec();
+  }
+
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& m) {
     if (!obstacles_) return;
     std::vector<Eigen::Vector3d> pts;
@@ -364,6 +381,10 @@ class MissionNodelet : public nodelet::Nodelet {
     g.semantic_state = in.detected_state;
     g.semantic_consistent = out.action.semantic_consistent && (semantic_fresh || !use_semantic_);
     g.semantic_stamp = semantic_fresh ? semantic_stamp_ : t;
+    g.canopy_known = use_semantic_ && use_canopy_;
+    g.canopy_start = canopy_start_;
+    g.canopy_end = canopy_end_;
+    g.canopy_stamp = canopy_stamp_;
     const ToolGateDecision d = gate_->evaluate(g);
     std_msgs::Bool spray;
     spray.data = d.on;
@@ -467,7 +488,8 @@ class MissionNodelet : public nodelet::Nodelet {
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<ObstacleCells> obstacles_;
   std::unique_ptr<MovingObstacles> moving_;
-  bool predict_moving_ = true, yielding_ = false;
+  bool predict_moving_ = true, yielding_ = false, use_canopy_ = true;
+  double canopy_start_ = std::nan(""), canopy_end_ = std::nan(""), canopy_stamp_ = -1e9;
   long yields_ = 0;
   double last_rule_speed_ = 0.0;
   std::unique_ptr<ToolGate> gate_;

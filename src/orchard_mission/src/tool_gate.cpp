@@ -49,6 +49,14 @@ ToolGateDecision ToolGate::evaluate(const ToolGateInput& in) const {
       !map_.toolAllowedAt(in.pose.p() - travel * slack * dir, params_.tool)) {
     return off("too close to the treatment area's border");
   }
+  if (in.canopy_known) {
+    if (!fresh(in.canopy_stamp)) return off("canopy view stale");
+    const double reach = std::abs(std::isfinite(in.speed) ? in.speed : 0.0) * params_.reaction_time;
+    if (!(std::isfinite(in.canopy_start) && std::isfinite(in.canopy_end)) ||
+        in.canopy_start > reach || in.canopy_end < reach + params_.canopy_margin) {
+      return off("no canopy sensed beside the tractor");
+    }
+  }
   return {true, "on"};
 }
 

@@ -141,3 +141,40 @@ TEST(ToolGate, MarginsAtTheTreatmentAreasBorder) {
   in.position_sigma = std::nan("");
   EXPECT_FALSE(gate.evaluate(in).on);
 }
+
+TEST(ToolGate, NoSprayWhereTheSensorsSeeNoCanopy) {
+  // The canopy view (semantic wall indicators) overrules a pose that says "inside": at 1.5 m/s
+  // the walls must go on for 0.75 m (reaction) + 0.3 m ahead and have begun by 0.75 m ahead.
+  const om::ToolGate gate(defaultMap());
+  auto in = allGood(100.0);
+  in.speed = 1.5;
+  in.canopy_known = true;
+  in.canopy_stamp = 99.9;
+  in.canopy_start = -6.0;
+  in.canopy_end = 6.0;  // deep in the lane
+  EXPECT_TRUE(gate.evaluate(in).on) << gate.evaluate(in).reason;
+  in.canopy_end = 1.2;  // the last tree's canopy ends 1.2 m ahead: still on (> 1.05 m)
+  EXPECT_TRUE(gate.evaluate(in).on);
+  in.canopy_end = 1.0;  // within the reaction distance + margin: off, before passing it
+  auto d = gate.evaluate(in);
+  EXPECT_FALSE(d.on);
+  EXPECT_EQ(d.reason, "no canopy sensed beside the tractor");
+  in.canopy_end = 6.0;
+  in.canopy_start = 1.0;  // entering: the canopy starts 1 m ahead, beyond the 0.75 m reach
+  EXPECT_FALSE(gate.evaluate(in).on);
+  in.canopy_start = 0.5;  // within the reach: open now, the valve lags the reaction time
+  EXPECT_TRUE(gate.evaluate(in).on);
+  in.canopy_start = 6.0;  // no walls at all (the "none" sentinels of the indicators)
+  in.canopy_end = -6.0;
+  EXPECT_FALSE(gate.evaluate(in).on);
+  in.canopy_start = -6.0;
+  in.canopy_end = 6.0;
+  in.canopy_stamp = 99.0;  // stale view: off
+  EXPECT_EQ(gate.evaluate(in).reason, "canopy view stale");
+  in.canopy_stamp = 99.9;
+  in.canopy_end = std::nan("");
+  EXPECT_FALSE(gate.evaluate(in).on);
+  // without a semantic level (canopy_known false) the rest of the gate decides
+  in.canopy_known = false;
+  EXPECT_TRUE(gate.evaluate(in).on);
+}

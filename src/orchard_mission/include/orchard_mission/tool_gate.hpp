@@ -2,7 +2,11 @@
 //   the rules allow the tool now, AND the mission wants it here, AND the pose is inside a
 //   treatment area whose tools include it (OrchardMap::toolAllowedAt), AND the semantic state
 //   is a row state, AND the localisation is not lost, AND the semantic supervisor is
-//   consistent, AND every input is fresh (stamp within timeout of `now`);
+//   consistent, AND every input is fresh (stamp within timeout of `now`), AND - when the
+//   sensors' view of the canopy is given - the tree walls beside the tractor (the semantic
+//   level's wall indicators, independent of the pose estimate) have begun and go on for the
+//   reaction distance plus canopy_margin ahead (a canopy-sensing sprayer: no spray past the
+//   last tree, whatever the map and the localiser say);
 // otherwise OFF, with the first failing condition as the reason. ROS-free; time from the
 // arguments.
 #pragma once
@@ -23,6 +27,8 @@ struct ToolGateParams {
   /// `position_margin` + 3 sigma of the position estimate, ahead of and behind the pose.
   double reaction_time = 0.5;    ///< s
   double position_margin = 0.3;  ///< m
+  /// m beyond the reaction distance the sensed canopy must go on ahead of base_link
+  double canopy_margin = 0.3;
   /// Semantic states next to tree rows (spraying in open field or headland is a fault).
   std::vector<orchard_map::Label> row_states = {orchard_map::Label::kDenseTrees,
                                                 orchard_map::Label::kSparseTrees,
@@ -45,6 +51,13 @@ struct ToolGateInput {
   /// trees detected as sparse trees still counts as consistent (SPEC.md).
   bool semantic_consistent = false;
   double semantic_stamp = 0.0;
+  /// The sensed tree walls (orchard_semantic y_wall_start / y_wall_end: m along the row from
+  /// base_link to where the corridor starts / ends; clipped at +-6 m). Not used when
+  /// canopy_known is false (no semantic level).
+  bool canopy_known = false;
+  double canopy_start = 0.0;
+  double canopy_end = 0.0;
+  double canopy_stamp = 0.0;
 };
 
 struct ToolGateDecision {
