@@ -81,6 +81,7 @@ void MovingObstacleParams::validate() const {
   require(pos(gate), "gate", gate, "must be finite and > 0");
   require(pos(window), "window", window, "must be finite and > 0");
   require(pos(max_age), "max_age", max_age, "must be finite and > 0");
+  require(pos(max_age_moving), "max_age_moving", max_age_moving, "must be finite and > 0");
   require(pos(min_speed), "min_speed", min_speed, "must be finite and > 0");
   require(std::isfinite(min_track_age) && min_track_age >= 0.0, "min_track_age", min_track_age,
           "must be finite and >= 0");
@@ -180,7 +181,10 @@ void MovingObstacles::update(double stamp, const std::vector<Point2>& cells) {
   }
   // drop stale tracks, start new ones
   tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
-                               [&](const MovingTrack& t) { return stamp - t.last_seen > p_.max_age; }),
+                               [&](const MovingTrack& t) {
+                                 return stamp - t.last_seen >
+                                        (t.moving ? p_.max_age_moving : p_.max_age);
+                               }),
                 tracks_.end());
   for (std::size_t b = 0; b < blobs.size(); ++b) {
     if (used[b]) continue;

@@ -111,6 +111,11 @@ TEST(MovingObstacles, TwoPeopleAreTwoTracksAndTracksExpire) {
   m.update(1.3, {});
   EXPECT_EQ(m.tracks().size(), 2u);  // kept for max_age (0.6 s) without observation
   m.update(1.8, {});
+  ASSERT_EQ(m.tracks().size(), 1u);  // the standing one is gone; the walker is not (blind zone)
+  EXPECT_TRUE(m.tracks()[0].moving);
+  // ... and is still predicted on: it crosses the lane at y = 7 -> the tractor keeps yielding
+  EXPECT_EQ(m.decide(lane(), 0.0, 1.5, om::Footprint{}, 1.8).yield, om::Yield::kHalt);
+  m.update(3.1, {});  // 2.1 s unseen: dropped
   EXPECT_EQ(m.tracks().size(), 0u);
   // a time jump back drops every track
   walk(m, 6.0, 7.0, -1.2, 1.0, 10.0);

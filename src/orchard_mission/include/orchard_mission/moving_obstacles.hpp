@@ -27,6 +27,10 @@ struct MovingObstacleParams {
   double gate = 1.2;          ///< m: association gate around the predicted centroid
   double window = 1.0;        ///< s of centroid history for the velocity fit
   double max_age = 0.6;       ///< s without observation before a track is dropped
+  /// s a MOVING track is kept (and predicted on at its velocity) without observation: a walker
+  /// does not vanish, the sensors lost it (occlusion, or the blind zone beside and behind the
+  /// forward-looking laser and camera); the tractor does not drive on while it may be there
+  double max_age_moving = 2.0;
   double min_speed = 0.35;    ///< m/s: slower tracks count as standing (the path check's job)
   double min_track_age = 0.4; ///< s of history before a track may count as moving
   double max_speed = 4.0;     ///< m/s: faster is an association error, not an obstacle

@@ -60,7 +60,9 @@ struct PlannerParams {
   double step = 0.1;       ///< m between path samples
   /// m between collision checks along a path / OMPL motion (fraction set from this).
   double check_step = 0.2;
-  double time_limit = 0.05;        ///< s wall-clock cap of one sampling-planner call (all runs)
+  /// s wall-clock cap of one sampling-planner call (all runs): 40 ms, so that a whole request
+  /// (direct checks, via poses, simplification, resampling) stays within 50 ms
+  double time_limit = 0.04;
   unsigned max_iterations = 4000;  ///< iteration cap of one run (reproducible results)
   unsigned restarts = 4;           ///< sampling-planner runs; the shortest solution is kept
   unsigned seed = 1;               ///< OMPL RNG seed (set once per process, first Planner)
