@@ -111,8 +111,7 @@ class MissionNodelet : public nodelet::Nodelet {
         nh.subscribe("localisation/supervisor", 10, &MissionNodelet::onLocalisation, this));
     if (use_semantic_) {
       subs_.push_back(nh.subscribe("semantic/state", 10, &MissionNodelet::onSemantic, this));
-      subs_.push_back(
-          nh.subscribe("semantic/indicators", 10, &MissionNodelet::onIndicators, this));
+      subs_.push_back(nh.subscribe("semantic/indicators", 10, &MissionNodelet::onIndicators, this));
     }
     subs_.push_back(nh.subscribe("obstacle_grid/occupied", 2, &MissionNodelet::onObstacles, this));
     timer_ =
@@ -150,8 +149,9 @@ class MissionNodelet : public nodelet::Nodelet {
     SupervisorParams sp;
     const double ahead = sensing_range - (Footprint::of(mission_.tractor).front - laser_x);
     sp.speed_cap = sensingSpeedLimit(ahead, deceleration, reaction, walker, margin);
-    NODELET_INFO_STREAM("mission supervisor: speed cap " << sp.speed_cap << " m/s (stops within "
-                        << ahead << " m ahead of the front, walker " << walker << " m/s)");
+    NODELET_INFO_STREAM("mission supervisor: speed cap "
+                        << sp.speed_cap << " m/s (stops within " << ahead
+                        << " m ahead of the front, walker " << walker << " m/s)");
     supervisor_ = std::make_unique<MissionSupervisor>(rules, mission_.tractor, sp);
     planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
     ObstacleCellParams cp;
@@ -319,9 +319,8 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     if (predict_moving_ && moving_ && obstacles_fresh && pose_fresh && !current.empty()) {
       // Would driving on (at the speed the rules allow, or faster if already) meet a mover?
-      const YieldDecision yd =
-          moving_->decide(current, s_now, std::max(speed_, last_rule_speed_),
-                          Footprint::of(mission_.tractor), t);
+      const YieldDecision yd = moving_->decide(current, s_now, std::max(speed_, last_rule_speed_),
+                                               Footprint::of(mission_.tractor), t);
       obs.moving_conflict = yd.yield == Yield::kHalt;
       if (obs.moving_conflict && !yielding_) ++yields_;
       yielding_ = obs.moving_conflict;

@@ -137,8 +137,8 @@ void MovingObstacles::update(double stamp, const std::vector<Point2>& cells) {
     Blob b{Point2(0.0, 0.0), 0.0, {}};
     for (std::size_t i : members) b.centroid += cells[i];
     b.centroid /= static_cast<double>(members.size());
-    const std::size_t stride = std::max<std::size_t>(1, (members.size() + p_.max_cells - 1) /
-                                                            p_.max_cells);
+    const std::size_t stride =
+        std::max<std::size_t>(1, (members.size() + p_.max_cells - 1) / p_.max_cells);
     for (std::size_t k = 0; k < members.size(); ++k) {
       const Point2 r = cells[members[k]] - b.centroid;
       b.extent = std::max(b.extent, r.norm());
@@ -154,8 +154,8 @@ void MovingObstacles::update(double stamp, const std::vector<Point2>& cells) {
     const Point2 pred = tr.centroid + tr.velocity * (stamp - tr.last_seen);
     for (std::size_t b = 0; b < blobs.size(); ++b) {
       // against the prediction or the last position (a jittery velocity must not lose a track)
-      const double d = std::min((blobs[b].centroid - pred).norm(),
-                                (blobs[b].centroid - tr.centroid).norm());
+      const double d =
+          std::min((blobs[b].centroid - pred).norm(), (blobs[b].centroid - tr.centroid).norm());
       if (d <= p_.gate) pairs.push_back({d, {t, b}});
     }
   }
@@ -199,8 +199,8 @@ void MovingObstacles::update(double stamp, const std::vector<Point2>& cells) {
   }
 }
 
-std::optional<std::pair<double, int>> MovingObstacles::firstConflict(const Path& path,
-                                                                     double s_now, double speed,
+std::optional<std::pair<double, int>> MovingObstacles::firstConflict(const Path& path, double s_now,
+                                                                     double speed,
                                                                      const Footprint& footprint,
                                                                      double stamp) const {
   if (path.empty()) return std::nullopt;

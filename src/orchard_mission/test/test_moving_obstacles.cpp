@@ -65,7 +65,8 @@ TEST(MovingObstacles, YieldsToAPersonAboutToCrossThePathAhead) {
   EXPECT_TRUE(d.conflict_moving);
   EXPECT_FALSE(d.conflict_standing);
   EXPECT_NEAR(d.time, 2.5, 0.3);
-  // The same person 20 m up the lane: the tractor is not there within the 6 s horizon (9 m + 2.8 m).
+  // The same person 20 m up the lane: the tractor is not there within the 6 s horizon (9 m + 2.8
+  // m).
   om::MovingObstacles far;
   walk(far, 6.0, 20.0, -1.2, 1.0);
   EXPECT_EQ(far.decide(lane(), 0.0, 1.5, om::Footprint{}, 1.0).yield, om::Yield::kNone);

@@ -113,14 +113,16 @@ void IndicatorParams::validate() const {
 
 const std::vector<std::string>& IndicatorFrame::names() {
   static const std::vector<std::string> kNames{
-      "y_gp",  "y_fs",    "y_o",       "y_ls",    "y_re_dist",    "y_re_glr",
-      "y_gap", "y_sides", "y_re_near", "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"};
+      "y_gp",         "y_fs",       "y_o",          "y_ls",       "y_re_dist",
+      "y_re_glr",     "y_gap",      "y_sides",      "y_re_near",  "y_re_mu",
+      "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"};
   return kNames;
 }
 
 std::vector<double> IndicatorFrame::values() const {
-  return {y_gp,  y_fs,    y_o,       y_ls,    y_re_dist,    y_re_glr,
-          y_gap, y_sides, y_re_near, y_re_mu, y_side_start, y_side_end, y_wall_start, y_wall_end, y_wall_edge};
+  return {y_gp,         y_fs,       y_o,          y_ls,       y_re_dist,
+          y_re_glr,     y_gap,      y_sides,      y_re_near,  y_re_mu,
+          y_side_start, y_side_end, y_wall_start, y_wall_end, y_wall_edge};
 }
 
 // ------------------------------------------------------------------------------ y_fs
@@ -547,9 +549,8 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
   for (const auto& q : laser_base) {
     const double mx = pose.x + c * q.x() - s * q.y();
     const double my = pose.y + s * q.x() + c * q.y();
-    const std::int64_t key =
-        packKey(static_cast<std::int64_t>(std::floor(mx * inv)),
-                static_cast<std::int64_t>(std::floor(my * inv)), 0);
+    const std::int64_t key = packKey(static_cast<std::int64_t>(std::floor(mx * inv)),
+                                     static_cast<std::int64_t>(std::floor(my * inv)), 0);
     cells_[key] = Cell{static_cast<float>(mx), static_cast<float>(my), odometer_, stamp};
   }
   // the profile's axis

@@ -254,7 +254,8 @@ SemanticModel train(const SampleSet& set, const TrainerOptions& o, const Progres
     }
     QuantiserDesign d;
     QuantiserOptions qo = o.quantiser;
-    if (const auto it = o.feature_max_levels.find(set.features[i]); it != o.feature_max_levels.end())
+    if (const auto it = o.feature_max_levels.find(set.features[i]);
+        it != o.feature_max_levels.end())
       qo.max_levels = it->second;
     fq.push_back({set.features[i], Quantiser::design(per_class, qo, &d)});
     prov["training_error_" + set.features[i]] = number(d.training_error);

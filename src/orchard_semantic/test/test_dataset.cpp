@@ -51,7 +51,7 @@ TEST(DatasetBuilder, UsesTheLatestCloudOnlyWhileFresh) {
   const IndicatorFrame direct = computeIndicators(scan, groundCloud(), {0.0, 0.0, 0.0}, nullptr,
                                                   b.options().indicators, &memory, 0.25);
   EXPECT_EQ(a->features, direct.values());
-  EXPECT_GT(a->features[0], 100.0);         // y_gp: 4 x 4 m at 0.25 m cells = 256 cells
+  EXPECT_GT(a->features[0], 100.0);  // y_gp: 4 x 4 m at 0.25 m cells = 256 cells
   // 0.35 s after it: stale, the frame is computed without a cloud (y_gp = 0).
   b.addPose(0.3, {0.0, 0.0, 0.0}, 1.5, 0.0);
   const auto c = b.addScan(0.35, scan);

@@ -740,11 +740,11 @@ TEST(WallMemory, SeesTheWallsEndAndStartBehindTheLaser) {
   double t = 0.0;
   auto r = driveLane(m, p, trunks, -12.0, -3.0, t);  // entering: walls start 2.65 m ahead
   EXPECT_NEAR(r.first, 2.65, 0.4);
-  EXPECT_DOUBLE_EQ(r.second, p.wall_window);  // and go on beyond the window
-  EXPECT_NEAR(r.edge, 2.65, 0.4);             // outside: + distance to the corridor
+  EXPECT_DOUBLE_EQ(r.second, p.wall_window);   // and go on beyond the window
+  EXPECT_NEAR(r.edge, 2.65, 0.4);              // outside: + distance to the corridor
   r = driveLane(m, p, trunks, -2.96, 2.0, t);  // start now 2.35 m BEHIND base_link
   EXPECT_NEAR(r.first, -2.35, 0.4);
-  EXPECT_NEAR(r.edge, -2.35, 0.4);  // inside: - distance to the nearer edge
+  EXPECT_NEAR(r.edge, -2.35, 0.4);             // inside: - distance to the nearer edge
   r = driveLane(m, p, trunks, 2.04, 10.0, t);  // mid-lane: walls over the whole window
   EXPECT_DOUBLE_EQ(r.first, -p.wall_window);
   EXPECT_DOUBLE_EQ(r.second, p.wall_window);
@@ -779,7 +779,8 @@ TEST(WallMemory, TheProfileFollowsTheGivenAxisNotTheYaw) {
   driveLane(along_row, p, trunks, -12.0, 21.5, t);
   driveLane(along_yaw, p, trunks, -12.0, 21.5, t2);
   const Pose2 turned{21.5, 0.0, M_PI / 3.0};
-  const auto pts = orchard_semantic::laserPoints(castScan(turned, p, trunks, 0.35, {}), p.laser_mount);
+  const auto pts =
+      orchard_semantic::laserPoints(castScan(turned, p, trunks, 0.35, {}), p.laser_mount);
   const auto a = along_row.update(t, turned, pts, 0.0);
   const auto b = along_yaw.update(t2, turned, pts);
   EXPECT_NEAR(a.end, -1.15, 0.4);

@@ -151,8 +151,8 @@ int main(int argc, char** argv) {
         for (std::size_t k = 0; k < held.samples.size(); ++k) {
           char t[32];
           std::snprintf(t, sizeof t, "%.4f", held.samples[k].t);
-          f << t << ',' << name(held.samples[k].label) << ',' << name(pa[k]) << ','
-            << name(pf[k]) << ',' << name(pk[k]) << '\n';
+          f << t << ',' << name(held.samples[k].label) << ',' << name(pa[k]) << ',' << name(pf[k])
+            << ',' << name(pk[k]) << '\n';
         }
         if (!f) throw std::runtime_error("error writing " + out);
       }

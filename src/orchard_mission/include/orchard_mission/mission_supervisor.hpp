@@ -4,7 +4,8 @@
 // only from the input stamps.
 //
 // Automaton modes (MissionState.mode): running, avoiding, halted (obstacle on the path, or a
-// moving obstacle about to cross it: wait until it has been gone for clear_time), stopped (localisation lost or an unknown mode), paused, finished.
+// moving obstacle about to cross it: wait until it has been gone for clear_time), stopped
+// (localisation lost or an unknown mode), paused, finished.
 #pragma once
 
 #include <cstdint>

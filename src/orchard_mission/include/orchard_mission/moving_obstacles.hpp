@@ -23,24 +23,24 @@
 namespace orchard_mission {
 
 struct MovingObstacleParams {
-  double link = 0.45;         ///< m: cells closer than this are one cluster (two grid cells)
-  double gate = 1.2;          ///< m: association gate around the predicted centroid
-  double window = 1.0;        ///< s of centroid history for the velocity fit
-  double max_age = 0.6;       ///< s without observation before a track is dropped
+  double link = 0.45;    ///< m: cells closer than this are one cluster (two grid cells)
+  double gate = 1.2;     ///< m: association gate around the predicted centroid
+  double window = 1.0;   ///< s of centroid history for the velocity fit
+  double max_age = 0.6;  ///< s without observation before a track is dropped
   /// s a MOVING track is kept (and predicted on at its velocity) without observation: a walker
   /// does not vanish, the sensors lost it (occlusion, or the blind zone beside and behind the
   /// forward-looking laser and camera); the tractor does not drive on while it may be there
   double max_age_moving = 2.0;
-  double min_speed = 0.35;    ///< m/s: slower tracks count as standing (the path check's job)
-  double min_track_age = 0.4; ///< s of history before a track may count as moving
-  double max_speed = 4.0;     ///< m/s: faster is an association error, not an obstacle
+  double min_speed = 0.35;     ///< m/s: slower tracks count as standing (the path check's job)
+  double min_track_age = 0.4;  ///< s of history before a track may count as moving
+  double max_speed = 4.0;      ///< m/s: faster is an association error, not an obstacle
   /// m: a cluster wider than this is not a person or animal (a hedge the map lacks) and is not
   /// tracked as moving
   double max_extent = 4.0;
   /// s of prediction: the braking time from the headland speed (2.5 m/s at 0.8 m/s^2: 3.1 s)
   /// plus the time a walker needs to cross the footprint and its margins (1.3 m/s: 3 s)
   double horizon = 6.0;
-  double step = 0.1;     ///< s between predicted instants
+  double step = 0.1;  ///< s between predicted instants
   /// m between the predicted obstacle cells and the footprint: person radius (0.3) + the
   /// velocity error of 0.1 m/s over 4 s (0.4)
   double margin = 0.7;

@@ -179,7 +179,7 @@ struct IndicatorParams {
   /// the 7.5 m lanes between two blocks; a corridor needs walls on BOTH sides, so the row ends
   /// a headland passes by (on one side) do not make one.
   double wall_lateral_max = 4.0;
-  double wall_bin = 0.25;    ///< m, along-bins of the wall profile
+  double wall_bin = 0.25;  ///< m, along-bins of the wall profile
   /// m: the reported start and end are clipped to [-wall_window, +wall_window] of base_link (the
   /// profile itself reaches wall_gap_fill farther on both ends); the laser sees 9.9 m ahead of
   /// base_link, and the walls farther than 6 m ahead at grazing incidence only.
@@ -232,8 +232,8 @@ struct IndicatorFrame {
   RowEnd row_end;
 
   /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides", "y_re_near",
-  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"} (new indicators are appended: models select
-  /// their features by name).
+  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"} (new
+  /// indicators are appended: models select their features by name).
   static const std::vector<std::string>& names();
   /// Values in the order of names().
   std::vector<double> values() const;
@@ -318,8 +318,8 @@ class WallMemory {
 
  private:
   struct Cell {
-    float x, y;      ///< map frame
-    double odo, t;   ///< odometer and time of the last return
+    float x, y;     ///< map frame
+    double odo, t;  ///< odometer and time of the last return
   };
   IndicatorParams p_;
   std::unordered_map<std::int64_t, Cell> cells_;
