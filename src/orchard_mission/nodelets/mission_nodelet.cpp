@@ -342,7 +342,7 @@ class MissionNodelet : public nodelet::Nodelet {
     in.obstacle = obs;
     in.on_avoidance_path = avoiding_;
     const SupervisorOutput out = supervisor_->step(in);
-    last_rule_speed_ = std::min(out.action.max_speed, supervisor_->params().speed_cap);
+    last_rule_speed_ = out.speed_limit;
     if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
       startAvoidance(s_mission);
 

@@ -111,7 +111,8 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
   s.task_index = static_cast<std::uint32_t>(in.task_index);
   s.semantic_state = static_cast<std::uint8_t>(a.semantic);
   s.mode = mode_;
-  s.max_speed = moving ? std::min(a.max_speed, params_.speed_cap) : 0.0;
+  out.speed_limit = std::min(a.max_speed, params_.speed_cap);
+  s.max_speed = moving ? out.speed_limit : 0.0;
   s.obstacle_behaviour = obstacleBehaviourName(a.obstacle);
   s.path_status = path;
   if (moving && s.max_speed > 0.0) s.allowed_services.push_back("drive");

@@ -306,6 +306,7 @@ TEST(MissionSupervisor, SpeedCapLimitsEveryRule) {
       om::TractorSpec{}, p);
   auto out = sup.step(in(0.0, Label::kHeadland, om::TaskType::kTurn));  // rules: 2.5 m/s
   EXPECT_DOUBLE_EQ(out.state.max_speed, 1.7);
+  EXPECT_DOUBLE_EQ(out.speed_limit, 1.7);
   out = sup.step(in(0.1, Label::kDenseTrees, om::TaskType::kLane));  // treatment 1.5 < cap
   EXPECT_DOUBLE_EQ(out.state.max_speed, 1.5);
 }

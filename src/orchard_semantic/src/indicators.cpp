@@ -522,7 +522,6 @@ void WallMemory::reset() {
   cells_.clear();
   has_last_ = false;
   odometer_ = 0.0;
-  frames_ = 0;
 }
 
 WallExtent WallMemory::update(double stamp, const Pose2& pose,
@@ -556,8 +555,6 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
   // the profile's axis
   const double ayaw = std::isfinite(axis_yaw) ? axis_yaw : pose.yaw;
   const double ca = std::cos(ayaw), sa = std::sin(ayaw);
-  // forget (every 16th frame: the profile below skips stale cells anyway)
-  const bool prune = (frames_++ % 16) == 0;
   // The profile reaches wall_gap_fill beyond the reported window on both ends, so that the holes
   // between trunks near the window's ends are closed like any other.
   const double reach = p_.wall_window + p_.wall_gap_fill;
@@ -567,11 +564,7 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
   for (auto it = cells_.begin(); it != cells_.end();) {
     const Cell& k = it->second;
     if (odometer_ - k.odo > p_.wall_memory_distance || stamp - k.t > p_.wall_memory_time) {
-      if (prune) {
-        it = cells_.erase(it);
-      } else {
-        ++it;
-      }
+      it = cells_.erase(it);  // forgotten
       continue;
     }
     const double dx = k.x - pose.x, dy = k.y - pose.y;
@@ -623,13 +616,12 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
   const double stop = -reach + (best_last + 1) * p_.wall_bin;
   if (stop < -w || start > w) return none;  // the corridor is outside the window
   WallExtent out{std::max(start, -w), std::min(stop, w), 0.0};
-  // edges: the run's ends unless they touch the profile's reach (the corridor goes on)
-  const double to_start = best_first > 0 ? start : -reach;
-  const double to_end = best_last < n - 1 ? stop : reach;
-  if (to_start <= 0.0 && to_end >= 0.0) {
-    out.edge = -std::min(-to_start, to_end);  // inside: minus the distance to the nearer edge
+  // A run touching the profile's reach goes on beyond it: its edge there is farther than the
+  // window and the clamp reports it as -w / +w.
+  if (start <= 0.0 && stop >= 0.0) {
+    out.edge = -std::min(-start, stop);  // inside: minus the distance to the nearer edge
   } else {
-    out.edge = to_start > 0.0 ? to_start : -to_end;  // outside: the distance to the run
+    out.edge = start > 0.0 ? start : -stop;  // outside: + the distance to the run
   }
   out.edge = std::clamp(out.edge, -w, w);
   return out;

@@ -131,7 +131,8 @@ int main(int argc, char** argv) {
     const os::FrameClassifier frame(model, training);
     const os::KdeNaiveBayes kde(training);
     os::ClassifierScores s_auto, s_frame, s_kde;
-    for (const auto& path : samples) {
+    for (std::size_t n = 0; n < samples.size(); ++n) {
+      const std::string& path = samples[n];
       const os::SampleSet held = os::selectFeatures(os::readSamplesCsv(path), names);
       const std::vector<int> pa = os::classifySequence(model, held, oo);
       const std::vector<int> pf = frame.classify(held);
@@ -140,7 +141,7 @@ int main(int argc, char** argv) {
       s_frame.add(os::scorePredictions(pf, held, hold));
       s_kde.add(os::scorePredictions(pk, held, hold));
       if (!predictions.empty()) {
-        const std::string out = predictions + std::to_string(&path - samples.data()) + ".csv";
+        const std::string out = predictions + std::to_string(n) + ".csv";
         std::ofstream f(out);
         if (!f) throw std::runtime_error("cannot write " + out);
         auto name = [](int z) {

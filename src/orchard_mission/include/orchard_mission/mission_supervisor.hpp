@@ -64,6 +64,9 @@ struct SupervisorOutput {
   bool tools_allowed = false;  ///< rules allow the tool (input to the ToolGate)
   TaskState task_state = TaskState::kDrivingLane;
   Action action;
+  /// m/s the state allows when moving: the rules' max_speed under SupervisorParams::speed_cap
+  /// (state.max_speed is this while moving, 0 while halted or stopped)
+  double speed_limit = 0.0;
 };
 
 struct SupervisorParams {
@@ -95,7 +98,6 @@ class MissionSupervisor {
   SupervisorOutput step(const SupervisorInput& in);
   const std::string& mode() const { return mode_; }
   const Rules& rules() const { return rules_; }
-  const SupervisorParams& params() const { return params_; }
   static TaskState taskState(const SupervisorInput& in);
 
  private:

@@ -327,7 +327,6 @@ class WallMemory {
   double last_t_ = 0.0;
   Pose2 last_pose_;
   double odometer_ = 0.0;
-  std::size_t frames_ = 0;
 };
 
 /// All indicators of a frame. `cloud_base` may be empty (stereo dropout: y_gp = 0, the fallback
