@@ -155,6 +155,20 @@ def bench_localisation(root, quick):
         higher_is_better=False)
     for v in ('unsupervised', 'gated'):
         row('lateral RMSE vs %s' % v, lat['supervised'], 'cm', lat[v], v, higher_is_better=False)
+    # Along the lane and the covariance's consistency (NEES of the position: 2 on average and
+    # 1 % beyond 9.21 when the filter's covariance is honest), fault-free runs.
+    ff = [r['variants']['supervised'] for r in runs if not r['variants']['supervised']['faults']]
+    if ff and all(x.get('nees_mean') is not None for x in ff):
+        w = [x['outside_fault_time'] for x in ff]
+        along = (sum(x['along_rmse'] ** 2 * wi for x, wi in zip(ff, w)) / sum(w)) ** 0.5
+        nees = sum(x['nees_mean'] * wi for x, wi in zip(ff, w)) / sum(w)
+        beyond = sum(x['nees_outside_99'] * wi for x, wi in zip(ff, w)) / sum(w)
+        print('  %-46s %10.1f cm (fault-free runs, no target)' % ('along-lane RMSE in rows',
+                                                                  100.0 * along))
+        row('position NEES, fault-free (consistent: 2)', nees, '', 2.0, 'consistent',
+            higher_is_better=False)
+        row('position NEES beyond the 99 % ellipse', 100.0 * beyond, '%', 1.0, 'consistent',
+            higher_is_better=False)
     hours = agg['supervised']['hours']
     fa = agg['supervised']['fa']
     print('  %-46s %10d in %.2f h (unsupervised %d, gated %d; target 0 in 1 h)' % (
@@ -508,9 +522,9 @@ def bench_mission(root, quick):
     import random
     import yaml
     bench_planner(root, quick)
-    runs = 2 if quick else 6
+    runs = CAMPAIGN['runs'] or (2 if quick else 6)
     factor = 3.0  # what the 2-core machine sustains with the whole stack (5x starved it)
-    seed = 20267  # the campaign seed: the same scenarios every time
+    seed = CAMPAIGN['seed']  # the same scenarios every time unless --campaign-seed
     print('mission campaign (%d faulted closed-loop runs, demo.launch stack:=true, %.0fx, '
           'campaign seed %d):' % (runs, factor, seed), flush=True)
     results = []
@@ -613,6 +627,9 @@ def bench_mission(root, quick):
                                 min(r['min_gap'] for r in ok)))
 
 
+CAMPAIGN = {'runs': 0, 'seed': 20267}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--root', required=True)
@@ -623,7 +640,14 @@ def main():
     ap.add_argument('--only', default='',
                     help='comma-separated parts to run (%s); default all' %
                     ', '.join(n for n, _ in parts))
+    ap.add_argument('--campaign-runs', type=int, default=0,
+                    help='faulted missions of the mission campaign (default 6, --quick 2)')
+    ap.add_argument('--campaign-seed', type=int, default=CAMPAIGN['seed'],
+                    help='seed of the campaign scenarios (default %(default)s)')
     a = ap.parse_args()
+    if a.campaign_runs < 0:
+        ap.error('--campaign-runs: must be >= 0, got %d' % a.campaign_runs)
+    CAMPAIGN['runs'], CAMPAIGN['seed'] = a.campaign_runs, a.campaign_seed
     only = [x for x in a.only.split(',') if x]
     unknown = [x for x in only if x not in dict(parts)]
     if unknown:

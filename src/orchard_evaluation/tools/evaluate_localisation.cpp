@@ -107,7 +107,16 @@ struct VariantResult {
   long scans = 0;
   std::vector<bool> prev_alarm;
   std::vector<bool> prev_valid;
+  double along_sq = 0.0;  // along the lane, in rows
+  // Consistency of the position covariance (all samples outside fault windows): NEES
+  // e' P^-1 e of the 2-D position (mean 2 if consistent) and how often it exceeds the 99 %
+  // quantile of chi-square(2), 9.21 (1 % if consistent).
+  double nees_sum = 0.0;
+  long nees_n = 0, nees_out = 0;
   double lat_rmse() const { return lat_n ? std::sqrt(lat_sq / lat_n) : NAN; }
+  double along_rmse() const { return lat_n ? std::sqrt(along_sq / lat_n) : NAN; }
+  double nees_mean() const { return nees_n ? nees_sum / nees_n : NAN; }
+  double nees_outside() const { return nees_n ? double(nees_out) / nees_n : NAN; }
   double head_rmse() const { return head_n ? std::sqrt(head_sq / head_n) : NAN; }
 };
 
@@ -149,6 +158,16 @@ double lateralError(const orchard_map::OrchardMap& map, const os::TractorState& 
   }
   const Eigen::Vector2d e(est.x() - truth.x, est.y() - truth.y);
   return std::abs(dir.x() * e.y() - dir.y() * e.x());
+}
+
+/// Error along the lane (or the heading outside lanes), m.
+double alongError(const orchard_map::OrchardMap& map, const os::TractorState& truth,
+                  const Eigen::Vector3d& est) {
+  Eigen::Vector2d dir(std::cos(truth.yaw), std::sin(truth.yaw));
+  if (auto lane = map.laneAt({truth.x, truth.y}, truth.yaw)) {
+    dir = map.lanes()[lane->index].direction();
+  }
+  return std::abs(dir.dot(Eigen::Vector2d(est.x() - truth.x, est.y() - truth.y)));
 }
 
 RunResult runJob(const Job& job, const Options& opt) {
@@ -270,12 +289,22 @@ RunResult runJob(const Job& job, const Options& opt) {
       const double dh = orchard_common::wrapAngle(e.pose.z() - truth.yaw);
       if (!in_fault) {
         if (in_rows) {
+          const double along = alongError(*map, truth, e.pose);
           vr.lat_sq += lat * lat;
+          vr.along_sq += along * along;
           ++vr.lat_n;
           vr.worst_lateral_rows = std::max(vr.worst_lateral_rows, lat);
         }
         vr.head_sq += dh * dh;
         ++vr.head_n;
+        const Eigen::Vector2d ep(e.pose.x() - truth.x, e.pose.y() - truth.y);
+        const Eigen::Matrix2d P = e.covariance.topLeftCorner<2, 2>();
+        if (P.determinant() > 0.0) {
+          const double nees = ep.dot(P.inverse() * ep);
+          vr.nees_sum += nees;
+          ++vr.nees_n;
+          if (nees > 9.21) ++vr.nees_out;
+        }
       }
       const auto reps = loc.residuals();
       const auto& sup = loc.supervisor();
@@ -517,6 +546,8 @@ int main(int argc, char** argv) {
   double agg_lat[kVariants] = {0, 0, 0}, agg_head[kVariants] = {0, 0, 0};
   long agg_lat_n[kVariants] = {0, 0, 0}, agg_head_n[kVariants] = {0, 0, 0};
   long agg_fa[kVariants] = {0, 0, 0};
+  double agg_along[kVariants] = {0, 0, 0}, agg_nees[kVariants] = {0, 0, 0};
+  long agg_nees_n[kVariants] = {0, 0, 0}, agg_nees_out[kVariants] = {0, 0, 0};
   double agg_out[kVariants] = {0, 0, 0}, cpu = 0.0, data_time = 0.0;
   long scans = 0;
   for (const auto& r : results) {
@@ -526,7 +557,11 @@ int main(int argc, char** argv) {
     for (int i = 0; i < kVariants; ++i) {
       const VariantResult& v = r.v[i];
       agg_lat[i] += v.lat_sq;
+      agg_along[i] += v.along_sq;
       agg_lat_n[i] += v.lat_n;
+      agg_nees[i] += v.nees_sum;
+      agg_nees_n[i] += v.nees_n;
+      agg_nees_out[i] += v.nees_out;
       agg_head[i] += v.head_sq;
       agg_head_n[i] += v.head_n;
       agg_fa[i] += v.false_alarms;
@@ -565,6 +600,15 @@ int main(int argc, char** argv) {
                 agg_head_n[i] ? std::sqrt(agg_head[i] / agg_head_n[i]) * 180.0 / M_PI : NAN,
                 agg_fa[i], agg_out[i] / 3600.0);
   std::printf(
+      "  position consistency (NEES of x, y; consistent: mean 2, 1 %% above 9.21), "
+      "along-lane RMSE in rows:\n");
+  for (int i = 0; i < kVariants; ++i)
+    std::printf("  %-12s NEES mean %.2f, above 9.21 %.1f %%, along-lane RMSE %.1f cm\n",
+                ol::toString(kVariantList[i]).c_str(),
+                agg_nees_n[i] ? agg_nees[i] / agg_nees_n[i] : NAN,
+                agg_nees_n[i] ? 100.0 * agg_nees_out[i] / agg_nees_n[i] : NAN,
+                agg_lat_n[i] ? 100.0 * std::sqrt(agg_along[i] / agg_lat_n[i]) : NAN);
+  std::printf(
       "fault-free simulated time %.0f s; localiser cost per variant %.3f ms per laser scan (all "
       "inputs included), %.2f ms per second of data\n",
       fault_free_time, scans ? 1e3 * cpu / scans : NAN,
@@ -582,6 +626,9 @@ int main(int argc, char** argv) {
         const auto& v = r.v[i];
         o << (i ? ", " : "") << "\"" << ol::toString(kVariantList[i]) << "\": {"
           << "\"lateral_rmse\": " << jsonNum(v.lat_rmse())
+          << ", \"along_rmse\": " << jsonNum(v.along_rmse())
+          << ", \"nees_mean\": " << jsonNum(v.nees_mean())
+          << ", \"nees_outside_99\": " << jsonNum(v.nees_outside())
           << ", \"heading_rmse_deg\": " << jsonNum(v.head_rmse() * 180.0 / M_PI)
           << ", \"worst_lateral_rows\": " << jsonNum(v.worst_lateral_rows)
           << ", \"false_alarms\": " << v.false_alarms

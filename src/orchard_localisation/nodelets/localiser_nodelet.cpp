@@ -141,6 +141,10 @@ class LocaliserNodelet : public nodelet::Nodelet {
     config_.time_jump_reset = 5.0;
     pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
+    pnh.param("gps_correlation_time", config_.gps_correlation_time, config_.gps_correlation_time);
+    pnh.param("gps_white_sigma", config_.gps_white_sigma, config_.gps_white_sigma);
+    pnh.param("gps_reanchor_time", config_.gps_reanchor_time, config_.gps_reanchor_time);
+    pnh.param("gps_reanchor_sigma", config_.gps_reanchor_sigma, config_.gps_reanchor_sigma);
     // Operator's start pose (as rviz's "2D Pose Estimate" on /initialpose): the stack then
     // needs no motion to find its heading. "x y yaw" (map frame, rad) or empty.
     std::string initial;
@@ -476,6 +480,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
       stat.addf(std::string(input) + " received/fused/stale/nonfinite/gated/excluded",
                 "%ld/%ld/%ld/%ld/%ld/%ld", c.received, c.fused, c.stale, c.non_finite, c.gated,
                 c.excluded);
+      if (std::string(input) == "gps") stat.addf("gps re-anchored", "%ld", c.reanchored);
     }
     stat.add("fixes without position", fixes_without_position_);
     stat.add("tf lookups missed", tf_misses_);

@@ -117,6 +117,14 @@ void LocaliserConfig::validate() const {
           "row_heading_sigma_floor", row_heading_sigma_floor, "> 0");
   require(std::isfinite(gps_sigma_floor) && gps_sigma_floor > 0, "gps_sigma_floor", gps_sigma_floor,
           "> 0");
+  require(std::isfinite(gps_correlation_time) && gps_correlation_time >= 0, "gps_correlation_time",
+          gps_correlation_time, ">= 0 s");
+  require(std::isfinite(gps_white_sigma) && gps_white_sigma > 0, "gps_white_sigma", gps_white_sigma,
+          "> 0 m");
+  require(std::isfinite(gps_reanchor_time) && gps_reanchor_time >= 0, "gps_reanchor_time",
+          gps_reanchor_time, ">= 0 s");
+  require(std::isfinite(gps_reanchor_sigma) && gps_reanchor_sigma > 0, "gps_reanchor_sigma",
+          gps_reanchor_sigma, "> 0 m");
   require(!constraint_model_file.empty(), "constraint_model_file", 0, "empty");
   require(!supervisor_file.empty(), "supervisor_file", 0, "empty");
   require(!residuals_file.empty(), "residuals_file", 0, "empty");
@@ -161,7 +169,9 @@ struct Localiser::Impl {
   double gps_t = -kInf, returns_t = -kInf, scan_t = -kInf;
   double first_t = kNaN;
   int last_quality = -1;
-  double last_gps_sigma = kNaN;
+  double last_gps_sigma = kNaN;  // sigma of the last fix the state is anchored to (fused)
+  double last_fix_t = kNaN;      // stamp of the previous fix (any)
+  double lockout_since = kNaN;   // GPS excluded with good fixes since (re-anchoring)
   std::deque<GpsFix> gps_hist;
   std::optional<GpsFix> speed_anchor;
   TurnWindow win_steer, win_wheels;
@@ -220,6 +230,8 @@ struct Localiser::Impl {
     first_t = kNaN;
     last_quality = -1;
     last_gps_sigma = kNaN;
+    last_fix_t = kNaN;
+    lockout_since = kNaN;
     gps_hist.clear();
     speed_anchor.reset();
     win_steer.clear();
@@ -560,18 +572,28 @@ struct Localiser::Impl {
       tryInitialise(in, cov);
       last_quality = in.quality;
       last_gps_sigma = sigma;
+      last_fix_t = in.t;
       return;
     }
-    // A better fix after a worse one: the state is anchored to the worse (correlated) error.
+    // A better fix after a worse one the state was anchored to: the state carries the worse
+    // fix's correlated error. Fused as white (RTK float), the filter followed that error
+    // while claiming less: its whole variance s^2 is added. Fused with the correlation
+    // scale, the covariance is honest and the state carries at most what the fixes could
+    // pull it by: the share P s^2 / (P + s^2) (<= P: an estimate that barely followed a
+    // 2.5 m single-point fix is not made 2.5 m uncertain, which would let the next faulty
+    // fix through).
     if (std::isfinite(last_gps_sigma) && sigma < 0.5 * last_gps_sigma) {
       Eigen::Matrix3d P = ekf.poseCovariance();
-      P(0, 0) += last_gps_sigma * last_gps_sigma;
-      P(1, 1) += last_gps_sigma * last_gps_sigma;
+      const double s2 = last_gps_sigma * last_gps_sigma;
+      const bool scaled = correlationFactor(last_gps_sigma, 0.1) > 1.0;
+      for (int k = 0; k < 2; ++k) P(k, k) += scaled ? P(k, k) * s2 / (P(k, k) + s2) : s2;
       const auto s = ekf.state();
       ekf.reset(ekf.pose(), P, s(3), std::sqrt(ekf.covariance()(3, 3)));
+      last_gps_sigma = sigma;
     }
     last_quality = in.quality;
-    last_gps_sigma = sigma;
+    const double fix_dt = std::isfinite(last_fix_t) ? in.t - last_fix_t : kNaN;
+    last_fix_t = in.t;
 
     // Residuals: GPS innovation (dry run: gate -inf never fuses), speed, lateral.
     const EkfUpdateResult dry = ekf.updateGps(in.p, cov, cfg.gps_lever_arm, -kInf);
@@ -588,14 +610,63 @@ struct Localiser::Impl {
     decide(in.t);
     if (!fused("gps")) {
       ++c.excluded;
+      checkLockout(in, cov, sigma);
       return;
     }
+    lockout_since = kNaN;
     const double gate = cfg.variant == FusionVariant::kGated ? cfg.gate_nis : kInf;
-    const EkfUpdateResult u = ekf.updateGps(in.p, cov, cfg.gps_lever_arm, gate);
+    const EkfUpdateResult u =
+        ekf.updateGps(in.p, cov * correlationFactor(sigma, fix_dt), cfg.gps_lever_arm, gate);
+    if (u.fused()) last_gps_sigma = sigma;
     if (u.fused())
       ++c.fused;
     else if (u.status == EkfStatus::Gated)
       ++c.gated;
+  }
+
+  // Re-anchoring (LocaliserConfig::gps_reanchor_time): GPS excluded by the supervisor (not
+  // merely unfused in this mode) with good fixes only and no data fault for that long.
+  void checkLockout(const Input& in, const Eigen::Matrix2d& cov, double sigma) {
+    const auto gi = smodel.sensorIndex("gps");
+    const bool excluded = superviseOn() && gi && !sup->validity()[*gi];
+    if (!excluded || cfg.gps_reanchor_time <= 0.0 || sigma > cfg.gps_reanchor_sigma ||
+        data_fault[sensorCol("gps")]) {
+      lockout_since = kNaN;
+      return;
+    }
+    if (std::isnan(lockout_since)) lockout_since = in.t;
+    if (in.t - lockout_since < cfg.gps_reanchor_time) return;
+    const Eigen::Vector3d x = ekf.pose();
+    const double c = std::cos(x.z()), s = std::sin(x.z());
+    const Eigen::Vector2d lever(c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
+                                s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y());
+    Eigen::Matrix3d P = ekf.poseCovariance();
+    P.topLeftCorner<2, 2>() = cov + Eigen::Matrix2d::Identity() * (sigma * sigma);
+    P(0, 2) = P(1, 2) = P(2, 0) = P(2, 1) = 0.0;
+    const auto st = ekf.state();
+    ekf.reset(Eigen::Vector3d(in.p.x() - lever.x(), in.p.y() - lever.y(), x.z()), P, st(3),
+              std::sqrt(ekf.covariance()(3, 3)));
+    for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
+      const auto k = rmodel.residuals[j].kind;
+      if (k == ResidualKind::kGpsInnovation || k == ResidualKind::kSpeedEncoderGps ||
+          k == ResidualKind::kLateralGpsLaser) {
+        tests[j].reset();
+        reports[j].alarm = false;
+        reports[j].statistic = 0.0;
+      }
+    }
+    speed_anchor.reset();
+    last_gps_sigma = sigma;
+    lockout_since = kNaN;
+    ++counters["gps"].reanchored;
+  }
+
+  // Covariance scale of a fix with reported sigma, dt after the previous one (see
+  // LocaliserConfig::gps_correlation_time): 2 tau / dt for correlated fixes, at least 1.
+  double correlationFactor(double sigma, double dt) const {
+    if (cfg.gps_correlation_time <= 0.0 || sigma <= cfg.gps_white_sigma) return 1.0;
+    if (!std::isfinite(dt) || dt <= 0.0) dt = 0.1;
+    return std::max(1.0, 2.0 * cfg.gps_correlation_time / std::max(dt, 1e-3));
   }
 
   // Encoder vs GPS displacement over a window. A fix the GPS innovation test is alarmed on

@@ -45,6 +45,8 @@ struct Drive {
   double x = -40.0, y = -20.0, psi = 0.3;  // open field south-west of the orchard
   double t = 0.0, left = 0.0, right = 0.0;
   double skip_gps_until = -1.0;  // no GPS fixes stamped at or before this
+  double gps_sigma = 0.02;       // reported sigma of every fix
+  int gps_quality = 4;           // GGA quality of every fix
   // Sensor faults as functions of time: gyro bias, steering offset, encoder scale.
   std::function<double(double)> gyro_fault = [](double) { return 0.0; };
   std::function<double(double)> steering_fault = [](double) { return 0.0; };
@@ -76,7 +78,8 @@ struct Drive {
         loc.addSteering(t, std::atan(w * c.ekf.wheelbase / v) + steering_fault(t));
       }
       if (k % 10 == 0 && t > skip_gps_until) {
-        loc.addGps(t, antenna() + gps_offset(t), 0.02 * 0.02 * Eigen::Matrix2d::Identity(), 4);
+        loc.addGps(t, antenna() + gps_offset(t),
+                   gps_sigma * gps_sigma * Eigen::Matrix2d::Identity(), gps_quality);
       }
       loc.flush(t);
       if (k % 10 == 0 && each) each();
@@ -163,6 +166,77 @@ TEST(Localiser, GpsStepIsExcludedAndReincludedAfterTheHoldTime) {
   EXPECT_GT(loc.counters("gps").excluded, 75);
   EXPECT_LT(d.posError(loc), 0.03);
   EXPECT_EQ(loc.supervisor().mode(), "full");
+}
+
+// Single-point fixes (sigma 2.5 m) whose error is a slow process: here a constant 2 m
+// offset for 30 s, one realisation of the receiver's 20 s Gauss-Markov error. Taken as
+// white noise, 300 fixes drag the estimate most of the way to the offset while its
+// covariance claims about a decimetre; with the correlation scale (2 tau / dt) they carry
+// the information of about one independent fix and the estimate stays on the odometry,
+// consistent with its covariance.
+TEST(Localiser, CorrelatedGpsErrorIsNotCountedAsWhiteNoise) {
+  auto run = [](double tau, double* nees) {
+    LocaliserConfig c = config();
+    c.gps_correlation_time = tau;
+    Localiser loc(theMap(), c);
+    loc.setSemanticState(0.0, "open_field");
+    Drive d;
+    d.gps_sigma = 2.5;
+    d.gps_quality = 1;
+    d.gps_offset = [](double) { return Eigen::Vector2d(0.0, 2.0); };
+    loc.initialise(0.0, Eigen::Vector3d(d.x, d.y, d.psi),
+                   Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 1e-4).asDiagonal());
+    d.run(loc, 30.0);
+    const auto e = loc.estimate();
+    const Eigen::Vector2d err(e.pose.x() - d.x, e.pose.y() - d.y);
+    *nees = err.dot(e.covariance.topLeftCorner<2, 2>().inverse() * err);
+    EXPECT_TRUE(gpsValid(loc));  // 2 m against 2.5 m sigma: no alarm either way
+    return err.norm();
+  };
+  double nees_white = 0.0, nees_scaled = 0.0;
+  const double white = run(0.0, &nees_white);
+  const double scaled = run(20.0, &nees_scaled);
+  EXPECT_GT(white, 0.8);
+  EXPECT_GT(nees_white, 9.21);  // beyond the 99 % ellipse it reports
+  EXPECT_LT(scaled, 0.25);
+  EXPECT_LT(nees_scaled, 9.21);
+}
+
+// An estimate that is confidently wrong (3 m off along the track at sigma 5 cm, as after an
+// odometry fault or an absorbed GPS fault) with exact RTK-fixed GPS: the GPS innovation
+// test excludes GPS at once and, comparing GPS with that estimate, would keep it excluded
+// for ever. After gps_reanchor_time of good fixes the position is reset to GPS, and GPS is
+// re-included after its hold time.
+TEST(Localiser, ReanchorsOnGpsWhenTheEstimateIsTheOneThatIsWrong) {
+  auto run = [](double reanchor, double* reincluded_at) {
+    LocaliserConfig c = config();
+    c.gps_reanchor_time = reanchor;
+    Localiser loc(theMap(), c);
+    loc.setSemanticState(0.0, "open_field");
+    Drive d;
+    loc.initialise(0.0,
+                   Eigen::Vector3d(d.x + 3.0 * std::cos(d.psi), d.y + 3.0 * std::sin(d.psi), d.psi),
+                   Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 1e-4).asDiagonal());
+    double excluded_at = -1.0;
+    *reincluded_at = -1.0;
+    d.run(loc, 40.0, [&] {
+      if (!gpsValid(loc) && excluded_at < 0) excluded_at = d.t;
+      if (excluded_at > 0 && gpsValid(loc) && *reincluded_at < 0) *reincluded_at = d.t;
+    });
+    EXPECT_NEAR(excluded_at, 0.1, 0.15);
+    return std::make_pair(d.posError(loc), loc.counters("gps").reanchored);
+  };
+  double back = 0.0;
+  const auto [err, n] = run(15.0, &back);
+  EXPECT_EQ(n, 1);
+  EXPECT_LT(err, 0.05);
+  const double hold = 5.0;  // localisation_supervisor.yaml
+  EXPECT_GE(back, 15.0 + hold);
+  EXPECT_LE(back, 15.0 + hold + 4.5);
+  const auto [err_off, n_off] = run(0.0, &back);
+  EXPECT_EQ(n_off, 0);
+  EXPECT_LT(back, 0.0);  // never re-included
+  EXPECT_GT(err_off, 2.5);
 }
 
 TEST(Localiser, TheThreeVariantsDifferOnTheSameGpsStep) {
@@ -315,6 +389,18 @@ TEST(LocaliserConfig, InvalidValuesAreRejectedNamingTheParameter) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("reorder_delay"), std::string::npos);
+  }
+  for (const char* name : {"gps_correlation_time", "gps_reanchor_time", "gps_white_sigma"}) {
+    LocaliserConfig b = config();
+    if (std::string(name) == "gps_correlation_time") b.gps_correlation_time = -1.0;
+    if (std::string(name) == "gps_reanchor_time") b.gps_reanchor_time = NAN;
+    if (std::string(name) == "gps_white_sigma") b.gps_white_sigma = 0.0;
+    try {
+      Localiser l(theMap(), b);
+      ADD_FAILURE() << name;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
   }
   EXPECT_EQ(fusionVariantFromString("gated"), FusionVariant::kGated);
   EXPECT_THROW(fusionVariantFromString("kalman"), std::invalid_argument);

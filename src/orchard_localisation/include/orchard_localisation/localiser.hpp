@@ -86,6 +86,34 @@ struct LocaliserConfig {
   double row_lateral_sigma_floor = 0.13;   ///< m (canopy returns: measured scatter)
   double row_heading_sigma_floor = 0.045;  ///< rad (canopy returns: measured scatter)
   double gps_sigma_floor = 0.01;           ///< m
+  /// Time-correlated GPS errors (extension): in RTK float, DGPS or single mode a receiver's
+  /// error is a slow process (the simulator's: Gauss-Markov, 20 s), not white noise. Fusing
+  /// every 10 Hz fix with its reported covariance counts one error hundreds of times: the
+  /// filter follows it with a covariance that claims centimetres (measured: 2 m along the
+  /// row at sigma 0.14 m under DGPS and single-point fixes). A fix whose reported sigma
+  /// exceeds gps_white_sigma is therefore
+  /// fused with its covariance scaled by 2 tau / dt (dt: time since the previous fix), so
+  /// that a stretch of fixes longer than tau carries the information of one independent fix
+  /// per 2 tau (the variance of the mean of a Gauss-Markov process). The residual tests use
+  /// the reported covariance. gps_correlation_time = 0: off (every fix taken as white).
+  /// RTK float (0.25 m) is still fused as white by default: scaled as well, the along-row
+  /// error in the rows drops from 16 to 3 cm and the covariance gets 2.5x more consistent
+  /// (evaluate_localisation), but a 5 % encoder scale fault then drifts the estimate until
+  /// the GPS innovation test blames GPS before the encoder-vs-GPS speed residual has seen
+  /// it (detected after 60 s instead of 28, mis-isolated, 0.9 m off in the headland).
+  double gps_correlation_time = 20.0;  ///< s, tau
+  double gps_white_sigma = 0.5;        ///< m, RTK fixed (2 cm) and float (25 cm) fused as white
+  /// Re-anchoring (extension): the GPS innovation test compares GPS with the estimate, so an
+  /// estimate that drifted while GPS was excluded (an odometry fault taken for a GPS fault,
+  /// a step absorbed before it was detected) keeps GPS excluded for ever. When GPS has been
+  /// excluded for gps_reanchor_time with every fix of at most gps_reanchor_sigma (RTK fixed
+  /// or float) and no data fault, the estimate is taken to be the one that is wrong: the
+  /// position is reset to the GPS fix (heading and bias kept), the GPS tests restart, and
+  /// the supervisor re-includes GPS after its hold time. The price: a GPS offset fault that
+  /// lasts longer than gps_reanchor_time is accepted until it ends (the lateral part is
+  /// still caught by the laser rows). 0 = never.
+  double gps_reanchor_time = 30.0;  ///< s
+  double gps_reanchor_sigma = 0.3;  ///< m
   /// Where the laser plane cuts the canopy (laser_height within a row's canopy_height), the
   /// returns come from the porous foliage, not the trunks: the fitted line lies
   /// row_canopy_depth_factor x canopy_radius nearer than the row line (mean measured on the
@@ -137,6 +165,7 @@ struct LocaliserEstimate {
 /// Counters per input kind, for /diagnostics.
 struct InputCounters {
   long received = 0, fused = 0, stale = 0, non_finite = 0, gated = 0, excluded = 0;
+  long reanchored = 0;  ///< gps only: position reset to GPS after a lock-out
 };
 
 class ResidualModel;
