@@ -94,6 +94,13 @@ struct Drive {
   }
 };
 
+// Explicit initialisation `ahead` metres along the track from the truth, at 5 cm sigma.
+void initialiseConfidently(Localiser& loc, const Drive& d, double ahead) {
+  loc.initialise(
+      0.0, Eigen::Vector3d(d.x + ahead * std::cos(d.psi), d.y + ahead * std::sin(d.psi), d.psi),
+      Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 1e-4).asDiagonal());
+}
+
 bool gpsValid(const Localiser& loc) {
   const auto& s = loc.supervisor();
   return s.validity()[*s.model().sensorIndex("gps")];
@@ -184,8 +191,7 @@ TEST(Localiser, CorrelatedGpsErrorIsNotCountedAsWhiteNoise) {
     d.gps_sigma = 2.5;
     d.gps_quality = 1;
     d.gps_offset = [](double) { return Eigen::Vector2d(0.0, 2.0); };
-    loc.initialise(0.0, Eigen::Vector3d(d.x, d.y, d.psi),
-                   Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 1e-4).asDiagonal());
+    initialiseConfidently(loc, d, 0.0);
     d.run(loc, 30.0);
     const auto e = loc.estimate();
     const Eigen::Vector2d err(e.pose.x() - d.x, e.pose.y() - d.y);
@@ -214,9 +220,7 @@ TEST(Localiser, ReanchorsOnGpsWhenTheEstimateIsTheOneThatIsWrong) {
     Localiser loc(theMap(), c);
     loc.setSemanticState(0.0, "open_field");
     Drive d;
-    loc.initialise(0.0,
-                   Eigen::Vector3d(d.x + 3.0 * std::cos(d.psi), d.y + 3.0 * std::sin(d.psi), d.psi),
-                   Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 1e-4).asDiagonal());
+    initialiseConfidently(loc, d, 3.0);
     double excluded_at = -1.0;
     *reincluded_at = -1.0;
     d.run(loc, 40.0, [&] {
