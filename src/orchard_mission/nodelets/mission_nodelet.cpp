@@ -277,6 +277,7 @@ class MissionNodelet : public nodelet::Nodelet {
     const ros::Time now = ros::Time::now();
     std_msgs::Header hb;
     hb.stamp = now;
+    hb.frame_id = finished_ ? "finished" : "";  // the watchdog: a later silence is expected
     heartbeat_pub_.publish(hb);
     if (!error_.empty()) {
       stopAll(now, "not started: " + error_);
@@ -354,7 +355,7 @@ class MissionNodelet : public nodelet::Nodelet {
       if (tr.finished && !avoiding_ && !finished_) {
         finished_ = true;
         finished_at_ = t;
-        NODELET_INFO_STREAM("mission finished at t = " << t);
+        NODELET_INFO("mission finished at t = %.2f s", t);
       }
     }
     DriveCommandData dc = driveCommand(out, tr, mission_.tractor);

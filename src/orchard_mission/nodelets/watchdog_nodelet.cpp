@@ -3,7 +3,10 @@
 // commands stop on drive/command and sprayer off on implement/sprayer at ~rate until the
 // heartbeat comes back, and reports ERROR on /diagnostics. The implement and the drive
 // controller have their own dead-man (no fresh command -> off / stop); this is the second
-// barrier and the one that makes a dead supervisor visible.
+// barrier and the one that makes a dead supervisor visible. A supervisor whose mission has
+// finished says so in its heartbeat (frame_id "finished"); when it then exits (launch's
+// ~shutdown_when_finished), the watchdog still holds stop and sprayer off, but reports it
+// as the expected end (INFO, diagnostics OK), not as a dead supervisor.
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/Twist.h>
 #include <nodelet/nodelet.h>
@@ -43,8 +46,9 @@ class WatchdogNodelet : public nodelet::Nodelet {
   }
 
  private:
-  void onHeartbeat(const std_msgs::Header::ConstPtr&) {
+  void onHeartbeat(const std_msgs::Header::ConstPtr& m) {
     last_ = ros::Time::now();
+    finished_ = m->frame_id == "finished";
     if (tripped_) NODELET_WARN("watchdog: mission supervisor heartbeat is back");
     tripped_ = false;
   }
@@ -55,8 +59,13 @@ class WatchdogNodelet : public nodelet::Nodelet {
     if ((now - last_).toSec() <= timeout_) return;
     if (!tripped_) {
       ++trips_;
-      NODELET_ERROR_STREAM("watchdog: no heartbeat of the mission supervisor for "
-                           << (now - last_).toSec() << " s: stop, sprayer off");
+      if (finished_)
+        NODELET_INFO_STREAM(
+            "watchdog: the mission had finished and its supervisor is gone: "
+            "holding stop, sprayer off");
+      else
+        NODELET_ERROR_STREAM("watchdog: no heartbeat of the mission supervisor for "
+                             << (now - last_).toSec() << " s: stop, sprayer off");
     }
     tripped_ = true;
     orchard_msgs::DriveCommand c;
@@ -72,7 +81,9 @@ class WatchdogNodelet : public nodelet::Nodelet {
   }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
-    if (tripped_) {
+    if (tripped_ && finished_) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mission finished: holding stop");
+    } else if (tripped_) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "mission supervisor dead: stopping");
     } else if (last_.isZero()) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no heartbeat seen yet");
@@ -84,7 +95,7 @@ class WatchdogNodelet : public nodelet::Nodelet {
   }
 
   double timeout_ = 0.3, rate_ = 50.0;
-  bool tripped_ = false;
+  bool tripped_ = false, finished_ = false;
   long trips_ = 0;
   ros::Time last_;
   ros::Publisher cmd_pub_, twist_pub_, sprayer_pub_;
