@@ -150,24 +150,24 @@ ol::LocaliserConfig baseConfig(ol::FusionVariant v) {
   return c;
 }
 
+/// The lane's direction at the true pose (the true heading outside lanes).
+Eigen::Vector2d laneDirection(const orchard_map::OrchardMap& map, const os::TractorState& truth) {
+  if (auto lane = map.laneAt({truth.x, truth.y}, truth.yaw))
+    return map.lanes()[lane->index].direction();
+  return {std::cos(truth.yaw), std::sin(truth.yaw)};
+}
+
+/// Position error across (lateral) and along the lane, m (absolute values).
 double lateralError(const orchard_map::OrchardMap& map, const os::TractorState& truth,
                     const Eigen::Vector3d& est) {
-  Eigen::Vector2d dir(std::cos(truth.yaw), std::sin(truth.yaw));
-  if (auto lane = map.laneAt({truth.x, truth.y}, truth.yaw)) {
-    dir = map.lanes()[lane->index].direction();
-  }
+  const Eigen::Vector2d dir = laneDirection(map, truth);
   const Eigen::Vector2d e(est.x() - truth.x, est.y() - truth.y);
   return std::abs(dir.x() * e.y() - dir.y() * e.x());
 }
-
-/// Error along the lane (or the heading outside lanes), m.
 double alongError(const orchard_map::OrchardMap& map, const os::TractorState& truth,
                   const Eigen::Vector3d& est) {
-  Eigen::Vector2d dir(std::cos(truth.yaw), std::sin(truth.yaw));
-  if (auto lane = map.laneAt({truth.x, truth.y}, truth.yaw)) {
-    dir = map.lanes()[lane->index].direction();
-  }
-  return std::abs(dir.dot(Eigen::Vector2d(est.x() - truth.x, est.y() - truth.y)));
+  return std::abs(
+      laneDirection(map, truth).dot(Eigen::Vector2d(est.x() - truth.x, est.y() - truth.y)));
 }
 
 RunResult runJob(const Job& job, const Options& opt) {

@@ -585,7 +585,7 @@ struct Localiser::Impl {
     if (std::isfinite(last_gps_sigma) && sigma < 0.5 * last_gps_sigma) {
       Eigen::Matrix3d P = ekf.poseCovariance();
       const double s2 = last_gps_sigma * last_gps_sigma;
-      const bool scaled = correlationFactor(last_gps_sigma, 0.1) > 1.0;
+      const bool scaled = correlated(last_gps_sigma);
       for (int k = 0; k < 2; ++k) P(k, k) += scaled ? P(k, k) * s2 / (P(k, k) + s2) : s2;
       const auto s = ekf.state();
       ekf.reset(ekf.pose(), P, s(3), std::sqrt(ekf.covariance()(3, 3)));
@@ -617,11 +617,12 @@ struct Localiser::Impl {
     const double gate = cfg.variant == FusionVariant::kGated ? cfg.gate_nis : kInf;
     const EkfUpdateResult u =
         ekf.updateGps(in.p, cov * correlationFactor(sigma, fix_dt), cfg.gps_lever_arm, gate);
-    if (u.fused()) last_gps_sigma = sigma;
-    if (u.fused())
+    if (u.fused()) {
+      last_gps_sigma = sigma;
       ++c.fused;
-    else if (u.status == EkfStatus::Gated)
+    } else if (u.status == EkfStatus::Gated) {
       ++c.gated;
+    }
   }
 
   // Re-anchoring (LocaliserConfig::gps_reanchor_time): GPS excluded by the supervisor (not
@@ -637,19 +638,16 @@ struct Localiser::Impl {
     if (std::isnan(lockout_since)) lockout_since = in.t;
     if (in.t - lockout_since < cfg.gps_reanchor_time) return;
     const Eigen::Vector3d x = ekf.pose();
-    const double c = std::cos(x.z()), s = std::sin(x.z());
-    const Eigen::Vector2d lever(c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
-                                s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y());
+    const Eigen::Vector2d lever = leverInMap(x.z());
     Eigen::Matrix3d P = ekf.poseCovariance();
     P.topLeftCorner<2, 2>() = cov + Eigen::Matrix2d::Identity() * (sigma * sigma);
     P(0, 2) = P(1, 2) = P(2, 0) = P(2, 1) = 0.0;
     const auto st = ekf.state();
     ekf.reset(Eigen::Vector3d(in.p.x() - lever.x(), in.p.y() - lever.y(), x.z()), P, st(3),
               std::sqrt(ekf.covariance()(3, 3)));
+    const std::size_t gps_col = sensorCol("gps");
     for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
-      const auto k = rmodel.residuals[j].kind;
-      if (k == ResidualKind::kGpsInnovation || k == ResidualKind::kSpeedEncoderGps ||
-          k == ResidualKind::kLateralGpsLaser) {
+      if (rmodel.signatures.incidence[j][gps_col]) {  // the residuals GPS moves
         tests[j].reset();
         reports[j].alarm = false;
         reports[j].statistic = 0.0;
@@ -661,10 +659,22 @@ struct Localiser::Impl {
     ++counters["gps"].reanchored;
   }
 
+  // The GPS antenna's offset from base_link in the map frame at heading psi.
+  Eigen::Vector2d leverInMap(double psi) const {
+    const double c = std::cos(psi), s = std::sin(psi);
+    return {c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
+            s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y()};
+  }
+
+  // A fix with this reported sigma has a time-correlated error (gps_white_sigma).
+  bool correlated(double sigma) const {
+    return cfg.gps_correlation_time > 0.0 && sigma > cfg.gps_white_sigma;
+  }
+
   // Covariance scale of a fix with reported sigma, dt after the previous one (see
   // LocaliserConfig::gps_correlation_time): 2 tau / dt for correlated fixes, at least 1.
   double correlationFactor(double sigma, double dt) const {
-    if (cfg.gps_correlation_time <= 0.0 || sigma <= cfg.gps_white_sigma) return 1.0;
+    if (!correlated(sigma)) return 1.0;
     if (!std::isfinite(dt) || dt <= 0.0) dt = 0.1;
     return std::max(1.0, 2.0 * cfg.gps_correlation_time / std::max(dt, 1e-3));
   }
@@ -702,10 +712,7 @@ struct Localiser::Impl {
                        const Eigen::Matrix2d& cov) {
     if (row_features.empty() || fix.t - row_features_t > 0.1) return;
     if (!(rowState(semantic) && rows_trusted)) return;
-    const Eigen::Vector3d x = ekf.pose();
-    const double c = std::cos(x.z()), s = std::sin(x.z());
-    const Eigen::Vector2d lever(c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
-                                s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y());
+    const Eigen::Vector2d lever = leverInMap(ekf.pose().z());
     double sum = 0.0, var = 0.0;
     int n = 0;
     for (const RowFeature& f : row_features) {
@@ -877,9 +884,7 @@ struct Localiser::Impl {
     double psi = std::atan2(disp.y(), disp.x());
     if (driven < 0.0) psi = orchard_common::wrapAngle(psi + M_PI);
     // The heading of the displacement is the mean heading; the turn since is small.
-    const Eigen::Vector2d lever(
-        std::cos(psi) * cfg.gps_lever_arm.x() - std::sin(psi) * cfg.gps_lever_arm.y(),
-        std::sin(psi) * cfg.gps_lever_arm.x() + std::cos(psi) * cfg.gps_lever_arm.y());
+    const Eigen::Vector2d lever = leverInMap(psi);
     Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
     const double s2 = now.sigma * now.sigma;
     P(0, 0) = P(1, 1) = s2 + 0.05 * 0.05;

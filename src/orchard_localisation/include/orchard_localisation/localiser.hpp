@@ -91,16 +91,15 @@ struct LocaliserConfig {
   /// every 10 Hz fix with its reported covariance counts one error hundreds of times: the
   /// filter follows it with a covariance that claims centimetres (measured: 2 m along the
   /// row at sigma 0.14 m under DGPS and single-point fixes). A fix whose reported sigma
-  /// exceeds gps_white_sigma is therefore
-  /// fused with its covariance scaled by 2 tau / dt (dt: time since the previous fix), so
-  /// that a stretch of fixes longer than tau carries the information of one independent fix
-  /// per 2 tau (the variance of the mean of a Gauss-Markov process). The residual tests use
-  /// the reported covariance. gps_correlation_time = 0: off (every fix taken as white).
-  /// RTK float (0.25 m) is still fused as white by default: scaled as well, the along-row
-  /// error in the rows drops from 16 to 3 cm and the covariance gets 2.5x more consistent
-  /// (evaluate_localisation), but a 5 % encoder scale fault then drifts the estimate until
-  /// the GPS innovation test blames GPS before the encoder-vs-GPS speed residual has seen
-  /// it (detected after 60 s instead of 28, mis-isolated, 0.9 m off in the headland).
+  /// exceeds gps_white_sigma is therefore fused with its covariance scaled by 2 tau / dt
+  /// (dt: time since the previous fix), so that a stretch of fixes longer than tau carries
+  /// the information of one independent fix per 2 tau (the variance of the mean of a
+  /// Gauss-Markov process). The residual tests use the reported covariance. gps_correlation_time =
+  /// 0: off (every fix taken as white). RTK float (0.25 m) is still fused as white by default:
+  /// scaled as well, the along-row error in the rows drops from 16 to 3 cm and the covariance
+  /// gets 2.5x more consistent (evaluate_localisation), but a 5 % encoder scale fault then drifts
+  /// the estimate until the GPS innovation test blames GPS before the encoder-vs-GPS speed residual
+  /// has seen it (detected after 60 s instead of 28, mis-isolated, 0.9 m off in the headland).
   double gps_correlation_time = 20.0;  ///< s, tau
   double gps_white_sigma = 0.5;        ///< m, RTK fixed (2 cm) and float (25 cm) fused as white
   /// Re-anchoring (extension): the GPS innovation test compares GPS with the estimate, so an
