@@ -4,12 +4,12 @@ project(orchard_evaluation)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(catkin REQUIRED COMPONENTS orchard_common orchard_localisation orchard_map orchard_semantic
-  orchard_sim)
+find_package(catkin REQUIRED COMPONENTS orchard_common orchard_localisation orchard_map orchard_mission
+  orchard_semantic orchard_sim)
 find_package(Eigen3 REQUIRED)
 
-catkin_package(CATKIN_DEPENDS orchard_common orchard_localisation orchard_map orchard_semantic
-  orchard_sim
+catkin_package(CATKIN_DEPENDS orchard_common orchard_localisation orchard_map orchard_mission
+  orchard_semantic orchard_sim
   DEPENDS EIGEN3)
 
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
@@ -27,4 +27,10 @@ target_link_libraries(semantic_dataset ${catkin_LIBRARIES})
 target_compile_options(semantic_dataset PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(semantic_dataset PRIVATE ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
 
-install(TARGETS evaluate_localisation semantic_dataset RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Scenario validation and resolution of the stack's map and mission (scripts/demo).
+add_executable(check_scenario tools/check_scenario.cpp)
+target_link_libraries(check_scenario ${catkin_LIBRARIES})
+target_compile_options(check_scenario PRIVATE -Wall -Wextra -Werror)
+target_compile_definitions(check_scenario PRIVATE ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
+
+install(TARGETS evaluate_localisation semantic_dataset check_scenario RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

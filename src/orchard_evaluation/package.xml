@@ -10,6 +10,7 @@
   <depend>orchard_common</depend>
   <depend>orchard_map</depend>
   <depend>orchard_sim</depend>
+  <depend>orchard_mission</depend>
   <depend>orchard_localisation</depend>
   <depend>orchard_semantic</depend>
   <depend>eigen</depend>

@@ -21,6 +21,23 @@ semantic_states:
 # A position can be computed while one of these groups is all usable.
 position_sources: [[gps], [encoder, gyro], [encoder, steering], [laser_rows]]
 
+# Motion models of the prediction, in priority order: the first whose sensors are all fused
+# in the current mode predicts, and the prediction reads no other sensor (an excluded sensor is
+# never an input). Sources: speed encoder | gps (GNSS velocity) | none; turn gyro | steering |
+# encoder (wheel difference) | none. `none`: the value is unknown, taken as 0, and the
+# covariance grows by the process noise of what it could be (localiser parameters
+# unknown_speed_sigma, unknown_turn_rate_sigma). Validated at load: every mode that claims a
+# pose has a model with both sources for every validity vector it covers.
+motion_models:
+  - {name: gyro, speed: encoder, turn: gyro}
+  - {name: steering, speed: encoder, turn: steering}
+  - {name: wheel_difference, speed: encoder, turn: encoder}
+  - {name: gnss_velocity_gyro, speed: gps, turn: gyro}
+  - {name: gnss_velocity_steering, speed: gps, turn: steering}
+  - {name: gnss_velocity, speed: gps, turn: none}
+  - {name: gyro_only, speed: none, turn: gyro}
+  - {name: none, speed: none, turn: none}
+
 # Priority order: the first mode whose condition holds on the usable vector (valid and
 # available) is the mode. Conditions: all (all usable), none (none usable), any (one of the
 # groups all usable). fuse is restricted to the usable sensors.
@@ -45,7 +62,7 @@ modes:
     gives: pose
   - name: gps_only
     all: [gps]
-    fuse: [gps, gyro, steering, laser_rows, stereo]
+    fuse: [gps, gyro, encoder, steering, laser_rows, stereo]
     residual_set: gps_only
     gives: position
   - name: position_only

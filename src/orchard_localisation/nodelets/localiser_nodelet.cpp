@@ -136,8 +136,19 @@ class LocaliserNodelet : public nodelet::Nodelet {
       config_.gps_lever_arm = {v[0], v[1]};
     }
     pnh.param("reorder_delay", config_.reorder_delay, config_.reorder_delay);
+    pnh.param("history_length", config_.history_length, config_.history_length);
+    pnh.param("max_reorder_delay", config_.max_reorder_delay, config_.max_reorder_delay);
+    pnh.param("lateness_margin", config_.lateness_margin, config_.lateness_margin);
+    pnh.param("lateness_memory", config_.lateness_memory, config_.lateness_memory);
+    pnh.param("max_replay", config_.max_replay, config_.max_replay);
+    pnh.param("max_wait", config_.max_wait, config_.max_wait);
+    pnh.param("extrapolate_output", config_.extrapolate_output, config_.extrapolate_output);
+    pnh.param("unknown_speed_sigma", config_.unknown_speed_sigma, config_.unknown_speed_sigma);
+    pnh.param("unknown_turn_rate_sigma", config_.unknown_turn_rate_sigma,
+              config_.unknown_turn_rate_sigma);
+    pnh.param("history_interval", config_.history_interval, config_.history_interval);
     // A bag loop or simulator restart jumps back by far more than 5 s; a message that is
-    // merely late (a loaded machine) must be dropped as stale, not reset the filter.
+    // merely late (a loaded machine) is re-filtered from the history, not a reset.
     config_.time_jump_reset = 5.0;
     pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
@@ -209,12 +220,12 @@ class LocaliserNodelet : public nodelet::Nodelet {
                         << ", " << config_.laser_mount.y << "), antenna at ("
                         << config_.gps_lever_arm.x() << ", " << config_.gps_lever_arm.y() << ")");
     ros::NodeHandle& nh = nh_;
-    subs_.push_back(nh.subscribe("wheel/ticks", 100, &LocaliserNodelet::onTicks, this));
-    subs_.push_back(nh.subscribe("steering/angle", 100, &LocaliserNodelet::onSteering, this));
-    subs_.push_back(nh.subscribe("imu/data", 200, &LocaliserNodelet::onImu, this));
-    subs_.push_back(nh.subscribe("gps/fix", 20, &LocaliserNodelet::onFix, this));
-    subs_.push_back(nh.subscribe("gps/status", 20, &LocaliserNodelet::onStatus, this));
-    subs_.push_back(nh.subscribe("scan", 20, &LocaliserNodelet::onScan, this));
+    subs_.push_back(nh.subscribe("wheel/ticks", 500, &LocaliserNodelet::onTicks, this));
+    subs_.push_back(nh.subscribe("steering/angle", 500, &LocaliserNodelet::onSteering, this));
+    subs_.push_back(nh.subscribe("imu/data", 1000, &LocaliserNodelet::onImu, this));
+    subs_.push_back(nh.subscribe("gps/fix", 100, &LocaliserNodelet::onFix, this));
+    subs_.push_back(nh.subscribe("gps/status", 100, &LocaliserNodelet::onStatus, this));
+    subs_.push_back(nh.subscribe("scan", 200, &LocaliserNodelet::onScan, this));
     if (use_semantic_)
       subs_.push_back(nh.subscribe("semantic/state", 20, &LocaliserNodelet::onSemantic, this));
     subs_.push_back(nh.subscribe("initialpose", 2, &LocaliserNodelet::onInitialPose, this));
@@ -362,17 +373,22 @@ class LocaliserNodelet : public nodelet::Nodelet {
     for (int i = 1; i < 5; ++i) o.twist.covariance[i * 6 + i] = 1e-4;  // planar, as above
     odom_pub_.publish(o);
     if (!publish_tf_) return;
-    // map -> odom = map_T_base * (odom_T_base)^-1 at the estimate's stamp.
+    // map -> odom = map_T_base * (odom_T_base)^-1 at the filter's own stamp (where odom ->
+    // base_link exists), stamped ahead by the processing delay and the tolerance (as amcl).
+    const ros::Time tf_time(e.filter_stamp);
     geometry_msgs::TransformStamped odom_base;
     try {
-      odom_base = tf_buffer_->lookupTransform(odom_frame_, base_frame_, t, ros::Duration(0.0));
+      odom_base =
+          tf_buffer_->lookupTransform(odom_frame_, base_frame_, tf_time, ros::Duration(0.0));
     } catch (const tf2::TransformException& ex) {
       ++tf_misses_;
       return;
     }
     tf2::Transform map_base, odom_base_tf;
-    map_base.setOrigin(tf2::Vector3(e.pose.x(), e.pose.y(), 0.0));
-    map_base.setRotation(q);
+    map_base.setOrigin(tf2::Vector3(e.filter_pose.x(), e.filter_pose.y(), 0.0));
+    tf2::Quaternion qf;
+    qf.setRPY(0.0, 0.0, e.filter_pose.z());
+    map_base.setRotation(qf);
     tf2::fromMsg(odom_base.transform, odom_base_tf);
     geometry_msgs::TransformStamped out;
     out.header.stamp = t + ros::Duration(transform_tolerance_);  // as amcl: valid a bit ahead
@@ -392,6 +408,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     for (bool b : s.validity()) st.valid.push_back(b);
     st.mode = s.mode();
     if (!localiser_->initialised()) st.mode = "initialising";
+    st.motion_model = localiser_->estimate().motion_model;
     state_pub_.publish(st);
     orchard_msgs::Residuals r;
     r.header = st.header;
@@ -466,6 +483,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     }
     stat.add("variant", toString(config_.variant));
     stat.add("mode", s.mode());
+    stat.add("motion model", localiser_->estimate().motion_model);
     std::string excluded;
     for (std::size_t i = 0; i < s.validity().size(); ++i)
       if (!s.validity()[i]) excluded += (excluded.empty() ? "" : ",") + s.model().sensors()[i];
@@ -480,8 +498,16 @@ class LocaliserNodelet : public nodelet::Nodelet {
       stat.addf(std::string(input) + " received/fused/stale/nonfinite/gated/excluded",
                 "%ld/%ld/%ld/%ld/%ld/%ld", c.received, c.fused, c.stale, c.non_finite, c.gated,
                 c.excluded);
+      stat.addf(std::string(input) + " late (re-filtered) / stale",
+                "%ld / %ld (lateness max %.3f s, mean %.3f s)", c.late, c.stale, c.max_lateness,
+                c.mean_lateness);
+      if (c.stale > 0 && stat.level == diagnostic_msgs::DiagnosticStatus::OK)
+        stat.mergeSummary(diagnostic_msgs::DiagnosticStatus::WARN,
+                          std::string(input) + " inputs older than the filter history dropped");
       if (std::string(input) == "gps") stat.addf("gps re-anchored", "%ld", c.reanchored);
     }
+    stat.add("re-filterings from the history", localiser_->refilterings());
+    stat.add("processing delay (s)", e.processing_delay);
     stat.add("fixes without position", fixes_without_position_);
     stat.add("tf lookups missed", tf_misses_);
     stat.add("bad semantic states", bad_semantic_);

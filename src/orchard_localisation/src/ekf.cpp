@@ -310,10 +310,16 @@ struct LocalisationEkf::Impl {
   Kf<2> kf2;
   Kf<1> kf1;
 
-  EkfStatus predict(double dt, double v, double rate_or_angle, bool gyro) {
+  // gyro: rate_or_angle is the gyro rate (the bias state enters); otherwise the steering
+  // angle, or with `rates` the yaw rate itself, with the variances var_v (m/s)^2 of the speed
+  // and var_rate (rad/s)^2 of the rate per unit time (white: variance per step x dt).
+  EkfStatus predict(double dt, double v, double rate_or_angle, bool gyro, bool rates = false,
+                    double var_v = 0.0, double var_rate = 0.0) {
     if (!initialised) return EkfStatus::NotInitialised;
-    if (!std::isfinite(dt) || !std::isfinite(v) || !std::isfinite(rate_or_angle))
+    if (!std::isfinite(dt) || !std::isfinite(v) || !std::isfinite(rate_or_angle) ||
+        !std::isfinite(var_v) || !std::isfinite(var_rate))
       return EkfStatus::NonFinite;
+    if (var_v < 0.0 || var_rate < 0.0) return EkfStatus::InvalidCovariance;
     if (dt < 0.0) return EkfStatus::InvalidCovariance;
     if (dt == 0.0) return EkfStatus::Ok;
     Kf<2>& kf = kf2;
@@ -325,7 +331,11 @@ struct LocalisationEkf::Impl {
     kf.ds = v * dt;
     const double ads = std::abs(kf.ds);
     kf.var_ds = params.sigma_distance * params.sigma_distance * ads;
-    if (gyro) {
+    if (rates) {
+      kf.var_ds += var_v * dt;
+      kf.dpsi_input = rate_or_angle * dt;
+      kf.var_dpsi = var_rate * dt;
+    } else if (gyro) {
       kf.dpsi_input = rate_or_angle * dt;
       kf.var_dpsi = params.gyro_noise_density * params.gyro_noise_density * dt;
     } else {
@@ -423,6 +433,11 @@ void LocalisationEkf::reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& 
 
 EkfStatus LocalisationEkf::predictWithGyro(double dt, double v, double gyro_yaw_rate) {
   return impl_->predict(dt, v, gyro_yaw_rate, true);
+}
+
+EkfStatus LocalisationEkf::predictWithRates(double dt, double v, double var_v, double yaw_rate,
+                                            double var_rate) {
+  return impl_->predict(dt, v, yaw_rate, false, true, var_v, var_rate);
 }
 
 EkfStatus LocalisationEkf::predictWithSteering(double dt, double v, double steering_angle) {

@@ -1,6 +1,7 @@
 #include "orchard_localisation/localiser.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -101,8 +102,25 @@ void LocaliserConfig::validate() const {
           steering_offset, "finite, |.| < 0.5 rad");
   require(std::isfinite(gyro_bias) && std::abs(gyro_bias) < 0.5, "gyro_bias", gyro_bias,
           "finite, |.| < 0.5 rad/s");
+  require(std::isfinite(unknown_speed_sigma) && unknown_speed_sigma > 0, "unknown_speed_sigma",
+          unknown_speed_sigma, "> 0 m/s");
+  require(std::isfinite(unknown_turn_rate_sigma) && unknown_turn_rate_sigma > 0,
+          "unknown_turn_rate_sigma", unknown_turn_rate_sigma, "> 0 rad/s");
   require(std::isfinite(reorder_delay) && reorder_delay >= 0, "reorder_delay", reorder_delay,
           ">= 0");
+  require(std::isfinite(max_reorder_delay) && max_reorder_delay >= 0 && max_reorder_delay <= 2.0,
+          "max_reorder_delay", max_reorder_delay, "0..2 s");
+  require(std::isfinite(lateness_margin) && lateness_margin >= 1.0, "lateness_margin",
+          lateness_margin, ">= 1");
+  require(std::isfinite(lateness_memory) && lateness_memory > 0, "lateness_memory",
+          lateness_memory, "> 0 s");
+  require(std::isfinite(max_replay) && max_replay >= 0, "max_replay", max_replay, ">= 0 s");
+  require(std::isfinite(max_wait) && max_wait >= 0 && max_wait <= 10.0, "max_wait", max_wait,
+          "0..10 s");
+  require(std::isfinite(history_length) && history_length >= 0 && history_length <= 30.0,
+          "history_length", history_length, "0..30 s");
+  require(std::isfinite(history_interval) && history_interval > 0 && history_interval <= 1.0,
+          "history_interval", history_interval, "(0, 1] s");
   require(std::isfinite(time_jump_reset) && time_jump_reset > 0, "time_jump_reset", time_jump_reset,
           "> 0");
   require(std::isfinite(input_timeout) && input_timeout > 0, "input_timeout", input_timeout, "> 0");
@@ -130,17 +148,12 @@ void LocaliserConfig::validate() const {
   require(!residuals_file.empty(), "residuals_file", 0, "empty");
 }
 
-struct Localiser::Impl {
-  std::shared_ptr<const orchard_map::OrchardMap> map;
-  LocaliserConfig cfg;
-  ConstraintModel cmodel;
-  SupervisorModel smodel;
-  ResidualModel rmodel;
+namespace {
 
-  // Everything below is reset on a time jump.
-  std::priority_queue<Input, std::vector<Input>, Later> queue;
-  long seq = 0;
-  double newest = -kInf, last_processed = -kInf;
+// Everything the filter, the tests and the supervisor know after processing the inputs up
+// to some stamp: copied as a snapshot into the filter history and restored to re-filter from
+// a late input's stamp (LocaliserConfig::history_length). Reset on a time jump.
+struct FilterState {
   std::optional<Supervisor> sup;
   LocalisationEkf ekf;
   bool initialised = false;
@@ -156,7 +169,7 @@ struct Localiser::Impl {
   std::vector<bool> pending_pattern;
   std::vector<RowFeature> row_features;
   double row_features_t = -kInf;
-  std::map<std::string, InputCounters> counters;
+  std::map<std::string, InputCounters> counters;  // what processing did (fused, gated, ...)
 
   // Sensor state.
   double gyro_t = -kInf, gyro_rate = 0.0;
@@ -176,28 +189,87 @@ struct Localiser::Impl {
   std::optional<GpsFix> speed_anchor;
   TurnWindow win_steer, win_wheels;
   double v_used = 0.0, rate_used = 0.0, var_v = 0.0, var_rate = 0.0;
+  double enc_rate = 0.0;             // wheel-difference turn rate of the last encoder step
+  std::string motion_model = "none";  // of the last prediction
+  double speed_missing_since = kNaN, turn_missing_since = kNaN;  // no source since
   std::vector<bool> data_fault;  // per residual-model sensor
   // Initialisation from GPS.
   std::optional<GpsFix> init_first;
   double init_turn = 0.0;
   double canopy_depth = 0.0;  // current row_canopy_depth_factor (adapted)
 
+  explicit FilterState(const EkfParameters& p) : ekf(p) {}
+};
+
+// Arrival bookkeeping per input kind, kept through re-filtering (a restored snapshot must
+// not forget that an input was received or came late).
+struct ArrivalCounters {
+  long received = 0, stale = 0, non_finite = 0, late = 0;
+  double max_lateness = 0.0;   // s behind the newest stamp at arrival, worst
+  double sum_lateness = 0.0;   // of the late ones
+};
+
+// Processing order of inputs (the queue's, reversed): stamp, kind, arrival.
+struct Key {
+  double t;
+  int kind;
+  long seq;
+};
+Key keyOf(const Input& in) { return {in.t, in.kind, in.seq}; }
+bool before(const Key& a, const Key& b) {
+  if (a.t != b.t) return a.t < b.t;
+  if (a.kind != b.kind) return a.kind < b.kind;
+  return a.seq < b.seq;
+}
+
+struct Snapshot {
+  Key next;  // the input processed next from this state
+  FilterState state;
+};
+
+}  // namespace
+
+struct Localiser::Impl : FilterState {
+  std::shared_ptr<const orchard_map::OrchardMap> map;
+  LocaliserConfig cfg;
+  ConstraintModel cmodel;
+  SupervisorModel smodel;
+  ResidualModel rmodel;
+
+  // Time machinery (reset on a time jump).
+  std::priority_queue<Input, std::vector<Input>, Later> queue;
+  long seq = 0;
+  double newest = -kInf, last_processed = -kInf;
+  std::deque<Snapshot> snapshots;  // filter history, oldest first
+  std::deque<Input> processed;     // inputs processed since the oldest snapshot, in order
+  std::map<std::string, ArrivalCounters> arrivals;
+  long refilterings = 0;
+  double lateness_env = 0.0, lateness_t = kNaN;  // envelope of the inputs' lateness
+  std::array<double, 3> stream_newest{-kInf, -kInf, -kInf};  // gyro, steering, encoder
+
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
-      : map(std::move(m)),
+      : FilterState(c.ekf),
+        map(std::move(m)),
         cfg(c),
         cmodel(ConstraintModel::loadFile(c.constraint_model_file)),
         smodel(SupervisorModel::loadFile(c.supervisor_file)),
-        rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())),
-        ekf(c.ekf) {
+        rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())) {
     if (!map) throw std::invalid_argument("Localiser: no map");
-    for (const char* k : {"encoder", "steering", "gyro", "gps", "laser", "semantic"})
+    for (const char* k : {"encoder", "steering", "gyro", "gps", "laser", "semantic"}) {
       counters[k] = InputCounters();
+      arrivals[k] = ArrivalCounters();
+    }
     resetState();
   }
 
   void resetState() {
     queue = decltype(queue)();
     newest = last_processed = -kInf;
+    snapshots.clear();
+    processed.clear();
+    lateness_env = 0.0;
+    lateness_t = kNaN;
+    stream_newest.fill(-kInf);
     sup.emplace(smodel, "open_field", 0.0);
     ekf = LocalisationEkf(cfg.ekf);
     initialised = false;
@@ -236,7 +308,9 @@ struct Localiser::Impl {
     speed_anchor.reset();
     win_steer.clear();
     win_wheels.clear();
-    v_used = rate_used = var_v = var_rate = 0.0;
+    v_used = rate_used = var_v = var_rate = enc_rate = 0.0;
+    motion_model = "none";
+    speed_missing_since = turn_missing_since = kNaN;
     data_fault.assign(rmodel.sensors.size(), false);
     init_first.reset();
     init_turn = 0.0;
@@ -244,33 +318,113 @@ struct Localiser::Impl {
   }
 
   // ---------------------------------------------------------------- queue
+  // Inputs wait in `queue` until they are reorder_delay older than the newest stamp, then are
+  // processed in stamp order. One that comes later than that (a loaded machine delivers some
+  // topics late) is not dropped: the state is restored from the filter history to just before
+  // its stamp and everything since is processed again with it (robot_localization's
+  // smooth_lagged_data). Only an input older than the history is stale.
   void add(Input in, const char* counter) {
-    InputCounters& c = counters[counter];
-    ++c.received;
+    ArrivalCounters& a = arrivals[counter];
+    ++a.received;
     if (!std::isfinite(in.t)) {
-      ++c.non_finite;
+      ++a.non_finite;
       return;
     }
     if (in.t < newest - cfg.time_jump_reset) {
       resetState();  // bag loop / simulator restart: start again
     }
-    if (in.t < last_processed) {
-      ++c.stale;
-      return;
-    }
     in.seq = seq++;
+    const double lateness = std::isfinite(newest) ? newest - in.t : 0.0;
+    if (lateness > 0.0) a.max_lateness = std::max(a.max_lateness, lateness);
+    trackLateness(in.t, lateness);
+    if (in.t < last_processed) {
+      if (last_processed - in.t > cfg.max_replay || !refilterFrom(in)) {
+        ++a.stale;
+        return;
+      }
+      ++a.late;
+      a.sum_lateness += lateness;
+    }
     newest = std::max(newest, in.t);
+    if (in.kind == kGyro || in.kind == kSteering || in.kind == kEncoder)
+      stream_newest[in.kind] = std::max(stream_newest[in.kind], in.t);
     queue.push(std::move(in));
-    process(newest - cfg.reorder_delay);
+    process(horizon());
   }
 
+  // How far to process: processingDelay() behind the newest input, and not past the newest
+  // stamp of an odometry stream (gyro, steering, encoder: 50-100 Hz) that is merely behind
+  // -- one that delivered within max_wait of the newest stamp. A stream that stalls on a
+  // loaded machine then holds the processing instead of being taken for silent (its data
+  // check would exclude the sensor); one that stays away longer is silent, and its data
+  // check decides, max_wait late.
+  double horizon() const {
+    double upto = newest - processingDelay();
+    for (double t : stream_newest)
+      if (std::isfinite(t) && t >= newest - cfg.max_wait) upto = std::min(upto, t);
+    return upto;
+  }
+
+  // The processing delay follows the measured lateness of the inputs (a loaded machine
+  // delivers some topics 0.1-0.3 s behind the others): the envelope of the lateness, decaying
+  // over lateness_memory of stamp time, times lateness_margin, between reorder_delay and
+  // max_reorder_delay. Inputs within it are merely reordered; the rarer later ones re-filtered.
+  void trackLateness(double t, double lateness) {
+    if (std::isfinite(lateness_t) && t > lateness_t)
+      lateness_env *= std::exp(-(t - lateness_t) / cfg.lateness_memory);
+    if (!std::isfinite(lateness_t) || t > lateness_t) lateness_t = t;
+    lateness_env = std::max(lateness_env, lateness);
+  }
+  double processingDelay() const {
+    return std::clamp(cfg.lateness_margin * lateness_env, cfg.reorder_delay,
+                      std::max(cfg.reorder_delay, cfg.max_reorder_delay));
+  }
+
+  // Restores the latest snapshot from before `late` and queues every input processed since
+  // (the late one is queued by the caller). False when the history does not reach back.
+  bool refilterFrom(const Input& late) {
+    const Key key = keyOf(late);
+    if (cfg.history_length <= 0.0 || snapshots.empty() || !before(snapshots.front().next, key))
+      return false;
+    auto it = snapshots.end() - 1;
+    while (!before(it->next, key)) --it;  // the front one is before: stops there at the latest
+    replay_horizon = last_processed;
+    // The state, counters of what processing did included, goes back; the inputs since are
+    // processed (and counted) again.
+    static_cast<FilterState&>(*this) = it->state;
+    while (!processed.empty() && !before(keyOf(processed.back()), it->next)) {
+      queue.push(std::move(processed.back()));
+      processed.pop_back();
+    }
+    last_processed = it->next.t;
+    snapshots.erase(it, snapshots.end());
+    ++refilterings;
+    return true;
+  }
+  double replay_horizon = -kInf;  // a re-filtering processes at least up to here again
+
   void process(double upto) {
+    upto = std::max(upto, replay_horizon);
+    replay_horizon = -kInf;
     while (!queue.empty() && queue.top().t <= upto) {
       Input in = queue.top();
       queue.pop();
+      if (cfg.history_length > 0.0) keepHistory(in);
       last_processed = std::max(last_processed, in.t);
       handle(in);
     }
+  }
+
+  // A snapshot before `in` when the last one is snapshot_interval old; inputs and snapshots
+  // older than history_length behind it are forgotten (one snapshot always stays).
+  void keepHistory(const Input& in) {
+    if (snapshots.empty() || in.t - snapshots.back().next.t >= cfg.history_interval)
+      snapshots.push_back({keyOf(in), static_cast<const FilterState&>(*this)});
+    processed.push_back(in);
+    while (snapshots.size() > 1 && snapshots[1].next.t < in.t - cfg.history_length)
+      snapshots.pop_front();
+    while (!processed.empty() && before(keyOf(processed.front()), snapshots.front().next))
+      processed.pop_front();
   }
 
   // ---------------------------------------------------------------- helpers
@@ -294,40 +448,90 @@ struct Localiser::Impl {
     return 2.0 * M_PI * cfg.wheel_radius / (cfg.counts_per_rev * cfg.encoder_scale);
   }
 
+  // GNSS velocity along the estimated heading over the last second of fixes (NaN: too few).
   double gpsSpeed() const {
-    if (gps_hist.size() < 2) return enc_v;
+    if (gps_hist.size() < 2) return kNaN;
     const GpsFix& a = gps_hist.front();
     const GpsFix& b = gps_hist.back();
-    if (b.t - a.t < 0.5) return enc_v;
+    if (b.t - a.t < 0.5) return kNaN;
     const Eigen::Vector3d x = ekf.pose();
     const Eigen::Vector2d dir(std::cos(x.z()), std::sin(x.z()));
     return (b.p - a.p).dot(dir) / (b.t - a.t);
   }
 
-  // Prediction up to t with the current inputs (gyro model when the gyro is usable, the
-  // steering model otherwise).
+  // A sensor can be a source of the prediction at t: fused in the current mode (supervised;
+  // every sensor in the other variants) and its data fresh.
+  bool sourceReady(const std::string& sensor, double t) const {
+    if (!fused(sensor)) return false;
+    if (sensor == "encoder") return fresh(enc_t, t) && have_counts;
+    if (sensor == "gyro") return fresh(gyro_t, t);
+    if (sensor == "steering") return fresh(steer_t, t);
+    if (sensor == "gps") return fresh(gps_t, t) && std::isfinite(gpsSpeed());
+    return false;
+  }
+
+  // The motion model at t: the first of the automaton's list whose sensors are all fused and
+  // fresh. Supervised, that is the supervisor's (Supervisor::motionModel) unless one of its
+  // sensors fell silent since the last decision; the prediction reads nothing else.
+  const MotionModel& motionModelAt(double t) const {
+    const auto& names = smodel.sensors();
+    std::vector<bool> ready(names.size(), false);
+    for (std::size_t i = 0; i < names.size(); ++i) ready[i] = sourceReady(names[i], t);
+    return smodel.motionModels()[smodel.motionModelFor(ready)];
+  }
+
+  // Prediction up to t with the motion model's sources only.
   void predictTo(double t) {
     if (!initialised || t <= t_pred) return;
     const double dt = t - t_pred;
-    double v = enc_v;
-    const bool enc_ok = fresh(enc_t, t) && fused("encoder");
-    if (!enc_ok && fused("gps") && fresh(gps_t, t)) v = gpsSpeed();
-    const bool gyro_ok = fresh(gyro_t, t) && (fused("gyro") || !fused("steering"));
-    const bool steer_ok = fresh(steer_t, t);
-    double rate;
-    if (gyro_ok) {
+    const MotionModel& mm = motionModelAt(t);
+    motion_model = mm.name;
+    double v = 0.0, var_v_psd = 0.0;  // speed and, for no source, the PSD of what it could be
+    if (mm.speed == "encoder") {
+      v = enc_v;
+    } else if (mm.speed == "gps") {
+      v = gpsSpeed();
+    } else {
+      // Unknown speed, constant over the gap (any value within unknown_speed_sigma): the
+      // distance variance (sigma_v tau)^2 after a gap tau, added in steps of
+      // sigma_v^2 (2 tau dt + dt^2): the same total whatever the step size.
+      if (std::isnan(speed_missing_since)) speed_missing_since = t_pred;
+      const double tau = t_pred - speed_missing_since;
+      var_v_psd = std::pow(cfg.unknown_speed_sigma, 2) * (2.0 * tau + dt);
+    }
+    if (mm.speed != "none") speed_missing_since = kNaN;
+    double rate = 0.0;
+    if (mm.turn == "gyro" && var_v_psd == 0.0) {
       ekf.predictWithGyro(dt, v, gyro_rate);
       rate = gyro_rate - ekf.gyroBias();
       var_rate = std::pow(cfg.ekf.gyro_noise_density, 2) / std::max(dt, 1e-3);
-    } else {
-      const double a = steer_ok ? steer_angle : 0.0;
-      ekf.predictWithSteering(dt, v, a);
-      rate = steeringTurnRate(v, a, cfg.ekf.wheelbase);
+    } else if (mm.turn == "steering" && var_v_psd == 0.0) {
+      ekf.predictWithSteering(dt, v, steer_angle);
+      rate = steeringTurnRate(v, steer_angle, cfg.ekf.wheelbase);
       var_rate = std::pow(v * cfg.ekf.sigma_steering / cfg.ekf.wheelbase, 2);
+    } else {
+      // Rate inputs: the wheel difference, the gyro without a speed, or no source at all
+      // (unknown rate, constant over the gap: as the unknown speed above).
+      if (mm.turn == "none" && std::isnan(turn_missing_since)) turn_missing_since = t_pred;
+      const double tau = mm.turn == "none" ? t_pred - turn_missing_since : 0.0;
+      double psd = std::pow(cfg.unknown_turn_rate_sigma, 2) * (2.0 * tau + dt);
+      if (mm.turn == "encoder") {
+        rate = enc_rate;
+        const double ads = std::abs(v) * dt;  // var(d psi) of the step from the wheel counts
+        psd = (2.0 * std::pow(cfg.ekf.sigma_distance / cfg.track_width, 2) +
+               std::pow(cfg.ekf.sigma_heading_per_m, 2)) *
+              ads / dt;
+      } else if (mm.turn == "gyro") {
+        rate = gyro_rate - ekf.gyroBias();
+        psd = std::pow(cfg.ekf.gyro_noise_density, 2);
+      }
+      ekf.predictWithRates(dt, v, var_v_psd, rate, psd);
+      var_rate = psd / std::max(dt, 1e-3);
     }
+    if (mm.turn != "none") turn_missing_since = kNaN;
     v_used = v;
     rate_used = rate;
-    var_v = std::pow(cfg.ekf.sigma_distance, 2) * std::abs(v) / std::max(dt, 1e-3);
+    var_v = std::pow(cfg.ekf.sigma_distance, 2) * std::abs(v) / std::max(dt, 1e-3) + var_v_psd;
     heading_int += rate * dt;
     t_pred = t;
   }
@@ -507,6 +711,7 @@ struct Localiser::Impl {
     const double ds = 0.5 * (dl + dr);
     odo += ds;
     enc_v = ds / dt;
+    enc_rate = wheelTurnRate(dl, dr, cfg.track_width, dt);
     enc_t = in.t;
     ++c.fused;
     if (!initialised) {
@@ -924,8 +1129,8 @@ void Localiser::addEncoders(double t, std::int64_t left_counts, std::int64_t rig
 
 void Localiser::addSteering(double t, double angle) {
   if (!std::isfinite(angle)) {
-    ++impl_->counters["steering"].received;
-    ++impl_->counters["steering"].non_finite;
+    ++impl_->arrivals["steering"].received;
+    ++impl_->arrivals["steering"].non_finite;
     return;
   }
   Input in;
@@ -937,8 +1142,8 @@ void Localiser::addSteering(double t, double angle) {
 
 void Localiser::addGyro(double t, double yaw_rate) {
   if (!std::isfinite(yaw_rate)) {
-    ++impl_->counters["gyro"].received;
-    ++impl_->counters["gyro"].non_finite;
+    ++impl_->arrivals["gyro"].received;
+    ++impl_->arrivals["gyro"].non_finite;
     return;
   }
   Input in;
@@ -951,8 +1156,8 @@ void Localiser::addGyro(double t, double yaw_rate) {
 void Localiser::addGps(double t, const Eigen::Vector2d& antenna_map,
                        const Eigen::Matrix2d& covariance, int quality) {
   if (!antenna_map.allFinite() || !covariance.allFinite()) {
-    ++impl_->counters["gps"].received;
-    ++impl_->counters["gps"].non_finite;
+    ++impl_->arrivals["gps"].received;
+    ++impl_->arrivals["gps"].non_finite;
     return;
   }
   Input in;
@@ -994,17 +1199,32 @@ LocaliserEstimate Localiser::estimate() const {
   LocaliserEstimate e;
   const Impl& m = *impl_;
   e.stamp = m.t_pred;
+  e.processing_delay = std::isfinite(m.newest) ? m.newest - m.horizon() : 0.0;
   if (!m.initialised) return e;
   e.gives =
       m.cfg.variant == FusionVariant::kSupervised ? m.sup->modeData().gives : ModeGives::kPose;
   e.valid = e.gives != ModeGives::kNone;
-  e.pose = m.ekf.pose();
+  e.pose = e.filter_pose = m.ekf.pose();
+  e.filter_stamp = m.t_pred;
   e.covariance = m.ekf.poseCovariance();
+  // Ahead to the newest input stamp with the last speed and turn rate (the inputs in
+  // between are still queued): what the consumers of the pose control with.
+  if (m.cfg.extrapolate_output && std::isfinite(m.newest) && m.newest > m.t_pred) {
+    LocalisationEkf ahead = m.ekf;
+    const double dt = m.newest - m.t_pred;
+    if (ahead.predictWithRates(dt, m.v_used, m.var_v * dt, m.rate_used, m.var_rate * dt) ==
+        EkfStatus::Ok) {
+      e.stamp = m.newest;
+      e.pose = ahead.pose();
+      e.covariance = ahead.poseCovariance();
+    }
+  }
   e.speed = m.v_used;
   e.yaw_rate = m.rate_used;
   e.var_speed = m.var_v;
   e.var_yaw_rate = m.var_rate;
   e.gyro_bias = m.ekf.gyroBias();
+  e.motion_model = m.motion_model;
   return e;
 }
 
@@ -1015,11 +1235,21 @@ std::vector<RowFeature> Localiser::lastRowFeatures() const { return impl_->row_f
 
 InputCounters Localiser::counters(const std::string& input) const {
   const auto it = impl_->counters.find(input);
-  if (it == impl_->counters.end())
+  const auto a = impl_->arrivals.find(input);
+  if (it == impl_->counters.end() || a == impl_->arrivals.end())
     throw std::invalid_argument("unknown input '" + input +
                                 "' (encoder, steering, gyro, gps, laser, semantic)");
-  return it->second;
+  InputCounters c = it->second;
+  c.received = a->second.received;
+  c.stale = a->second.stale;
+  c.non_finite += a->second.non_finite;
+  c.late = a->second.late;
+  c.max_lateness = a->second.max_lateness;
+  c.mean_lateness = a->second.late > 0 ? a->second.sum_lateness / a->second.late : 0.0;
+  return c;
 }
+
+long Localiser::refilterings() const { return impl_->refilterings; }
 
 const LocaliserConfig& Localiser::config() const { return impl_->cfg; }
 const ResidualModel& Localiser::residualModel() const { return impl_->rmodel; }

@@ -76,7 +76,7 @@ SupervisorModel SupervisorModel::loadString(const std::string& text, const std::
 }
 
 SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
-  root.allowOnly({"sensors", "semantic_states", "position_sources", "modes"});
+  root.allowOnly({"sensors", "semantic_states", "position_sources", "motion_models", "modes"});
   SupervisorModel m;
   const DataNode sensors = root["sensors"];
   if (!sensors.isMap()) sensors.fail("must be a map of sensor name -> {hold_time}");
@@ -129,6 +129,42 @@ SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
   m.position_ = groupList(position);
   if (m.position_.empty()) position.fail("at least one position source is needed");
 
+  const DataNode motion = root["motion_models"];
+  for (std::size_t i = 0, count = motion.size(1); i < count; ++i) {
+    const DataNode md = motion.at(i);
+    md.allowOnly({"name", "speed", "turn"});
+    MotionModel mm;
+    mm.name = md["name"].asString();
+    for (const auto& other : m.motion_)
+      if (other.name == mm.name) md["name"].fail("motion model name used twice");
+    auto source = [&](const char* field, std::initializer_list<const char*> allowed) {
+      const DataNode f = md[field];
+      const std::string v = f.asString();
+      std::string list;
+      for (const char* a : allowed) {
+        if (v == a) {
+          if (v != "none") {
+            const std::string& sensor = v;  // each source reads the sensor of its name
+            const auto idx = m.sensorIndex(sensor);
+            if (!idx) f.fail("source needs sensor '" + sensor + "', not declared in sensors");
+            if (std::find(mm.sensors.begin(), mm.sensors.end(), *idx) == mm.sensors.end())
+              mm.sensors.push_back(*idx);
+          }
+          return v;
+        }
+        list += (list.empty() ? "" : ", ") + std::string(a);
+      }
+      f.fail("unknown source (expected one of " + list + ")");
+      return v;
+    };
+    mm.speed = source("speed", {"encoder", "gps", "none"});
+    mm.turn = source("turn", {"gyro", "steering", "encoder", "none"});
+    m.motion_.push_back(std::move(mm));
+  }
+  if (m.motion_.empty() || !m.motion_.back().sensors.empty())
+    motion.fail("the last motion model must need no sensor (speed: none, turn: none), so that "
+                "every mode has one");
+
   const DataNode modes = root["modes"];
   for (std::size_t i = 0, count = modes.size(1); i < count; ++i) {
     const DataNode md = modes.at(i);
@@ -171,25 +207,43 @@ SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
                                   : "claims a position although no position source is valid") +
                             " for validity vector " + vectorText(m.sensors_, v));
     }
+    // A mode claiming a pose predicts with a speed and a turn-rate source it fuses.
+    const SupervisorMode& mode = m.modes_[*found];
+    std::vector<bool> fused(n, false);
+    for (std::size_t s : mode.fuse) fused[s] = v[s];
+    const MotionModel& mm = m.motion_[m.motionModelFor(fused)];
+    if (mode.gives == ModeGives::kPose && (mm.speed == "none" || mm.turn == "none"))
+      modes.at(*found).fail("mode '" + mode.name + "' claims a pose but its motion model is '" +
+                            mm.name + "' (speed " + mm.speed + ", turn " + mm.turn +
+                            ") for validity vector " + vectorText(m.sensors_, v));
   }
   return m;
 }
 
+std::size_t SupervisorModel::motionModelFor(const std::vector<bool>& fused) const {
+  for (std::size_t k = 0; k < motion_.size(); ++k) {
+    bool ok = true;
+    for (std::size_t s : motion_[k].sensors) ok = ok && s < fused.size() && fused[s];
+    if (ok) return k;
+  }
+  return motion_.size() - 1;  // validated: needs no sensor
+}
+
 Supervisor::Supervisor(SupervisorModel model, const std::string& initial_semantic, double time)
-    : model_(std::move(model)),
+    : model_(std::make_shared<const SupervisorModel>(std::move(model))),
       time_(time),
-      valid_(model_.sensors().size(), true),
-      h0_since_(model_.sensors().size()),
-      excluded_at_(model_.sensors().size()) {
-  const auto sem = model_.semanticIndex(initial_semantic);
+      valid_(model_->sensors().size(), true),
+      h0_since_(model_->sensors().size()),
+      excluded_at_(model_->sensors().size()) {
+  const auto sem = model_->semanticIndex(initial_semantic);
   if (!sem) throw std::invalid_argument("unknown semantic state '" + initial_semantic + "'");
   semantic_ = *sem;
-  mode_ = model_.modeFor(usable());
+  mode_ = model_->modeFor(usable());
 }
 
 std::vector<bool> Supervisor::usable() const {
   std::vector<bool> u(valid_);
-  const auto& unavailable = model_.semanticStates()[semantic_].unavailable;
+  const auto& unavailable = model_->semanticStates()[semantic_].unavailable;
   for (std::size_t i = 0; i < u.size(); ++i) u[i] = u[i] && !unavailable[i];
   return u;
 }
@@ -198,15 +252,22 @@ std::vector<std::string> Supervisor::fusedSensors() const {
   const std::vector<bool> u = usable();
   std::vector<std::string> out;
   for (std::size_t s : modeData().fuse)
-    if (u[s]) out.push_back(model_.sensors()[s]);
+    if (u[s]) out.push_back(model_->sensors()[s]);
   return out;
+}
+
+const MotionModel& Supervisor::motionModel() const {
+  const std::vector<bool> u = usable();
+  std::vector<bool> fused(u.size(), false);
+  for (std::size_t s : modeData().fuse) fused[s] = u[s];
+  return model_->motionModels()[model_->motionModelFor(fused)];
 }
 
 std::vector<std::string> Supervisor::residualSensors() const {
   const std::vector<bool> u = usable();
   std::vector<std::string> out;
   for (std::size_t i = 0; i < u.size(); ++i)
-    if (u[i]) out.push_back(model_.sensors()[i]);
+    if (u[i]) out.push_back(model_->sensors()[i]);
   return out;
 }
 
@@ -215,11 +276,11 @@ const std::string& Supervisor::update(double time, const std::string& semantic,
   if (!(time >= time_))
     throw std::invalid_argument("supervisor time went backwards: " + std::to_string(time) + " < " +
                                 std::to_string(time_));
-  const auto sem = model_.semanticIndex(semantic);
+  const auto sem = model_->semanticIndex(semantic);
   if (!sem) throw std::invalid_argument("unknown semantic state '" + semantic + "'");
   std::vector<std::size_t> idx;
   for (const auto& e : events) {
-    const auto i = model_.sensorIndex(e.sensor);
+    const auto i = model_->sensorIndex(e.sensor);
     if (!i) throw std::invalid_argument("unknown sensor '" + e.sensor + "' in event");
     idx.push_back(*i);
   }
@@ -227,7 +288,7 @@ const std::string& Supervisor::update(double time, const std::string& semantic,
   std::string reason;
   auto addReason = [&](const std::string& r) { reason += (reason.empty() ? "" : "; ") + r; };
   if (*sem != semantic_)
-    addReason("semantic " + model_.semanticStates()[semantic_].name + " -> " + semantic);
+    addReason("semantic " + model_->semanticStates()[semantic_].name + " -> " + semantic);
   semantic_ = *sem;
 
   ambiguous_ = false;
@@ -263,16 +324,16 @@ const std::string& Supervisor::update(double time, const std::string& semantic,
       h1_now = h1_now || (idx[j] == s && events[j].decision == Hypothesis::kH1);
     if (h1_now) continue;
     if (!h0_since_[s]) h0_since_[s] = time;
-    if (time - *h0_since_[s] >= model_.holdTimes()[s]) {
+    if (time - *h0_since_[s] >= model_->holdTimes()[s]) {
       valid_[s] = true;
       h0_since_[s].reset();
       addReason("reinclude " + events[k].sensor + " (H0 held " +
-                std::to_string(model_.holdTimes()[s]) + " s)");
+                std::to_string(model_->holdTimes()[s]) + " s)");
     }
   }
-  const std::size_t next = model_.modeFor(usable());
+  const std::size_t next = model_->modeFor(usable());
   if (next != mode_) {
-    history_.push_back({time, model_.modes()[mode_].name, model_.modes()[next].name,
+    history_.push_back({time, model_->modes()[mode_].name, model_->modes()[next].name,
                         reason.empty() ? "validity change" : reason});
     mode_ = next;
   }

@@ -4,6 +4,7 @@
 // variants on the same GPS step. Deterministic (no random numbers), fast.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -52,6 +53,13 @@ struct Drive {
   std::function<double(double)> steering_fault = [](double) { return 0.0; };
   std::function<double(double)> encoder_fault = [](double) { return 1.0; };
   std::function<Eigen::Vector2d(double)> gps_offset = [](double) { return Eigen::Vector2d(0, 0); };
+  double gps_delay = 0.0;  // fixes are delivered this long after their stamp (a loaded machine)
+  bool flush = true;       // flush the localiser up to the current time after every step
+  // Gyro messages stamped in [hold_from, hold_to) are held back and delivered in a burst at
+  // hold_to (a stalled stream); with hold_to = infinity the gyro falls silent at hold_from.
+  double hold_from = 1e9, hold_to = 1e9;
+  std::vector<std::pair<double, double>> held_gyro;
+  std::vector<std::pair<double, Eigen::Vector2d>> pending_gps;
   double metresPerCount(const LocaliserConfig& c) const {
     return 2.0 * M_PI * c.wheel_radius / c.counts_per_rev;
   }
@@ -71,19 +79,33 @@ struct Drive {
       right += (ds + w * dt * c.track_width / 2) * encoder_fault(t);
       t += dt;
       const long k = std::lround(t * 100);
-      loc.addGyro(t, w + gyro_fault(t));
+      if (t >= hold_from && t < hold_to) {
+        held_gyro.emplace_back(t, w + gyro_fault(t));
+      } else {
+        for (const auto& [stamp, rate] : held_gyro) loc.addGyro(stamp, rate);
+        held_gyro.clear();
+        loc.addGyro(t, w + gyro_fault(t));
+      }
       if (k % 2 == 0) {
         const double q = metresPerCount(c);
         loc.addEncoders(t, std::llround(left / q), std::llround(right / q));
         loc.addSteering(t, std::atan(w * c.ekf.wheelbase / v) + steering_fault(t));
       }
-      if (k % 10 == 0 && t > skip_gps_until) {
-        loc.addGps(t, antenna() + gps_offset(t),
+      if (k % 10 == 0 && t > skip_gps_until) pending_gps.emplace_back(t, antenna() + gps_offset(t));
+      while (!pending_gps.empty() && pending_gps.front().first + gps_delay <= t + 1e-9) {
+        loc.addGps(pending_gps.front().first, pending_gps.front().second,
                    gps_sigma * gps_sigma * Eigen::Matrix2d::Identity(), gps_quality);
+        pending_gps.erase(pending_gps.begin());
       }
-      loc.flush(t);
+      if (flush) loc.flush(t);
       if (k % 10 == 0 && each) each();
     }
+  }
+  // Delivers the fixes still delayed.
+  void drain(Localiser& loc) {
+    for (const auto& [stamp, p] : pending_gps)
+      loc.addGps(stamp, p, gps_sigma * gps_sigma * Eigen::Matrix2d::Identity(), gps_quality);
+    pending_gps.clear();
   }
   double posError(const Localiser& loc) const {
     const auto e = loc.estimate();
@@ -309,7 +331,9 @@ TEST(Localiser, EachOdometryFaultExcludesOnlyTheFaultySensor) {
 }
 
 TEST(Localiser, NanAndStaleInputsAreNeverFused) {
-  Localiser loc(theMap(), config());
+  LocaliserConfig c = config();
+  c.history_length = 0.3;
+  Localiser loc(theMap(), c);
   loc.setSemanticState(0.0, "open_field");
   Drive d;
   d.run(loc, 20.0);
@@ -323,7 +347,7 @@ TEST(Localiser, NanAndStaleInputsAreNeverFused) {
   loc.addSteering(20.0, std::numeric_limits<double>::infinity());
   loc.addGps(nan, d.antenna(), Eigen::Matrix2d::Identity(), 4);
   loc.addGps(19.5, d.antenna() + Eigen::Vector2d(3.0, 0.0), Eigen::Matrix2d::Identity() * 1e-4,
-             4);  // stale: before the last processed stamp
+             4);  // stale: older than the filter history (0.3 s)
   loc.flush(20.0);
   EXPECT_EQ(loc.counters("gps").non_finite, 3);
   EXPECT_EQ(loc.counters("gyro").non_finite, 1);
@@ -340,6 +364,7 @@ TEST(Localiser, NanAndStaleInputsAreNeverFused) {
 TEST(Localiser, InputsOutOfOrderWithinTheReorderDelayAreProcessedInStampOrder) {
   LocaliserConfig c = config();
   c.reorder_delay = 0.05;
+  c.history_length = 0.3;
   Localiser in_order(theMap(), c), shuffled(theMap(), c);
   Drive d1, d2;
   for (Localiser* l : {&in_order, &shuffled}) l->setSemanticState(0.0, "open_field");
@@ -364,9 +389,50 @@ TEST(Localiser, InputsOutOfOrderWithinTheReorderDelayAreProcessedInStampOrder) {
   EXPECT_EQ(shuffled.counters("gps").stale, 0);
   EXPECT_EQ(shuffled.counters("gyro").stale, 0);
   EXPECT_LT((in_order.estimate().pose - shuffled.estimate().pose).norm(), 1e-9);
-  // Older than what was processed: stale, dropped.
-  shuffled.addGyro(10.0, 0.0);
+  // Older than the filter history (0.3 s behind what was processed): stale, dropped.
+  shuffled.addGyro(9.5, 0.0);
   EXPECT_EQ(shuffled.counters("gyro").stale, 1);
+}
+
+// A loaded machine delivers a topic late (the demo at 4x real time on 2 cores: scans and
+// fixes 50-300 ms behind the gyro). Late inputs are re-filtered from the history: the
+// estimate, the residual tests and the supervisor's decisions are those of the same inputs in
+// stamp order -- here through a 2 m GPS step, excluded and re-included in both.
+TEST(Localiser, LateInputsAreRefilteredToTheDecisionsOfTheInOrderRun) {
+  for (const double delay : {0.03, 0.25, 0.9}) {  // < time_jump_reset (1 s here)
+    LocaliserConfig c = config();
+    c.reorder_delay = 0.0;
+    c.max_reorder_delay = 0.0;  // no adaptive delay: every fix is re-filtered
+    c.max_replay = 2.0;
+    Localiser in_order(theMap(), c), late(theMap(), c);
+    Drive d1, d2;
+    d2.gps_delay = delay;
+    for (Drive* d : {&d1, &d2})
+      d->gps_offset = [](double t) {
+        return t >= 30.0 && t < 38.0 ? Eigen::Vector2d(2.0, 0.0) : Eigen::Vector2d(0.0, 0.0);
+      };
+    for (Localiser* l : {&in_order, &late}) l->setSemanticState(0.0, "open_field");
+    d1.run(in_order, 60.0);
+    d2.run(late, 60.0);
+    d2.drain(late);  // the fixes still on their way
+    late.flush(60.0);
+    SCOPED_TRACE("GPS delivered " + std::to_string(delay) + " s late");
+    EXPECT_EQ(late.counters("gps").stale, 0);
+    EXPECT_GT(late.counters("gps").late, 500);  // every fix, in fact, but the first ones
+    EXPECT_GT(late.refilterings(), 500);
+    EXPECT_NEAR(late.counters("gps").max_lateness, delay, 0.011);
+    EXPECT_EQ(late.counters("gps").fused, in_order.counters("gps").fused);
+    EXPECT_LT((in_order.estimate().pose - late.estimate().pose).norm(), 1e-9);
+    const auto& h1 = in_order.supervisor().history();
+    const auto& h2 = late.supervisor().history();
+    ASSERT_EQ(h1.size(), h2.size());
+    ASSERT_GE(h1.size(), 2u) << "the step is excluded and re-included";
+    for (std::size_t k = 0; k < h1.size(); ++k) {
+      EXPECT_EQ(h1[k].from, h2[k].from);
+      EXPECT_EQ(h1[k].to, h2[k].to);
+      EXPECT_DOUBLE_EQ(h1[k].time, h2[k].time);
+    }
+  }
 }
 
 TEST(Localiser, TimeJumpBackResetsAndReinitialises) {
@@ -408,4 +474,112 @@ TEST(LocaliserConfig, InvalidValuesAreRejectedNamingTheParameter) {
   }
   EXPECT_EQ(fusionVariantFromString("gated"), FusionVariant::kGated);
   EXPECT_THROW(fusionVariantFromString("kalman"), std::invalid_argument);
+}
+
+// The processing delay follows the measured lateness: fixes that keep coming 0.25 s late are
+// re-filtered only until the delay (1.25 x 0.25 s) covers them, then merely reordered; the
+// pose is still given at the newest input's stamp (extrapolated), on the truth. A machine
+// that falls further behind than max_replay loses the too-late inputs as stale, counted.
+TEST(Localiser, TheProcessingDelayFollowsTheLatenessAndThePoseStaysCurrent) {
+  LocaliserConfig c = config();
+  c.reorder_delay = 0.0;
+  c.max_replay = 0.5;
+  Localiser loc(theMap(), c);
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  d.gps_delay = 0.25;
+  d.flush = false;  // as the nodelet: the localiser decides how far to process
+  d.run(loc, 30.0);
+  const long late = loc.counters("gps").late;
+  EXPECT_GT(late, 0);
+  EXPECT_LT(late, 20) << "only until the delay has grown";
+  const auto e = loc.estimate();
+  EXPECT_NEAR(e.processing_delay, 1.25 * 0.25, 0.01);
+  EXPECT_NEAR(e.stamp, d.t, 1e-9) << "given at the newest input";
+  EXPECT_LT(e.filter_stamp, d.t - 0.25);
+  EXPECT_LT(d.posError(loc), 0.02) << "extrapolated to the newest stamp, on the truth";
+  EXPECT_EQ(loc.counters("gps").stale, 0);
+  // 0.9 s behind (a machine that cannot keep up): beyond max_replay (0.5 s), stale.
+  loc.addGps(d.t - 0.9, d.antenna(), 1e-4 * Eigen::Matrix2d::Identity(), 4);
+  EXPECT_EQ(loc.counters("gps").stale, 1);
+}
+
+// A stalled odometry stream (a loaded machine: the gyro's messages of 1.5 s arrive in one
+// burst) holds the processing instead of being taken for a silent gyro; one that stays away
+// is a silent gyro, excluded max_wait (2 s) + its data timeout after it fell silent.
+TEST(Localiser, AStalledStreamHoldsTheProcessingASilentOneIsExcluded) {
+  for (const bool silent : {false, true}) {
+    SCOPED_TRACE(silent ? "silent gyro" : "stalled gyro");
+    LocaliserConfig c = config();
+    c.reorder_delay = 0.05;
+    Localiser loc(theMap(), c);
+    loc.setSemanticState(0.0, "open_field");
+    Drive d;
+    d.flush = false;
+    d.w = 0.02;
+    d.hold_from = 20.0;
+    d.hold_to = silent ? 1e9 : 21.5;
+    const auto& sup = loc.supervisor();
+    const std::size_t gyro = *sup.model().sensorIndex("gyro");
+    double excluded_at = -1.0;
+    d.run(loc, 30.0, [&] {
+      if (excluded_at < 0.0 && !sup.validity()[gyro]) excluded_at = d.t;
+    });
+    if (silent) {
+      EXPECT_GT(excluded_at, 20.0 + c.max_wait);
+      EXPECT_LT(excluded_at, 20.0 + c.max_wait + 0.2 + 0.3);  // + data timeout, + delay
+    } else {
+      EXPECT_LT(excluded_at, 0.0) << "excluded at " << excluded_at;
+      EXPECT_EQ(loc.counters("gyro").stale, 0);
+      EXPECT_LT(d.posError(loc), 0.05);
+    }
+  }
+}
+
+// An excluded sensor is never an input of the prediction (or of an update): once the faulty
+// sensor is excluded, what it then outputs -- two different garbage streams in two twin runs --
+// changes nothing in the estimate, and the motion model in use names a model without it.
+TEST(Localiser, AnExcludedSensorIsNeverAnInputOfThePrediction) {
+  for (const std::string faulty : {"gyro", "steering", "encoder"}) {
+    SCOPED_TRACE(faulty);
+    std::vector<Eigen::Vector3d> poses;
+    std::set<std::string> models;
+    for (const double garbage : {1.0, -1.7}) {
+      Localiser loc(theMap(), config());
+      loc.setSemanticState(0.0, "headland");
+      Drive d;
+      d.w = 0.02;
+      // The fault of the benchmark scenarios from 20 s (excluded within a few s), then from
+      // 30 s an output that has nothing to do with the motion.
+      auto fault = [garbage](double t, double size, double none) {
+        return t < 20.0 ? none : t < 30.0 ? none + size : none + size + garbage;
+      };
+      if (faulty == "gyro") d.gyro_fault = [=](double t) { return fault(t, 0.015, 0.0); };
+      if (faulty == "steering")
+        d.steering_fault = [=](double t) { return 0.3 * fault(t, 0.04 / 0.3, 0.0); };
+      if (faulty == "encoder")
+        d.encoder_fault = [=](double t) { return fault(t, 0.05, 1.0) > 0.0 ? fault(t, 0.05, 1.0) : 0.5; };
+      const auto& sup = loc.supervisor();
+      const std::size_t col = *sup.model().sensorIndex(faulty);
+      bool excluded_throughout = true;
+      d.run(loc, 45.0, [&] {
+        if (d.t >= 29.0) {
+          excluded_throughout = excluded_throughout && !sup.validity()[col];
+          models.insert(loc.estimate().motion_model);
+        }
+      });
+      EXPECT_TRUE(excluded_throughout) << "the faulty " << faulty << " is excluded by 29 s";
+      poses.push_back(loc.estimate().pose);
+      EXPECT_LT(d.posError(loc), 0.1);
+    }
+    EXPECT_LT((poses[0] - poses[1]).norm(), 1e-9) << "the excluded sensor's output was read";
+    for (const std::string& m : models) {
+      const auto& mm = SupervisorModel::loadFile(kConfig + "/localisation_supervisor.yaml");
+      const auto it = std::find_if(mm.motionModels().begin(), mm.motionModels().end(),
+                                   [&](const MotionModel& x) { return x.name == m; });
+      ASSERT_NE(it, mm.motionModels().end()) << m;
+      EXPECT_NE(it->speed, faulty) << m;
+      EXPECT_NE(it->turn, faulty) << m;
+    }
+  }
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 using orchard_common::DataFileError;
 using orchard_localisation::Hypothesis;
 using orchard_localisation::ModeGives;
+using orchard_localisation::MotionModel;
 using orchard_localisation::SensorDecision;
 using orchard_localisation::Supervisor;
 using orchard_localisation::SupervisorModel;
@@ -269,8 +271,13 @@ const std::string kSmall = R"(sensors:
 semantic_states:
   open_field: {unavailable: []}
 position_sources: [[gps], [encoder]]
+motion_models:
+  - {name: wheels, speed: encoder, turn: encoder}
+  - {name: gnss, speed: gps, turn: none}
+  - {name: none, speed: none, turn: none}
 modes:
-  - {name: full, all: [gps], fuse: [gps, encoder], residual_set: full, gives: pose}
+  - {name: full, all: [gps, encoder], fuse: [gps, encoder], residual_set: full, gives: pose}
+  - {name: gnss, all: [gps], fuse: [gps], residual_set: gnss, gives: position}
   - {name: dr, all: [encoder], fuse: [encoder], residual_set: dr, gives: pose}
   - {name: lost, fuse: [], residual_set: none, gives: none}
 )";
@@ -298,7 +305,7 @@ TEST(SupervisorModel, ValidationErrorsNameFileFieldAndValue) {
   {
     const auto e = loadError(replaced(kSmall, "all: [encoder]", "all: [odometer]"));
     EXPECT_EQ(e.file(), "bad.yaml");
-    EXPECT_EQ(e.field(), "modes[1].all[0]");
+    EXPECT_EQ(e.field(), "modes[2].all[0]");
     EXPECT_EQ(e.value(), "'odometer'");  // DataNode quotes the value as written
   }
   {
@@ -322,17 +329,17 @@ TEST(SupervisorModel, ValidationErrorsNameFileFieldAndValue) {
     t = replaced(t, "  - {name: dr",
                  "  - {name: lost, fuse: [], residual_set: none, gives: none}\n  - {name: dr");
     const auto e = loadError(t);
-    EXPECT_EQ(e.field(), "modes[1]");
+    EXPECT_EQ(e.field(), "modes[2]");
     EXPECT_NE(e.reason().find("{gps=0, encoder=1}"), std::string::npos) << e.what();
   }
   {
     const auto e = loadError(replaced(kSmall, "fuse: [encoder]", "fuse: [encoder, radar]"));
-    EXPECT_EQ(e.field(), "modes[1].fuse[1]");
+    EXPECT_EQ(e.field(), "modes[2].fuse[1]");
     EXPECT_EQ(e.value(), "'radar'");  // DataNode quotes the value as written
   }
   {
     const auto e = loadError(
-        replaced(kSmall, "gives: pose}\n  - {name: dr", "gives: orientation}\n  - {name: dr"));
+        replaced(kSmall, "gives: pose}\n  - {name: gnss", "gives: orientation}\n  - {name: gnss"));
     EXPECT_EQ(e.field(), "modes[0].gives");
     EXPECT_EQ(e.value(), "'orientation'");  // DataNode quotes the value as written
   }
@@ -342,7 +349,59 @@ TEST(SupervisorModel, ValidationErrorsNameFileFieldAndValue) {
     EXPECT_EQ(e.value(), "'laser'");  // DataNode quotes the value as written
   }
   {
+    // Without the wheel-difference model, 'dr' would claim a pose with no motion model.
+    const auto e =
+        loadError(replaced(kSmall, "  - {name: wheels, speed: encoder, turn: encoder}\n", ""));
+    EXPECT_EQ(e.field(), "modes[2]");
+    EXPECT_NE(e.reason().find("motion model is 'none'"), std::string::npos) << e.what();
+  }
+  {
+    const auto e = loadError(replaced(kSmall, "turn: encoder}", "turn: compass}"));
+    EXPECT_EQ(e.field(), "motion_models[0].turn");
+    EXPECT_EQ(e.value(), "'compass'");
+  }
+  {
+    const auto e = loadError(replaced(kSmall, "  - {name: none, speed: none, turn: none}\n", ""));
+    EXPECT_EQ(e.field(), "motion_models");
+  }
+  {
     const auto e = loadError(replaced(kSmall, "position_sources", "position_source"));
     EXPECT_NE(std::string(e.what()).find("position_source"), std::string::npos);
   }
+}
+
+// Every validity vector (2^6) in every semantic state: the motion model of the mode reads
+// only sensors the mode fuses (so never an excluded one), and a mode claiming a pose has a
+// speed and a turn-rate source.
+TEST(Supervisor, EveryValidityVectorPredictsFromFusedSensorsOnly) {
+  const SupervisorModel m = shipped();
+  const std::size_t n = m.sensors().size();
+  ASSERT_EQ(n, 6u);
+  std::set<std::string> seen;
+  for (const auto& sem : m.semanticStates()) {
+    for (unsigned mask = 0; mask < (1u << n); ++mask) {
+      Supervisor sup(m, sem.name, 0.0);
+      std::vector<SensorDecision> events;
+      for (std::size_t i = 0; i < n; ++i)
+        if (!(mask & (1u << i))) events.push_back(h1(m.sensors()[i]));
+      sup.update(1.0, sem.name, events);
+      for (std::size_t i = 0; i < n; ++i)
+        ASSERT_EQ(sup.validity()[i], bool(mask & (1u << i))) << m.sensors()[i];
+      const MotionModel& mm = sup.motionModel();
+      seen.insert(mm.name);
+      const auto fused = sup.fusedSensors();
+      for (std::size_t s : mm.sensors) {
+        EXPECT_TRUE(sup.validity()[s]) << mm.name << " reads excluded " << m.sensors()[s];
+        EXPECT_NE(std::find(fused.begin(), fused.end(), m.sensors()[s]), fused.end())
+            << mm.name << " in mode " << sup.mode();
+      }
+      if (sup.modeData().gives == ModeGives::kPose) {
+        EXPECT_NE(mm.speed, "none") << sup.mode();
+        EXPECT_NE(mm.turn, "none") << sup.mode();
+      }
+      if (mask == 0) EXPECT_EQ(mm.name, "none");
+    }
+  }
+  // Every model of the file is reachable, the GNSS-velocity ones included.
+  for (const auto& mm : m.motionModels()) EXPECT_TRUE(seen.count(mm.name)) << mm.name;
 }

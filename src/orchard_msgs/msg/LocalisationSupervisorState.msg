@@ -3,3 +3,5 @@ std_msgs/Header header
 string[] sensors           # e.g. gps, gyro, encoder, steering, laser_rows, stereo
 bool[] valid               # same order: currently trusted and fused
 string mode                # name of the supervisor automaton state
+string motion_model        # prediction's motion model (motion_models of the automaton file):
+                           # gyro, steering, wheel_difference, gnss_velocity..., none

@@ -5,7 +5,7 @@
 // Layers, each a pure function of the previous one plus its own random draws:
 //   solution  = antenna truth + sigma(quality) * unit Gauss-Markov error
 //   receiver  = solution + artifacts (decaying jump, or the previous output repeated)
-//   published = receiver + scripted fault (step, freeze, dropout, noise)
+//   published = receiver + scripted fault (step, ramp, freeze, dropout, noise)
 // The random draws depend only on time and visibility, never on the scripted faults, so two
 // models with the same seed and inputs differ exactly by the fault (the tests use this).
 #include <algorithm>
@@ -222,6 +222,8 @@ GpsFixData GpsModel::sample(const TractorState& truth, double sky_visibility,
       out.stamp = t;
     } else if (f->type == "step") {
       out.position += Eigen::Vector2d(magnitudeAt(*f, 0), magnitudeAt(*f, 1));
+    } else if (f->type == "ramp") {  // a drift growing from 0 at the start, gone at the end
+      out.position += (t - f->start) * Eigen::Vector2d(magnitudeAt(*f, 0), magnitudeAt(*f, 1));
     } else if (f->type == "noise") {
       out.position += magnitudeAt(*f, 0) * fault_noise;
     }

@@ -25,6 +25,7 @@ struct FaultType {
 };
 constexpr FaultType kFaultTypes[] = {
     {"gps", "step", 2, "[dx, dy] in m, map frame"},
+    {"gps", "ramp", 2, "[vx, vy] drift in m/s, map frame"},
     {"gps", "freeze", 0, ""},
     {"gps", "dropout", 0, ""},
     {"gps", "noise", 1, "[sigma] in m (> 0)"},

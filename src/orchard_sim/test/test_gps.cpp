@@ -321,6 +321,24 @@ TEST(GpsModel, ScriptedStepAddsExactlyTheOffsetInsideTheWindow) {
   }
 }
 
+TEST(GpsModel, ScriptedRampDriftsLinearlyFromZeroInsideTheWindow) {
+  GpsParams p;
+  p.artifact_rate_per_exit = 1.0;  // on top of the receiver's own artifacts
+  std::vector<GpsFixData> faulty, clean;
+  runTwins(p, withFault("ramp", 20.0, 25.0, {0.02, -0.01}), 60.0, 33, faulty, clean);
+  for (std::size_t k = 0; k < faulty.size(); ++k) {
+    const double t = k * kDt;
+    const Point2 d = faulty[k].position - clean[k].position;
+    if (t >= 20.0 && t < 45.0) {
+      EXPECT_NEAR(d.x(), 0.02 * (t - 20.0), 1e-9) << t;
+      EXPECT_NEAR(d.y(), -0.01 * (t - 20.0), 1e-9) << t;
+    } else {
+      EXPECT_EQ(d.norm(), 0.0) << t;  // gone at once when it ends
+    }
+    EXPECT_EQ(faulty[k].quality, clean[k].quality);
+  }
+}
+
 TEST(GpsModel, ScriptedFreezeRepeatsTheLastFixWithFreshStamps) {
   const GpsParams p;
   std::vector<GpsFixData> faulty, clean;

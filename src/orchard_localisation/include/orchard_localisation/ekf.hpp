@@ -99,6 +99,11 @@ class LocalisationEkf {
   EkfStatus predictWithGyro(double dt, double v, double gyro_yaw_rate);
   /// Steering model (c1, c3): yaw rate v tan(alpha) / L.
   EkfStatus predictWithSteering(double dt, double v, double steering_angle);
+  /// Rate input model: travels v dt with yaw rate `yaw_rate` (no bias state), var_v and
+  /// var_rate being power spectral densities ((m/s)^2 s, (rad/s)^2 s) of white errors of the
+  /// speed and the rate: the wheel-difference turn rate, or a source that is missing (speed
+  /// or rate 0 with the process noise of what it could be). Distance noise as above.
+  EkfStatus predictWithRates(double dt, double v, double var_v, double yaw_rate, double var_rate);
 
   /// GPS antenna position (map frame) with its 2x2 covariance; lever_arm = antenna in
   /// base_link (x forward, y left). nis_gate: not fused when NIS > gate.

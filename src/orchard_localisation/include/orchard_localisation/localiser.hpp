@@ -8,10 +8,13 @@
 //
 // Time: every input carries its stamp (s, any consistent clock: sim time or bag time).
 // Inputs are queued and processed in stamp order once they are older than the newest stamp
-// seen minus `reorder_delay` (messages of different topics arrive out of order); an input
-// stamped before the last processed stamp is stale: counted, never fused. A stamp that
-// jumps back by more than `time_jump_reset` (bag loop, simulator restart) resets the
-// localiser (re-initialisation from GPS).
+// seen minus `reorder_delay` (messages of different topics arrive out of order). An input
+// stamped before the last processed stamp is late, and fused all the same: the filter keeps a
+// history of its whole state (filter, tests, supervisor) over `history_length`, restores the
+// state from just before the late stamp and processes everything since again with it
+// (robot_localization's smooth_lagged_data). Only an input older than the history is stale:
+// counted, not fused. Neither ever counts against a sensor. A stamp that jumps back by more
+// than `time_jump_reset` (bag loop, simulator restart) resets the localiser.
 //
 // Variants (for the benchmark, the same filter and inputs):
 //  - kSupervised:   the full method (residual tests, isolation, supervisor automaton);
@@ -65,8 +68,37 @@ struct LocaliserConfig {
   double steering_offset = 0.0;  ///< rad, calibration
   double gyro_bias = 0.0;        ///< rad/s, calibration (initial b_g)
 
+  // Motion models (localisation_supervisor.yaml `motion_models`) with a source missing: the
+  // speed or turn rate is taken as 0, and as an unknown constant of this sigma over the gap
+  // (after a gap tau the distance sigma is unknown_speed_sigma x tau, the heading sigma
+  // unknown_turn_rate_sigma x tau).
+  double unknown_speed_sigma = 1.5;       ///< m/s: the treatment speed (TractorSpec)
+  double unknown_turn_rate_sigma = 0.35;  ///< rad/s: 1.5 m/s on the 4.5 m minimum radius
+
   // Time handling.
-  double reorder_delay = 0.05;   ///< s, inputs are processed this much behind the newest
+  double reorder_delay = 0.05;   ///< s, inputs are processed at least this much behind the newest
+  /// The processing delay adapts to the measured lateness of the inputs: lateness_margin x
+  /// the envelope of the lateness (decaying over lateness_memory of stamp time), between
+  /// reorder_delay and max_reorder_delay. Inputs later than that are re-filtered (below).
+  double max_reorder_delay = 0.4;  ///< s
+  double lateness_margin = 1.25;
+  double lateness_memory = 30.0;   ///< s
+  /// A late input whose re-filtering would re-process more than this is stale instead: a
+  /// machine that cannot keep up would otherwise spend ever more time catching up.
+  double max_replay = 1.0;  ///< s
+  /// The processing does not run past the newest stamp of an odometry stream (gyro,
+  /// steering, encoder) that delivered within max_wait of the newest input: a stream stalled
+  /// on a loaded machine holds it, instead of being taken for silent by its data check. One
+  /// silent longer is taken for silent (its data check decides, that much later).
+  double max_wait = 2.0;  ///< s
+  /// estimate() gives the pose ahead at the newest input stamp (the last speed and turn rate
+  /// over the processing delay), not at the last processed one.
+  bool extrapolate_output = true;
+  /// Filter history for late inputs: snapshots of the state every history_interval of stamp
+  /// time, kept for history_length behind the newest processed input (0 = no history: a late
+  /// input is stale). The cost of a late input is the re-processing from its stamp.
+  double history_length = 2.0;    ///< s
+  double history_interval = 0.02; ///< s
   double time_jump_reset = 1.0;  ///< s, a jump back by more resets the localiser
   double input_timeout = 0.2;    ///< s, a sensor silent this long is not used for prediction
 
@@ -159,12 +191,20 @@ struct LocaliserEstimate {
   double var_speed = 0.0, var_yaw_rate = 0.0;
   double gyro_bias = 0.0;
   ModeGives gives = ModeGives::kNone;  ///< pose, position only, or nothing
+  std::string motion_model = "none";   ///< of the last prediction (supervisor motion_models)
+  double processing_delay = 0.0;       ///< s behind the newest input that is processed
+  /// The filter's own pose at the last processed stamp (stamp/pose above: extrapolated to
+  /// the newest input when LocaliserConfig::extrapolate_output).
+  double filter_stamp = 0.0;
+  Eigen::Vector3d filter_pose = Eigen::Vector3d::Zero();
 };
 
 /// Counters per input kind, for /diagnostics.
 struct InputCounters {
   long received = 0, fused = 0, stale = 0, non_finite = 0, gated = 0, excluded = 0;
   long reanchored = 0;  ///< gps only: position reset to GPS after a lock-out
+  long late = 0;        ///< came after later inputs had been processed: re-filtered, fused
+  double max_lateness = 0.0, mean_lateness = 0.0;  ///< s behind the newest stamp at arrival
 };
 
 class ResidualModel;
@@ -203,6 +243,8 @@ class Localiser {
   const Diagnosis& lastDiagnosis() const;  ///< isolation of the current alarm pattern
   std::vector<RowFeature> lastRowFeatures() const;
   InputCounters counters(const std::string& input) const;  ///< encoder, steering, gyro, gps, laser
+  /// How often the state was restored from the history for a late input.
+  long refilterings() const;
   const LocaliserConfig& config() const;
   /// The residual generators and the fault signature matrix in use (extension).
   const ResidualModel& residualModel() const;

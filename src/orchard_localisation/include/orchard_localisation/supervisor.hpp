@@ -26,6 +26,7 @@
 // excluded or semantically unavailable sensor is never fused. Time comes from the caller.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -68,6 +69,16 @@ struct SupervisorMode {
   ModeGives gives = ModeGives::kPose;
 };
 
+/// A motion model of the prediction: where its speed and its turn rate come from. Sources
+/// (the localiser implements them): speed encoder | gps (GNSS velocity) | none; turn gyro |
+/// steering | encoder (wheel difference) | none. `none` is no source: the value is taken as 0
+/// and the covariance grows by the process noise of what it could be.
+struct MotionModel {
+  std::string name;
+  std::string speed, turn;
+  std::vector<std::size_t> sensors;  ///< the sensors its sources read
+};
+
 struct SemanticAvailability {
   std::string name;
   std::vector<bool> unavailable;  // per sensor
@@ -90,6 +101,10 @@ class SupervisorModel {
   std::size_t modeFor(const std::vector<bool>& usable) const;
   /// True if some position source group is all usable.
   bool positionAvailable(const std::vector<bool>& usable) const;
+  /// Motion models in priority order (the last needs no sensor).
+  const std::vector<MotionModel>& motionModels() const { return motion_; }
+  /// Index of the first motion model whose sensors are all in `fused` (per sensor).
+  std::size_t motionModelFor(const std::vector<bool>& fused) const;
 
  private:
   static SupervisorModel fromNode(const orchard_common::DataNode& root);
@@ -97,6 +112,7 @@ class SupervisorModel {
   std::vector<double> hold_;
   std::vector<SemanticAvailability> semantic_;
   std::vector<SupervisorMode> modes_;
+  std::vector<MotionModel> motion_;
   std::vector<std::vector<std::size_t>> position_;
 };
 
@@ -110,12 +126,14 @@ class Supervisor {
   const std::string& update(double time, const std::string& semantic,
                             const std::vector<SensorDecision>& events);
 
-  const SupervisorModel& model() const { return model_; }
+  const SupervisorModel& model() const { return *model_; }
   const std::vector<bool>& validity() const { return valid_; }  ///< kappa_l
   std::vector<bool> usable() const;  ///< valid and available in the semantic state
-  const std::string& mode() const { return model_.modes()[mode_].name; }
-  const SupervisorMode& modeData() const { return model_.modes()[mode_]; }
+  const std::string& mode() const { return model_->modes()[mode_].name; }
+  const SupervisorMode& modeData() const { return model_->modes()[mode_]; }
   std::vector<std::string> fusedSensors() const;
+  /// The motion model of the prediction in this mode: the first whose sensors are all fused.
+  const MotionModel& motionModel() const;
   /// Sensors the residuals (structural analysis) are to be computed for: the usable ones.
   std::vector<std::string> residualSensors() const;
   const std::string& residualSetKey() const { return modeData().residual_set; }
@@ -126,7 +144,7 @@ class Supervisor {
   std::optional<double> excludedAt(std::size_t sensor) const { return excluded_at_[sensor]; }
 
  private:
-  SupervisorModel model_;
+  std::shared_ptr<const SupervisorModel> model_;  ///< shared by copies (filter history)
   std::size_t semantic_;
   std::size_t mode_;
   double time_;

@@ -35,7 +35,8 @@ struct ActorSpec {
 /// One scripted fault. Times in s from the first /sim/ground_truth stamp (t = 0).
 /// sensor: gps | gyro | encoder | steering | laser | stereo
 /// type (per sensor, see kFaultTypes in scenario.cpp):
-///   gps: step (magnitude [dx, dy] m, map frame), freeze, dropout, noise (magnitude [sigma m])
+///   gps: step (magnitude [dx, dy] m, map frame), ramp (drift [vx, vy] m/s from the start,
+///        map frame), freeze, dropout, noise (magnitude [sigma m])
 ///   gyro: bias (magnitude [rad/s]), scale (magnitude [factor]), freeze, dropout
 ///   encoder: scale (magnitude [factor]), freeze, dropout
 ///   steering: offset (magnitude [rad]), freeze, dropout

@@ -1,0 +1,141 @@
+"""Orchard maps of other layouts than the default one: rows at any angle to the UTM grid,
+other spacings, canopies, lengths and gaps, a headland at both row ends, a road in open field,
+the last block a treatment area. The layouts are drawn from a seed, so that a held-out orchard
+(one no parameter of the stack was chosen on) is a seed nobody tuned for.
+
+    make_orchard.py --seed N --out MAP.yaml [--scenario OUT.yaml] [--season summer|winter]
+                    [--duration S] [--angle DEG] [--faults none|suite]
+
+The map follows ../shared/INTERFACES.md "Map file"; the scenario (optional) drives the
+default mission over it (no `mission:`), starting at the south end of the first lane.
+"""
+import argparse
+import math
+import random
+import sys
+
+import yaml
+
+HEADLAND = 14.0   # m between the row ends and the headland's outer edge
+ROAD = (-30.0, -22.0)  # m along the rows: the road south of the south headland
+BAND_IN, BAND_OUT = 3.0, 2.0  # end_of_row band: inside the planted rows, beyond the last tree
+
+
+def draw_layout(rnd, angle=None):
+    """Two or three blocks, each dense or sparse, rows at one angle."""
+    blocks = []
+    n_blocks = rnd.choice([2, 3])
+    kinds = ['dense', 'sparse', 'dense'][:n_blocks]
+    rnd.shuffle(kinds)
+    for k, kind in enumerate(kinds):
+        dense = kind == 'dense'
+        blocks.append({
+            'kind': kind,
+            'prefix': 'abc'[k],
+            'rows': rnd.randint(3, 5),
+            'row_spacing': round(rnd.uniform(4.3, 5.0) if dense else rnd.uniform(4.8, 5.6), 2),
+            'length': round(rnd.uniform(50.0, 90.0), 1),
+            'tree_spacing': round(rnd.uniform(1.0, 1.6) if dense else rnd.uniform(2.5, 3.5), 2),
+            'trunk_radius': round(rnd.uniform(0.07, 0.12), 3),
+            'canopy_radius': round(rnd.uniform(0.9, 1.3) if dense else rnd.uniform(0.6, 0.9), 2),
+            'canopy_height': [round(rnd.uniform(0.4, 0.8), 2), round(rnd.uniform(2.6, 4.5), 2)],
+            'gap_rate': rnd.uniform(0.0, 0.04) if dense else rnd.uniform(0.05, 0.15),
+        })
+    if angle is None:
+        angle = rnd.choice([rnd.uniform(10.0, 80.0), rnd.uniform(-80.0, -10.0)])
+    return {'angle': angle, 'blocks': blocks}
+
+
+def build_map(layout, rnd, name):
+    th = math.radians(layout['angle'])
+    c, s = math.cos(th), math.sin(th)
+
+    def to_map(u, w):  # u along the rows, w across (left of the row direction)
+        return [round(c * u - s * w, 3), round(s * u + c * w, 3)]
+
+    def poly(u0, u1, w0, w1):
+        return [to_map(u0, w0), to_map(u1, w0), to_map(u1, w1), to_map(u0, w1)]
+
+    rows, zones, extents = [], [], []
+    w = 0.0
+    for b in layout['blocks']:
+        first = w
+        for i in range(b['rows']):
+            n_trees = int(math.floor(b['length'] / b['tree_spacing'] + 1e-9)) + 1
+            missing = sorted(k for k in range(n_trees) if rnd.random() < b['gap_rate'])
+            rows.append({'id': '%s%02d' % (b['prefix'], i + 1), 'start': to_map(0.0, w),
+                         'end': to_map(b['length'], w), 'tree_spacing': b['tree_spacing'],
+                         'trunk_radius': b['trunk_radius'], 'canopy_radius': b['canopy_radius'],
+                         'canopy_height': b['canopy_height'], 'missing_trees': missing})
+            if i + 1 < b['rows']:
+                w += b['row_spacing']
+        last = w
+        last_tree = (int(math.floor(b['length'] / b['tree_spacing'] + 1e-9))) * b['tree_spacing']
+        extents.append((first, last, b, last_tree))
+        w += max(b['row_spacing'], layout['blocks'][-1]['row_spacing'])  # lane between blocks
+    w_min, w_max = extents[0][0] - 8.0, extents[-1][1] + 8.0
+    u_max = max(b['length'] for b in layout['blocks'])
+    zones.append({'label': 'open_field', 'polygon': poly(ROAD[0], ROAD[1], w_min - 10, w_max + 10)})
+    zones.append({'label': 'headland', 'polygon': poly(-HEADLAND, 0.0, w_min, w_max)})
+    zones.append({'label': 'headland', 'polygon': poly(u_max, u_max + HEADLAND, w_min, w_max)})
+    for k, (first, last, b, last_tree) in enumerate(extents):
+        # a block owns half the lane to its neighbours; the outer lanes to the margin
+        lo = first - (b['row_spacing'] / 2 if k == 0 else (first - extents[k - 1][1]) / 2)
+        hi = last + (b['row_spacing'] / 2 if k == len(extents) - 1
+                     else (extents[k + 1][0] - last) / 2)
+        zones.append({'label': 'headland', 'polygon': poly(b['length'], u_max + HEADLAND, lo, hi)})
+        zones.append({'label': b['kind'] + '_trees', 'polygon': poly(0.0, b['length'], lo, hi)})
+        zones.append({'label': 'end_of_row', 'polygon': poly(-BAND_OUT, BAND_IN, lo, hi)})
+        zones.append({'label': 'end_of_row',
+                      'polygon': poly(last_tree - BAND_IN, last_tree + BAND_OUT, lo, hi)})
+    first, last, b, _ = extents[-1]
+    treat = poly(-1.5, b['length'] + 1.5, first - b['row_spacing'] / 2 + 0.5,
+                 last + b['row_spacing'] / 2)
+    return {
+        'name': name,
+        'datum': {'utm_zone': 32, 'hemisphere': 'N', 'easting': 706300.0 + rnd.uniform(-500, 500),
+                  'northing': 6172500.0 + rnd.uniform(-500, 500)},
+        'rows': rows,
+        'zones': zones,
+        'treatment_areas': [{'name': 'block_' + b['prefix'], 'polygon': treat,
+                             'tools': ['sprayer']}],
+        'structures': [{'type': 'fence', 'points': [to_map(-18.0, w_min - 2.0),
+                                                     to_map(u_max + 18.0, w_min - 2.0)],
+                        'height': 1.2}],
+    }, extents
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--seed', type=int, required=True)
+    ap.add_argument('--out', required=True, help='map YAML to write')
+    ap.add_argument('--scenario', help='also write a scenario over the map')
+    ap.add_argument('--season', choices=['summer', 'winter'], default='summer')
+    ap.add_argument('--duration', type=float, default=1800.0)
+    ap.add_argument('--angle', type=float, help='row angle to the grid x axis, deg (drawn)')
+    args = ap.parse_args(argv)
+    rnd = random.Random(args.seed)
+    layout = draw_layout(rnd, args.angle)
+    name = 'generated_orchard_seed_%d' % args.seed
+    m, extents = build_map(layout, rnd, name)
+    with open(args.out, 'w') as f:
+        f.write('# %s: drawn by scripts/lib/make_orchard.py --seed %d (rows at %.1f deg)\n'
+                % (name, args.seed, layout['angle']))
+        yaml.safe_dump(m, f, default_flow_style=None, sort_keys=False, width=100)
+    if args.scenario:
+        th = math.radians(layout['angle'])
+        w0 = extents[0][0] + extents[0][2]['row_spacing'] / 2  # first lane's centre line
+        u0 = -4.0
+        start = [round(math.cos(th) * u0 - math.sin(th) * w0, 3),
+                 round(math.sin(th) * u0 + math.cos(th) * w0, 3), round(th, 7)]
+        scen = {'map': args.out, 'duration': args.duration, 'seed': args.seed,
+                'season': args.season, 'start': start, 'actors': [], 'faults': []}
+        with open(args.scenario, 'w') as f:
+            yaml.safe_dump(scen, f, default_flow_style=None, sort_keys=False)
+    print('make_orchard: %s: %d rows in %d blocks at %.1f deg' % (
+        args.out, len(m['rows']), len(layout['blocks']), layout['angle']))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
