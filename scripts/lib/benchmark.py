@@ -202,6 +202,82 @@ def bench_localisation(root, quick):
         len(runs), wall, runs[0]['variants']['supervised']['ms_per_scan']))
 
 
+# Held-out orchards (scripts/lib/make_orchard.py): seeds no parameter of the stack was chosen
+# on; rows at other angles, spacings, canopies and gaps than the default orchard.
+HELD_OUT_ORCHARDS = (101, 102, 103)
+
+
+def bench_localisation_held_out(root, quick):
+    """Issue 13: the localiser on orchards it was not tuned on, fault-free, summer and winter
+    (evaluate_localisation --scenario on generated layouts, in-process): lateral error, false
+    alarms per hour and the covariance's consistency, against the same EKF unsupervised and
+    Mahalanobis-gated on the same data."""
+    import json
+    seeds = HELD_OUT_ORCHARDS[:1] if quick else HELD_OUT_ORCHARDS
+    duration = 120.0 if quick else 600.0
+    print('localisation on held-out orchards (seeds %s, fault-free, %.0f s each, summer and '
+          'winter):' % (', '.join(map(str, seeds)), duration), flush=True)
+    tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
+                        'evaluate_localisation')
+    variants = ('supervised', 'unsupervised', 'gated')
+    agg = {v: {'lat2': 0.0, 'n': 0.0, 'fa': 0, 'nees': 0.0, 'beyond': 0.0} for v in variants}
+    with tempfile.TemporaryDirectory() as tmp:
+        scenarios = []
+        for seed in seeds:
+            for season in ('summer', 'winter'):
+                m = os.path.join(tmp, 'orchard_%d.yaml' % seed)
+                sc = os.path.join(tmp, 'orchard_%d_%s.yaml' % (seed, season))
+                subprocess.run([sys.executable, os.path.join(root, 'scripts', 'lib',
+                                                             'make_orchard.py'),
+                                '--seed', str(seed), '--out', m, '--scenario', sc,
+                                '--season', season, '--duration', str(duration)],
+                               check=True, capture_output=True)
+                scenarios.append(sc)
+        out_json = os.path.join(tmp, 'loc.json')
+        args = [tool, '--json', out_json]
+        for sc in scenarios:
+            args += ['--scenario', sc]
+        start = time.time()
+        out = subprocess.run(args, capture_output=True, text=True)
+        wall = time.time() - start
+        if out.returncode != 0:
+            print('  evaluate_localisation failed: ' + out.stderr.strip()[-500:])
+            return
+        with open(out_json) as f:
+            runs = json.load(f)['runs']
+    for r in runs:
+        for v in variants:
+            x = r['variants'][v]
+            w = x['outside_fault_time']
+            agg[v]['lat2'] += x['lateral_rmse'] ** 2 * w
+            agg[v]['n'] += w
+            agg[v]['fa'] += x['false_alarms']
+            if x.get('nees_mean') is not None:
+                agg[v]['nees'] += x['nees_mean'] * w
+                agg[v]['beyond'] += x['nees_outside_99'] * w
+        x = r['variants']['supervised']
+        print('  %-34s lateral %5.2f cm, heading %5.2f deg, false alarms %d, NEES %.1f' % (
+            os.path.basename(r.get('name', r.get('scenario', '?'))), 100.0 * x['lateral_rmse'],
+            x['heading_rmse_deg'], x['false_alarms'], x.get('nees_mean') or float('nan')),
+            flush=True)
+    hours = agg['supervised']['n'] / 3600.0
+    lat = {v: 100.0 * (agg[v]['lat2'] / max(agg[v]['n'], 1e-9)) ** 0.5 for v in variants}
+    row('held-out: lateral RMSE in rows (cm)', lat['supervised'], 'cm', 2.0, 'target',
+        higher_is_better=False)
+    for v in ('unsupervised', 'gated'):
+        row('held-out: lateral RMSE vs %s' % v, lat['supervised'], 'cm', lat[v], v,
+            higher_is_better=False)
+    print('  %-46s %10d in %.2f h (unsupervised %d, gated %d; target 0)' % (
+        'held-out: false alarms, fault-free', agg['supervised']['fa'], hours,
+        agg['unsupervised']['fa'], agg['gated']['fa']))
+    n = max(agg['supervised']['n'], 1e-9)
+    row('held-out: position NEES (consistent: 2)', agg['supervised']['nees'] / n, '', 2.0,
+        'consistent', higher_is_better=False)
+    row('held-out: NEES beyond the 99 % ellipse', 100.0 * agg['supervised']['beyond'] / n, '%',
+        2.0, 'target', higher_is_better=False)
+    print('  (%d runs in %.0f s wall)' % (len(runs), wall))
+
+
 def bench_semantic(root, quick):
     """Issue 6: the shipped semantic model on HELD-OUT simulated runs (scenarios/default.yaml
     and winter.yaml: other actors and faults than scenarios/training/, seeds that training
@@ -636,6 +712,7 @@ def main():
     ap.add_argument('--quick', action='store_true', help='shorter runs')
     parts = [('simulator', bench_simulator), ('simulator_live', bench_simulator_live),
              ('drivers', bench_drivers), ('localisation', bench_localisation),
+             ('localisation_held_out', bench_localisation_held_out),
              ('semantic', bench_semantic), ('mission', bench_mission)]
     ap.add_argument('--only', default='',
                     help='comma-separated parts to run (%s); default all' %

@@ -4,7 +4,9 @@
 //
 //   evaluate_localisation [--scenario FILE]... | [--suite quick|full] [--seed N]
 //                         [--duration S] [--json OUT] [--progress] [--gps-artifacts]
-//                         [--only NAME] [--trace]
+//                         [--only NAME] [--trace] [--history S]
+// --history S: the localiser's filter history for late inputs (default its own, 2 s; 0 =
+// none), to measure what keeping it costs (in-process every input comes in order).
 // --trace (diagnostics, stderr): one line per second of the supervised variant (truth,
 // estimate, label, mode, rows, GPS quality, alarms), its row features against the truth,
 // and at the end the row-feature calibration figures (offset shortfall mean/std, heading
@@ -55,6 +57,7 @@ namespace {
 
 const std::string kRepo = ORCHARD_REPO_DIR;
 std::map<double, std::array<double, 6>> g_stats;
+double g_history = -1.0;  // --history S: the localiser's filter history (cost comparison)
 constexpr double kWindowAfter = 2.0;  // s after a fault for the worst error
 constexpr double kFalseMargin = 5.0;  // s after a fault before alarms count as false
 constexpr int kVariants = 3;
@@ -134,6 +137,7 @@ ol::LocaliserConfig baseConfig(ol::FusionVariant v) {
   c.supervisor_file = cfg + "localisation_supervisor.yaml";
   c.residuals_file = cfg + "residuals.yaml";
   c.reorder_delay = 0.0;  // in-process: every input arrives in order
+  if (g_history >= 0.0) c.history_length = g_history;
   // Calibration (orchard_drivers OdometryParameters from tools/calibrate_odometry on the
   // simulated tractor): the 1 % base slip makes the encoders indicate 1/0.99 of the ground
   // distance; the gyro's constant bias is 0.001 rad/s (sensors.hpp OdometryParams).
@@ -482,6 +486,8 @@ int main(int argc, char** argv) {
         opt.trace = true;
       else if (a == "--only")
         opt.only = next();
+      else if (a == "--history")
+        g_history = std::stod(next());
       else {
         usage();
         return 2;

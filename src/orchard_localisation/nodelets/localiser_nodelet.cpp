@@ -142,6 +142,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     pnh.param("lateness_memory", config_.lateness_memory, config_.lateness_memory);
     pnh.param("max_replay", config_.max_replay, config_.max_replay);
     pnh.param("max_wait", config_.max_wait, config_.max_wait);
+    pnh.param("laser_height", config_.laser_height, config_.laser_height);
     pnh.param("extrapolate_output", config_.extrapolate_output, config_.extrapolate_output);
     pnh.param("unknown_speed_sigma", config_.unknown_speed_sigma, config_.unknown_speed_sigma);
     pnh.param("unknown_turn_rate_sigma", config_.unknown_turn_rate_sigma,
@@ -198,9 +199,12 @@ class LocaliserNodelet : public nodelet::Nodelet {
     const bool have_laser = lookupMount(laser_frame_, laser);
     const bool have_gps = lookupMount(gps_frame_, antenna);
     if (!(have_laser && have_gps) && !timed_out) return;
-    if (have_laser)
+    if (have_laser) {
       config_.laser_mount = {laser.getOrigin().x(), laser.getOrigin().y(),
                              tf2::getYaw(laser.getRotation())};
+      // Where the scan plane cuts the canopy (base_link on the ground): the mount height.
+      config_.laser_height = laser.getOrigin().z();
+    }
     if (have_gps) config_.gps_lever_arm = {antenna.getOrigin().x(), antenna.getOrigin().y()};
     if (!have_laser || !have_gps)
       NODELET_WARN_STREAM("localiser: mount of " << (have_laser ? gps_frame_ : laser_frame_)
@@ -217,7 +221,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
     mount_timer_.stop();
     NODELET_INFO_STREAM("localiser started ("
                         << toString(config_.variant) << "): laser at (" << config_.laser_mount.x
-                        << ", " << config_.laser_mount.y << "), antenna at ("
+                        << ", " << config_.laser_mount.y << ", " << config_.laser_height
+                        << " m up), antenna at ("
                         << config_.gps_lever_arm.x() << ", " << config_.gps_lever_arm.y() << ")");
     ros::NodeHandle& nh = nh_;
     subs_.push_back(nh.subscribe("wheel/ticks", 500, &LocaliserNodelet::onTicks, this));

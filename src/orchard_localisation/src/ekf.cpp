@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -300,15 +301,31 @@ std::string toString(EkfStatus s) {
 
 struct LocalisationEkf::Impl {
   explicit Impl(const EkfParameters& p) : params(p) {}
-  // The MRPT filter objects only hold the step being run: a copy starts with fresh ones.
+  // The MRPT filter objects only hold the step being run: a copy has none until it runs a
+  // step (constructing them costs ~0.1 ms; the localiser's filter history copies often), and
+  // an assignment keeps the target's.
   Impl(const Impl& o) : params(o.params), initialised(o.initialised), x(o.x), P(o.P) {}
+  void assignState(const Impl& o) {
+    params = o.params;
+    initialised = o.initialised;
+    x = o.x;
+    P = o.P;
+  }
 
   EkfParameters params;
   bool initialised = false;
   Eigen::Vector4d x = Eigen::Vector4d::Zero();
   Eigen::Matrix4d P = Eigen::Matrix4d::Identity();
-  Kf<2> kf2;
-  Kf<1> kf1;
+  std::unique_ptr<Kf<2>> kf2_;
+  std::unique_ptr<Kf<1>> kf1_;
+  Kf<2>& kf2() {
+    if (!kf2_) kf2_ = std::make_unique<Kf<2>>();
+    return *kf2_;
+  }
+  Kf<1>& kf1() {
+    if (!kf1_) kf1_ = std::make_unique<Kf<1>>();
+    return *kf1_;
+  }
 
   // gyro: rate_or_angle is the gyro rate (the bias state enters); otherwise the steering
   // angle, or with `rates` the yaw rate itself, with the variances var_v (m/s)^2 of the speed
@@ -322,7 +339,7 @@ struct LocalisationEkf::Impl {
     if (var_v < 0.0 || var_rate < 0.0) return EkfStatus::InvalidCovariance;
     if (dt < 0.0) return EkfStatus::InvalidCovariance;
     if (dt == 0.0) return EkfStatus::Ok;
-    Kf<2>& kf = kf2;
+    Kf<2>& kf = kf2();
     kf.predict = true;
     kf.observe = false;
     kf.model = nullptr;
@@ -400,7 +417,11 @@ LocalisationEkf::~LocalisationEkf() = default;
 LocalisationEkf::LocalisationEkf(const LocalisationEkf& other)
     : impl_(std::make_unique<Impl>(*other.impl_)) {}
 LocalisationEkf& LocalisationEkf::operator=(const LocalisationEkf& other) {
-  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  if (this == &other) return *this;
+  if (impl_)
+    impl_->assignState(*other.impl_);
+  else
+    impl_ = std::make_unique<Impl>(*other.impl_);
   return *this;
 }
 LocalisationEkf::LocalisationEkf(LocalisationEkf&&) noexcept = default;
@@ -464,7 +485,7 @@ EkfUpdateResult LocalisationEkf::updateGps(const Eigen::Vector2d& antenna_positi
     H(0, 2) = -s * l[0] - c * l[1];
     H(1, 2) = c * l[0] - s * l[1];
   };
-  return impl_->update<2>(impl_->kf2, antenna_position, covariance, {false, false}, model,
+  return impl_->update<2>(impl_->kf2(), antenna_position, covariance, {false, false}, model,
                           nis_gate);
 }
 
@@ -500,7 +521,7 @@ EkfUpdateResult LocalisationEkf::updateRowLine(const Eigen::Vector2d& line_point
   Kf<2>::ObsMatrix R = Kf<2>::ObsMatrix::Zero();
   R(0, 0) = var_offset;
   R(1, 1) = var_heading;
-  return impl_->update<2>(impl_->kf2, z, R, {false, true}, model, nis_gate);
+  return impl_->update<2>(impl_->kf2(), z, R, {false, true}, model, nis_gate);
 }
 
 EkfUpdateResult LocalisationEkf::updateHeading(double psi, double variance, double nis_gate) {
@@ -513,7 +534,7 @@ EkfUpdateResult LocalisationEkf::updateHeading(double psi, double variance, doub
   z[0] = psi;
   Kf<1>::ObsMatrix R;
   R(0, 0) = variance;
-  return impl_->update<1>(impl_->kf1, z, R, {true}, model, nis_gate);
+  return impl_->update<1>(impl_->kf1(), z, R, {true}, model, nis_gate);
 }
 
 bool LocalisationEkf::initialised() const { return impl_->initialised; }

@@ -245,6 +245,7 @@ struct Localiser::Impl : FilterState {
   std::map<std::string, ArrivalCounters> arrivals;
   long refilterings = 0;
   double lateness_env = 0.0, lateness_t = kNaN;  // envelope of the inputs' lateness
+  mutable LocalisationEkf ahead;                  // the estimate extrapolated (estimate())
   std::array<double, 3> stream_newest{-kInf, -kInf, -kInf};  // gyro, steering, encoder
 
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
@@ -253,7 +254,8 @@ struct Localiser::Impl : FilterState {
         cfg(c),
         cmodel(ConstraintModel::loadFile(c.constraint_model_file)),
         smodel(SupervisorModel::loadFile(c.supervisor_file)),
-        rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())) {
+        rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())),
+        ahead(c.ekf) {
     if (!map) throw std::invalid_argument("Localiser: no map");
     for (const char* k : {"encoder", "steering", "gyro", "gps", "laser", "semantic"}) {
       counters[k] = InputCounters();
@@ -462,7 +464,6 @@ struct Localiser::Impl : FilterState {
   // A sensor can be a source of the prediction at t: fused in the current mode (supervised;
   // every sensor in the other variants) and its data fresh.
   bool sourceReady(const std::string& sensor, double t) const {
-    if (!fused(sensor)) return false;
     if (sensor == "encoder") return fresh(enc_t, t) && have_counts;
     if (sensor == "gyro") return fresh(gyro_t, t);
     if (sensor == "steering") return fresh(steer_t, t);
@@ -475,8 +476,14 @@ struct Localiser::Impl : FilterState {
   // sensors fell silent since the last decision; the prediction reads nothing else.
   const MotionModel& motionModelAt(double t) const {
     const auto& names = smodel.sensors();
-    std::vector<bool> ready(names.size(), false);
-    for (std::size_t i = 0; i < names.size(); ++i) ready[i] = sourceReady(names[i], t);
+    std::vector<bool> ready(names.size(), true);
+    if (superviseOn()) {  // the mode's fused sensors (what fused() asks, once)
+      const std::vector<bool> u = sup->usable();
+      std::fill(ready.begin(), ready.end(), false);
+      for (std::size_t s : sup->modeData().fuse) ready[s] = u[s];
+    }
+    for (std::size_t i = 0; i < names.size(); ++i)
+      ready[i] = ready[i] && sourceReady(names[i], t);
     return smodel.motionModels()[smodel.motionModelFor(ready)];
   }
 
@@ -1210,7 +1217,8 @@ LocaliserEstimate Localiser::estimate() const {
   // Ahead to the newest input stamp with the last speed and turn rate (the inputs in
   // between are still queued): what the consumers of the pose control with.
   if (m.cfg.extrapolate_output && std::isfinite(m.newest) && m.newest > m.t_pred) {
-    LocalisationEkf ahead = m.ekf;
+    LocalisationEkf& ahead = m.ahead;  // assigned: keeps its filter objects
+    ahead = m.ekf;
     const double dt = m.newest - m.t_pred;
     if (ahead.predictWithRates(dt, m.v_used, m.var_v * dt, m.rate_used, m.var_rate * dt) ==
         EkfStatus::Ok) {

@@ -98,7 +98,7 @@ struct LocaliserConfig {
   /// time, kept for history_length behind the newest processed input (0 = no history: a late
   /// input is stale). The cost of a late input is the re-processing from its stamp.
   double history_length = 2.0;    ///< s
-  double history_interval = 0.02; ///< s
+  double history_interval = 0.02;  ///< s
   double time_jump_reset = 1.0;  ///< s, a jump back by more resets the localiser
   double input_timeout = 0.2;    ///< s, a sensor silent this long is not used for prediction
 
@@ -150,7 +150,7 @@ struct LocaliserConfig {
   /// row_canopy_depth_factor x canopy_radius nearer than the row line (mean measured on the
   /// simulated summer canopy: 0.65; the trunk-surface correction of row_features is replaced
   /// by it). 0 = no correction.
-  double laser_height = 0.55;             ///< m above ground (sim: LaserParams mount z)
+  double laser_height = 0.55;  ///< m above ground; the nodelet takes the laser mount's z from tf
   double row_canopy_depth_factor = 0.65;  ///< initial value when adapted (below)
   /// The depth is adapted online from lanes where both rows are fitted: the mapped
   /// row-to-row distance minus the measured one is twice the depth (summer foliage ~0.65,
