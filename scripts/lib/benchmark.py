@@ -202,21 +202,29 @@ def bench_localisation(root, quick):
         len(runs), wall, runs[0]['variants']['supervised']['ms_per_scan']))
 
 
-# Held-out orchards (scripts/lib/make_orchard.py): seeds no parameter of the stack was chosen
-# on; rows at other angles, spacings, canopies and gaps than the default orchard.
-HELD_OUT_ORCHARDS = (101, 102, 103)
+# Generated orchards (scripts/lib/make_orchard.py): rows at other angles, spacings, canopies
+# and gaps than the default orchard. The development seeds are the ones the localiser's
+# generalisation was worked on (and its test runs); the held-out seeds are looked at only
+# here: no parameter was chosen on them.
+DEV_ORCHARDS = (101, 102, 103)
+HELD_OUT_ORCHARDS = (201, 202, 203, 204, 205, 206)
 
 
 def bench_localisation_held_out(root, quick):
-    """Issue 13: the localiser on orchards it was not tuned on, fault-free, summer and winter
-    (evaluate_localisation --scenario on generated layouts, in-process): lateral error, false
-    alarms per hour and the covariance's consistency, against the same EKF unsupervised and
-    Mahalanobis-gated on the same data."""
+    """Issue 13: the localiser on orchards it was not tuned on."""
+    bench_localisation_orchards(root, quick, 'development', DEV_ORCHARDS)
+    bench_localisation_orchards(root, quick, 'held-out', HELD_OUT_ORCHARDS)
+
+
+def bench_localisation_orchards(root, quick, label, all_seeds):
+    """Fault-free, summer and winter (evaluate_localisation --scenario on generated layouts,
+    in-process): lateral error, false alarms per hour and the covariance's consistency,
+    against the same EKF unsupervised and Mahalanobis-gated on the same data."""
     import json
-    seeds = HELD_OUT_ORCHARDS[:1] if quick else HELD_OUT_ORCHARDS
+    seeds = all_seeds[:1] if quick else all_seeds
     duration = 120.0 if quick else 600.0
-    print('localisation on held-out orchards (seeds %s, fault-free, %.0f s each, summer and '
-          'winter):' % (', '.join(map(str, seeds)), duration), flush=True)
+    print('localisation on %s orchards (seeds %s, fault-free, %.0f s each, summer and '
+          'winter):' % (label, ', '.join(map(str, seeds)), duration), flush=True)
     tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
                         'evaluate_localisation')
     variants = ('supervised', 'unsupervised', 'gated')
@@ -262,19 +270,19 @@ def bench_localisation_held_out(root, quick):
             flush=True)
     hours = agg['supervised']['n'] / 3600.0
     lat = {v: 100.0 * (agg[v]['lat2'] / max(agg[v]['n'], 1e-9)) ** 0.5 for v in variants}
-    row('held-out: lateral RMSE in rows (cm)', lat['supervised'], 'cm', 2.0, 'target',
+    row('%s: lateral RMSE in rows (cm)' % label, lat['supervised'], 'cm', 2.0, 'target',
         higher_is_better=False)
     for v in ('unsupervised', 'gated'):
-        row('held-out: lateral RMSE vs %s' % v, lat['supervised'], 'cm', lat[v], v,
+        row('%s: lateral RMSE vs %s' % (label, v), lat['supervised'], 'cm', lat[v], v,
             higher_is_better=False)
     print('  %-46s %10d in %.2f h (unsupervised %d, gated %d; target 0)' % (
-        'held-out: false alarms, fault-free', agg['supervised']['fa'], hours,
+        '%s: false alarms, fault-free' % label, agg['supervised']['fa'], hours,
         agg['unsupervised']['fa'], agg['gated']['fa']))
     n = max(agg['supervised']['n'], 1e-9)
-    row('held-out: position NEES (consistent: 2)', agg['supervised']['nees'] / n, '', 2.0,
+    row('%s: position NEES (consistent: 2)' % label, agg['supervised']['nees'] / n, '', 2.0,
         'consistent', higher_is_better=False)
-    row('held-out: NEES beyond the 99 % ellipse', 100.0 * agg['supervised']['beyond'] / n, '%',
-        2.0, 'target', higher_is_better=False)
+    row('%s: NEES beyond the 99 %% ellipse' % label, 100.0 * agg['supervised']['beyond'] / n,
+        '%', 2.0, 'target', higher_is_better=False)
     print('  (%d runs in %.0f s wall)' % (len(runs), wall))
 
 

@@ -7,7 +7,9 @@ the last block a treatment area. The layouts are drawn from a seed, so that a he
                     [--duration S] [--angle DEG] [--faults none|suite]
 
 The map follows ../shared/INTERFACES.md "Map file"; the scenario (optional) drives the
-default mission over it (no `mission:`), starting at the south end of the first lane.
+default mission over it (no `mission:`, no `start:`: the tractor stands at the start of the
+default route). Rows are drawn 40 deg or less off grid north (the default route orders the
+lanes west to east: at larger angles its transits between blocks would cross rows).
 """
 import argparse
 import math
@@ -41,8 +43,8 @@ def draw_layout(rnd, angle=None):
             'canopy_height': [round(rnd.uniform(0.4, 0.8), 2), round(rnd.uniform(2.6, 4.5), 2)],
             'gap_rate': rnd.uniform(0.0, 0.04) if dense else rnd.uniform(0.05, 0.15),
         })
-    if angle is None:
-        angle = rnd.choice([rnd.uniform(10.0, 80.0), rnd.uniform(-80.0, -10.0)])
+    if angle is None:  # to the grid x axis: 50..80 or 100..130 deg (10-40 deg off north)
+        angle = rnd.choice([rnd.uniform(50.0, 80.0), rnd.uniform(100.0, 130.0)])
     return {'angle': angle, 'blocks': blocks}
 
 
@@ -123,13 +125,9 @@ def main(argv=None):
                 % (name, args.seed, layout['angle']))
         yaml.safe_dump(m, f, default_flow_style=None, sort_keys=False, width=100)
     if args.scenario:
-        th = math.radians(layout['angle'])
-        w0 = extents[0][0] + extents[0][2]['row_spacing'] / 2  # first lane's centre line
-        u0 = -4.0
-        start = [round(math.cos(th) * u0 - math.sin(th) * w0, 3),
-                 round(math.sin(th) * u0 + math.cos(th) * w0, 3), round(th, 7)]
+        # No `start:`: the tractor stands at the start of the simulator's default route.
         scen = {'map': args.out, 'duration': args.duration, 'seed': args.seed,
-                'season': args.season, 'start': start, 'actors': [], 'faults': []}
+                'season': args.season, 'actors': [], 'faults': []}
         with open(args.scenario, 'w') as f:
             yaml.safe_dump(scen, f, default_flow_style=None, sort_keys=False)
     print('make_orchard: %s: %d rows in %d blocks at %.1f deg' % (

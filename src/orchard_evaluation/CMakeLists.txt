@@ -33,4 +33,11 @@ target_link_libraries(check_scenario ${catkin_LIBRARIES})
 target_compile_options(check_scenario PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(check_scenario PRIVATE ORCHARD_REPO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../..")
 
-install(TARGETS evaluate_localisation semantic_dataset check_scenario RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS check_scenario evaluate_localisation semantic_dataset RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  # The localiser on generated orchards (other layouts) and the demo's scenario check, pytest.
+  catkin_run_tests_target("pytest" "generalisation" "pytest-generalisation.xml"
+    COMMAND "/usr/bin/env EVALUATE_LOCALISATION=$<TARGET_FILE:evaluate_localisation> CHECK_SCENARIO=$<TARGET_FILE:check_scenario> /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test/test_generalisation.py --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-generalisation.xml"
+    DEPENDENCIES evaluate_localisation check_scenario)
+endif()

@@ -12,7 +12,8 @@
 //   mission    the mission file the stack executes ('' = default mission of stack_map); an
 //              inline mission is written to --mission-out and named here
 //   tasks      the number of tasks of that mission
-//   start      the scenario's `start:` as "x y yaw" ('' when absent)
+//   start      where the tractor stands at t = 0 as "x y yaw": the scenario's `start:`, or
+//              the start of the simulator's default route when it has none
 //   trailer    true | false
 // Bad input: exit 2 with the file, field and value on stderr.
 #include <cstdio>
@@ -24,6 +25,7 @@
 #include "orchard_common/data_file.hpp"
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/mission.hpp"
+#include "orchard_sim/route.hpp"
 #include "orchard_sim/scenario.hpp"
 
 namespace {
@@ -75,7 +77,8 @@ int main(int argc, char** argv) {
   }
   try {
     const orchard_sim::Scenario s = orchard_sim::loadScenario(scenario_file, repo_root);
-    orchard_map::OrchardMap::loadFile(s.map_file);  // the world: validated here, not in the sim
+    // The world: validated here, not in the simulator.
+    const orchard_map::OrchardMap world = orchard_map::OrchardMap::loadFile(s.map_file);
     const std::string stack_map = map_override.empty() ? s.map_file : map_override;
     const orchard_map::OrchardMap map = orchard_map::OrchardMap::loadFile(stack_map);
     orchard_mission::TractorSpec tractor;
@@ -86,8 +89,8 @@ int main(int argc, char** argv) {
       mission_file = *s.mission_file;
       mission = orchard_mission::loadMissionFile(mission_file, map);
     } else if (!s.mission_yaml.empty()) {
-      mission = orchard_mission::loadMissionString(
-          s.mission_yaml, scenario_file + " (field 'mission')", map);
+      mission = orchard_mission::loadMissionString(s.mission_yaml,
+                                                   scenario_file + " (field 'mission')", map);
       if (mission_out.empty()) {
         std::cerr << "check_scenario: " << scenario_file
                   << ": an inline 'mission' needs --mission-out to be written to\n";
@@ -105,7 +108,18 @@ int main(int argc, char** argv) {
     }
     std::ostringstream start;
     start.precision(10);
-    if (s.start) start << (*s.start)(0) << " " << (*s.start)(1) << " " << (*s.start)(2);
+    if (s.start) {
+      start << (*s.start)(0) << " " << (*s.start)(1) << " " << (*s.start)(2);
+    } else {
+      // The simulator puts the tractor at the start of its default route of the world.
+      const orchard_sim::Route route =
+          orchard_sim::makeSerpentineRoute(world, orchard_sim::RouteParams());
+      if (route.points.size() >= 2) {
+        const auto d = route.points[1].p - route.points[0].p;
+        start << route.points[0].p.x() << " " << route.points[0].p.y() << " "
+              << std::atan2(d.y(), d.x());
+      }
+    }
     std::cout << "world_map=" << quoted(s.map_file) << "\n"
               << "stack_map=" << quoted(stack_map) << "\n"
               << "mission=" << quoted(mission_file) << "\n"

@@ -16,7 +16,8 @@
 // Suites: "full" = the fault-free default orchard (scenarios/fault_free.yaml) with seeds
 // 1..6 x 600 s (one simulated hour) + one scenario per single fault, generated in code from
 // scenarios/fault_free.yaml (faults placed in the first dense lane d01|d02, 0-67 s on the
-// default route, under the canopy); "quick" = 120 s fault-free + the 2 m GPS step.
+// default route, under the canopy; a 2 cm/s GPS ramp and a 0.3 m step among them, which a
+// Mahalanobis gate does not see); "quick" = 120 s fault-free + the 2 m GPS step.
 // The simulator's unscripted GPS artifacts on leaving the canopy (GpsParams::
 // artifact_rate_per_exit) are off unless --gps-artifacts: they are faults without a fault
 // window, and the fault-free false-alarm figure is meant for a fault-free run.
@@ -435,6 +436,10 @@ std::vector<Job> suite(const std::string& name) {
     jobs.push_back(faultJob("encoder_scale", "encoder", "scale", 20.0, 60.0, {1.05}, 95.0));
     jobs.push_back(faultJob("steering_offset", "steering", "offset", 30.0, 20.0, {0.04}, 60.0));
     jobs.push_back(faultJob("laser_blackout", "laser", "blackout", 30.0, 3.0, {}, 45.0));
+    // Faults a per-update Mahalanobis gate does not see: a slow drift and a small jump of the
+    // GPS across the rows (issue 13).
+    jobs.push_back(faultJob("gps_ramp_2cm_s_across", "gps", "ramp", 30.0, 25.0, {0.02, 0.0}, 65.0));
+    jobs.push_back(faultJob("gps_step_0.3m_across", "gps", "step", 30.0, 8.0, {0.3, 0.0}, 50.0));
   }
   return jobs;
 }

@@ -143,6 +143,9 @@ class LocaliserNodelet : public nodelet::Nodelet {
     pnh.param("max_replay", config_.max_replay, config_.max_replay);
     pnh.param("max_wait", config_.max_wait, config_.max_wait);
     pnh.param("laser_height", config_.laser_height, config_.laser_height);
+    pnh.param("row_noise_adapt_time", config_.row_noise_adapt_time, config_.row_noise_adapt_time);
+    pnh.param("row_noise_prior_factor", config_.row_noise_prior_factor,
+              config_.row_noise_prior_factor);
     pnh.param("extrapolate_output", config_.extrapolate_output, config_.extrapolate_output);
     pnh.param("unknown_speed_sigma", config_.unknown_speed_sigma, config_.unknown_speed_sigma);
     pnh.param("unknown_turn_rate_sigma", config_.unknown_turn_rate_sigma,
@@ -222,8 +225,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
     NODELET_INFO_STREAM("localiser started ("
                         << toString(config_.variant) << "): laser at (" << config_.laser_mount.x
                         << ", " << config_.laser_mount.y << ", " << config_.laser_height
-                        << " m up), antenna at ("
-                        << config_.gps_lever_arm.x() << ", " << config_.gps_lever_arm.y() << ")");
+                        << " m up), antenna at (" << config_.gps_lever_arm.x() << ", "
+                        << config_.gps_lever_arm.y() << ")");
     ros::NodeHandle& nh = nh_;
     subs_.push_back(nh.subscribe("wheel/ticks", 500, &LocaliserNodelet::onTicks, this));
     subs_.push_back(nh.subscribe("steering/angle", 500, &LocaliserNodelet::onSteering, this));

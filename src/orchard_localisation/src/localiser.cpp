@@ -112,8 +112,8 @@ void LocaliserConfig::validate() const {
           "max_reorder_delay", max_reorder_delay, "0..2 s");
   require(std::isfinite(lateness_margin) && lateness_margin >= 1.0, "lateness_margin",
           lateness_margin, ">= 1");
-  require(std::isfinite(lateness_memory) && lateness_memory > 0, "lateness_memory",
-          lateness_memory, "> 0 s");
+  require(std::isfinite(lateness_memory) && lateness_memory > 0, "lateness_memory", lateness_memory,
+          "> 0 s");
   require(std::isfinite(max_replay) && max_replay >= 0, "max_replay", max_replay, ">= 0 s");
   require(std::isfinite(max_wait) && max_wait >= 0 && max_wait <= 10.0, "max_wait", max_wait,
           "0..10 s");
@@ -133,6 +133,8 @@ void LocaliserConfig::validate() const {
           "row_lateral_sigma_floor", row_lateral_sigma_floor, "> 0");
   require(std::isfinite(row_heading_sigma_floor) && row_heading_sigma_floor > 0,
           "row_heading_sigma_floor", row_heading_sigma_floor, "> 0");
+  require(std::isfinite(row_noise_adapt_time) && row_noise_adapt_time >= 0, "row_noise_adapt_time",
+          row_noise_adapt_time, ">= 0 s");
   require(std::isfinite(gps_sigma_floor) && gps_sigma_floor > 0, "gps_sigma_floor", gps_sigma_floor,
           "> 0");
   require(std::isfinite(gps_correlation_time) && gps_correlation_time >= 0, "gps_correlation_time",
@@ -189,14 +191,20 @@ struct FilterState {
   std::optional<GpsFix> speed_anchor;
   TurnWindow win_steer, win_wheels;
   double v_used = 0.0, rate_used = 0.0, var_v = 0.0, var_rate = 0.0;
-  double enc_rate = 0.0;             // wheel-difference turn rate of the last encoder step
+  double enc_rate = 0.0;              // wheel-difference turn rate of the last encoder step
   std::string motion_model = "none";  // of the last prediction
   double speed_missing_since = kNaN, turn_missing_since = kNaN;  // no source since
-  std::vector<bool> data_fault;  // per residual-model sensor
+  std::vector<bool> data_fault;                                  // per residual-model sensor
   // Initialisation from GPS.
   std::optional<GpsFix> init_first;
   double init_turn = 0.0;
   double canopy_depth = 0.0;  // current row_canopy_depth_factor (adapted)
+  // Row-line measurement noise per row class (LocaliserConfig::row_noise_adapt_time):
+  // variance of the offset (m^2) and of the heading (rad^2), stamp of the last sample.
+  struct RowNoise {
+    double off = 0.0, head = 0.0, t = -kInf;
+  };
+  std::vector<RowNoise> row_noise;
 
   explicit FilterState(const EkfParameters& p) : ekf(p) {}
 };
@@ -205,8 +213,8 @@ struct FilterState {
 // not forget that an input was received or came late).
 struct ArrivalCounters {
   long received = 0, stale = 0, non_finite = 0, late = 0;
-  double max_lateness = 0.0;   // s behind the newest stamp at arrival, worst
-  double sum_lateness = 0.0;   // of the late ones
+  double max_lateness = 0.0;  // s behind the newest stamp at arrival, worst
+  double sum_lateness = 0.0;  // of the late ones
 };
 
 // Processing order of inputs (the queue's, reversed): stamp, kind, arrival.
@@ -245,7 +253,9 @@ struct Localiser::Impl : FilterState {
   std::map<std::string, ArrivalCounters> arrivals;
   long refilterings = 0;
   double lateness_env = 0.0, lateness_t = kNaN;  // envelope of the inputs' lateness
-  mutable LocalisationEkf ahead;                  // the estimate extrapolated (estimate())
+  mutable LocalisationEkf ahead;                 // the estimate extrapolated (estimate())
+  std::vector<std::size_t> row_class;            // per map row: its class
+  std::size_t row_classes = 0;
   std::array<double, 3> stream_newest{-kInf, -kInf, -kInf};  // gyro, steering, encoder
 
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
@@ -257,6 +267,20 @@ struct Localiser::Impl : FilterState {
         rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())),
         ahead(c.ekf) {
     if (!map) throw std::invalid_argument("Localiser: no map");
+    // Row classes: rows planted alike (tree spacing, trunk and canopy) share their noise.
+    for (std::size_t r = 0; r < map->rows().size(); ++r) {
+      const auto& a = map->rows()[r];
+      std::size_t k = r;
+      for (std::size_t q = 0; q < r && k == r; ++q) {
+        const auto& b = map->rows()[q];
+        if (a.tree_spacing == b.tree_spacing && a.trunk_radius == b.trunk_radius &&
+            a.canopy_radius == b.canopy_radius && a.canopy_bottom == b.canopy_bottom &&
+            a.canopy_top == b.canopy_top)
+          k = row_class[q];
+      }
+      if (k == r) k = row_classes++;
+      row_class.push_back(k);
+    }
     for (const char* k : {"encoder", "steering", "gyro", "gps", "laser", "semantic"}) {
       counters[k] = InputCounters();
       arrivals[k] = ArrivalCounters();
@@ -317,6 +341,10 @@ struct Localiser::Impl : FilterState {
     init_first.reset();
     init_turn = 0.0;
     canopy_depth = cfg.row_canopy_depth_factor;
+    const double prior = cfg.row_noise_prior_factor * cfg.row_noise_prior_factor;
+    row_noise.assign(row_classes,
+                     RowNoise{prior * std::pow(cfg.row_lateral_sigma_floor, 2),
+                              prior * std::pow(cfg.row_heading_sigma_floor, 2), -kInf});
   }
 
   // ---------------------------------------------------------------- queue
@@ -482,8 +510,7 @@ struct Localiser::Impl : FilterState {
       std::fill(ready.begin(), ready.end(), false);
       for (std::size_t s : sup->modeData().fuse) ready[s] = u[s];
     }
-    for (std::size_t i = 0; i < names.size(); ++i)
-      ready[i] = ready[i] && sourceReady(names[i], t);
+    for (std::size_t i = 0; i < names.size(); ++i) ready[i] = ready[i] && sourceReady(names[i], t);
     return smodel.motionModels()[smodel.motionModelFor(ready)];
   }
 
@@ -933,7 +960,7 @@ struct Localiser::Impl : FilterState {
       const Eigen::Vector2d nrm = Eigen::Vector2d(-d.y(), d.x()).normalized();
       const double gps_off = lineOffset(fix.p - lever, row.start, d);
       sum += gps_off - f.lateral_offset;
-      var += std::max(f.lateral_variance, std::pow(cfg.row_lateral_sigma_floor, 2));
+      var += std::max(f.lateral_variance, row_noise[row_class[f.row]].off);
       (void)cov;
       (void)nrm;
       ++n;
@@ -1006,11 +1033,11 @@ struct Localiser::Impl : FilterState {
         d = -d;
         off = -off;
       }
-      prep.push_back({row.start, d, off, f.heading,
-                      std::max(f.lateral_variance, std::pow(cfg.row_lateral_sigma_floor, 2)),
-                      std::max(f.heading_variance, std::pow(cfg.row_heading_sigma_floor, 2)),
-                      f.inliers});
+      const RowNoise& rn = row_noise[row_class[f.row]];
+      prep.push_back({row.start, d, off, f.heading, std::max(f.lateral_variance, rn.off),
+                      std::max(f.heading_variance, rn.head), f.inliers});
     }
+    adaptRowNoise(rf.rows, in.t);
     const auto best = std::max_element(prep.begin(), prep.end(), [](const auto& a, const auto& b) {
       return a.inliers < b.inliers;
     });
@@ -1031,6 +1058,35 @@ struct Localiser::Impl : FilterState {
         ++c.fused;
       else if (u.status == EkfStatus::Gated)
         ++c.gated;
+    }
+  }
+
+  // Innovation-based estimate of the row-line measurement noise per row class (Mehra's
+  // covariance matching): the innovation of the offset / heading against the pose estimate,
+  // squared, minus what the pose uncertainty explains (n' P n, P_psi), averaged over
+  // row_noise_adapt_time of stamp time, never below the noise floors. Canopies the floors
+  // were not measured on (other trees, seasons, row angles) get their own noise, so that their
+  // scatter is neither fused as information nor tested as a fault. The estimate uses the
+  // innovations before this scan is fused.
+  void adaptRowNoise(const std::vector<RowFeature>& rows, double t) {
+    if (cfg.row_noise_adapt_time <= 0.0) return;
+    const Eigen::Matrix3d P = ekf.poseCovariance();
+    for (const RowFeature& f : rows) {
+      const auto& row = map->rows()[f.row];
+      const Eigen::Vector2d d = (row.end - row.start).normalized();
+      const Eigen::Vector2d n(-d.y(), d.x());
+      RowNoise& rn = row_noise[row_class[f.row]];
+      const double dt = std::isfinite(rn.t) ? std::clamp(t - rn.t, 0.0, 1.0) : 0.0;
+      rn.t = t;
+      const double alpha = std::min(1.0, dt / cfg.row_noise_adapt_time);
+      if (alpha <= 0.0) continue;
+      const double e_off = f.lateral_innovation, e_head = f.heading_innovation;
+      const double obs_off = std::max(e_off * e_off - n.dot(P.topLeftCorner<2, 2>() * n), 0.0);
+      const double obs_head = std::max(e_head * e_head - P(2, 2), 0.0);
+      rn.off =
+          std::max(rn.off + alpha * (obs_off - rn.off), std::pow(cfg.row_lateral_sigma_floor, 2));
+      rn.head = std::max(rn.head + alpha * (obs_head - rn.head),
+                         std::pow(cfg.row_heading_sigma_floor, 2));
     }
   }
 

@@ -162,8 +162,9 @@ SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
     m.motion_.push_back(std::move(mm));
   }
   if (m.motion_.empty() || !m.motion_.back().sensors.empty())
-    motion.fail("the last motion model must need no sensor (speed: none, turn: none), so that "
-                "every mode has one");
+    motion.fail(
+        "the last motion model must need no sensor (speed: none, turn: none), so that "
+        "every mode has one");
 
   const DataNode modes = root["modes"];
   for (std::size_t i = 0, count = modes.size(1); i < count; ++i) {

@@ -558,7 +558,9 @@ TEST(Localiser, AnExcludedSensorIsNeverAnInputOfThePrediction) {
       if (faulty == "steering")
         d.steering_fault = [=](double t) { return 0.3 * fault(t, 0.04 / 0.3, 0.0); };
       if (faulty == "encoder")
-        d.encoder_fault = [=](double t) { return fault(t, 0.05, 1.0) > 0.0 ? fault(t, 0.05, 1.0) : 0.5; };
+        d.encoder_fault = [=](double t) {
+          return fault(t, 0.05, 1.0) > 0.0 ? fault(t, 0.05, 1.0) : 0.5;
+        };
       const auto& sup = loc.supervisor();
       const std::size_t col = *sup.model().sensorIndex(faulty);
       bool excluded_throughout = true;

@@ -76,13 +76,13 @@ struct LocaliserConfig {
   double unknown_turn_rate_sigma = 0.35;  ///< rad/s: 1.5 m/s on the 4.5 m minimum radius
 
   // Time handling.
-  double reorder_delay = 0.05;   ///< s, inputs are processed at least this much behind the newest
+  double reorder_delay = 0.05;  ///< s, inputs are processed at least this much behind the newest
   /// The processing delay adapts to the measured lateness of the inputs: lateness_margin x
   /// the envelope of the lateness (decaying over lateness_memory of stamp time), between
   /// reorder_delay and max_reorder_delay. Inputs later than that are re-filtered (below).
   double max_reorder_delay = 0.4;  ///< s
   double lateness_margin = 1.25;
-  double lateness_memory = 30.0;   ///< s
+  double lateness_memory = 30.0;  ///< s
   /// A late input whose re-filtering would re-process more than this is stale instead: a
   /// machine that cannot keep up would otherwise spend ever more time catching up.
   double max_replay = 1.0;  ///< s
@@ -97,10 +97,10 @@ struct LocaliserConfig {
   /// Filter history for late inputs: snapshots of the state every history_interval of stamp
   /// time, kept for history_length behind the newest processed input (0 = no history: a late
   /// input is stale). The cost of a late input is the re-processing from its stamp.
-  double history_length = 2.0;    ///< s
+  double history_length = 2.0;     ///< s
   double history_interval = 0.02;  ///< s
-  double time_jump_reset = 1.0;  ///< s, a jump back by more resets the localiser
-  double input_timeout = 0.2;    ///< s, a sensor silent this long is not used for prediction
+  double time_jump_reset = 1.0;    ///< s, a jump back by more resets the localiser
+  double input_timeout = 0.2;      ///< s, a sensor silent this long is not used for prediction
 
   // Initialisation: from GPS (quality >= min_init_quality) once the tractor has moved
   // init_distance in a straight line (heading from the displacement), unless initialise()
@@ -117,7 +117,16 @@ struct LocaliserConfig {
   // the floor is raised to it.
   double row_lateral_sigma_floor = 0.13;   ///< m (canopy returns: measured scatter)
   double row_heading_sigma_floor = 0.045;  ///< rad (canopy returns: measured scatter)
-  double gps_sigma_floor = 0.01;           ///< m
+  /// The row-line noise is estimated online per row class (rows planted alike) from the
+  /// innovations (covariance matching), averaged over this time of stamp time and never below
+  /// the floors above; 0 = the floors only. Other trees and canopies than those the floors were
+  /// measured on then get their own noise.
+  double row_noise_adapt_time = 10.0;  ///< s
+  /// A row class not seen yet starts at this many times the floor sigmas: the floors were
+  /// measured on the default orchard's canopies, and another canopy is noisier until shown
+  /// otherwise (the estimate then converges within row_noise_adapt_time).
+  double row_noise_prior_factor = 2.5;
+  double gps_sigma_floor = 0.01;  ///< m
   /// Time-correlated GPS errors (extension): in RTK float, DGPS or single mode a receiver's
   /// error is a slow process (the simulator's: Gauss-Markov, 20 s), not white noise. Fusing
   /// every 10 Hz fix with its reported covariance counts one error hundreds of times: the
