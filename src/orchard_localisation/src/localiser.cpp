@@ -198,7 +198,9 @@ struct FilterState {
   // Initialisation from GPS.
   std::optional<GpsFix> init_first;
   double init_turn = 0.0;
-  double canopy_depth = 0.0;  // current row_canopy_depth_factor (adapted)
+  // Current row_canopy_depth_factor per row class (adapted), with the stamp of its last
+  // adaptation.
+  std::vector<double> canopy_depth, canopy_depth_t;
   // Row-line measurement noise per row class (LocaliserConfig::row_noise_adapt_time):
   // variance of the offset (m^2) and of the heading (rad^2), stamp of the last sample.
   struct RowNoise {
@@ -340,7 +342,8 @@ struct Localiser::Impl : FilterState {
     data_fault.assign(rmodel.sensors.size(), false);
     init_first.reset();
     init_turn = 0.0;
-    canopy_depth = cfg.row_canopy_depth_factor;
+    canopy_depth.assign(row_classes, cfg.row_canopy_depth_factor);
+    canopy_depth_t.assign(row_classes, -kInf);
     const double prior = cfg.row_noise_prior_factor * cfg.row_noise_prior_factor;
     row_noise.assign(row_classes,
                      RowNoise{prior * std::pow(cfg.row_lateral_sigma_floor, 2),
@@ -1004,13 +1007,14 @@ struct Localiser::Impl : FilterState {
       }
       rf.rows = std::move(kept);
     }
-    adaptCanopyDepth(rf.rows);
+    adaptCanopyDepth(rf.rows, in.t);
     for (RowFeature& f : rf.rows) {
       const auto& row = map->rows()[f.row];
-      if (canopy_depth > 0.0 && cfg.laser_height >= row.canopy_bottom &&
+      const double depth = canopy_depth[row_class[f.row]];
+      if (depth > 0.0 && cfg.laser_height >= row.canopy_bottom &&
           cfg.laser_height <= row.canopy_top) {
         const double corr =
-            canopy_depth * row.canopy_radius - cfg.rows.surface_offset_factor * row.trunk_radius;
+            depth * row.canopy_radius - cfg.rows.surface_offset_factor * row.trunk_radius;
         f.lateral_offset += f.lateral_offset >= 0.0 ? corr : -corr;
         f.lateral_innovation = f.lateral_offset - f.predicted_lateral_offset;
       }
@@ -1092,15 +1096,17 @@ struct Localiser::Impl : FilterState {
 
   // Canopy depth (fraction of the canopy radius) from the two rows of a lane: the mapped
   // row-to-row distance minus the measured one is twice the depth of the fitted lines (the
-  // same canopy on both sides); an exponential average over row_canopy_adapt_time.
-  void adaptCanopyDepth(const std::vector<RowFeature>& rows) {
+  // same canopy on both sides); an exponential average over row_canopy_adapt_time of stamp
+  // time, per row class (other trees, other canopy depth).
+  void adaptCanopyDepth(const std::vector<RowFeature>& rows, double t) {
     if (cfg.row_canopy_adapt_time <= 0.0 || rows.size() < 2) return;
     for (std::size_t a = 0; a < rows.size(); ++a)
       for (std::size_t b = 0; b < rows.size(); ++b) {
         if (!(rows[a].lateral_offset > 0.0 && rows[b].lateral_offset < 0.0)) continue;
         const auto& ra = map->rows()[rows[a].row];
         const auto& rb = map->rows()[rows[b].row];
-        if (std::abs(ra.canopy_radius - rb.canopy_radius) > 1e-6) continue;
+        const std::size_t k = row_class[rows[a].row];
+        if (row_class[rows[b].row] != k) continue;
         if (!(cfg.laser_height >= ra.canopy_bottom && cfg.laser_height <= ra.canopy_top)) continue;
         const double width = std::abs(lineOffset(rb.start, ra.start, ra.end - ra.start));
         if (width > orchard_map::OrchardMap::kMaxLaneWidth) continue;  // not one lane
@@ -1108,8 +1114,11 @@ struct Localiser::Impl : FilterState {
         const double shortfall =
             0.5 * (width - measured) + cfg.rows.surface_offset_factor * ra.trunk_radius;
         const double obs = std::clamp(shortfall / ra.canopy_radius, 0.0, 0.95);
-        const double alpha = std::min(1.0, 1.0 / (cfg.row_canopy_adapt_time * 37.5));
-        canopy_depth += alpha * (obs - canopy_depth);
+        const double dt =
+            std::isfinite(canopy_depth_t[k]) ? std::clamp(t - canopy_depth_t[k], 0.0, 0.1) : 0.0;
+        canopy_depth_t[k] = t;
+        const double alpha = std::min(1.0, dt / cfg.row_canopy_adapt_time);
+        canopy_depth[k] += alpha * (obs - canopy_depth[k]);
         return;
       }
   }

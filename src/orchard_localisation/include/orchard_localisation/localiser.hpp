@@ -161,10 +161,10 @@ struct LocaliserConfig {
   /// by it). 0 = no correction.
   double laser_height = 0.55;  ///< m above ground; the nodelet takes the laser mount's z from tf
   double row_canopy_depth_factor = 0.65;  ///< initial value when adapted (below)
-  /// The depth is adapted online from lanes where both rows are fitted: the mapped
-  /// row-to-row distance minus the measured one is twice the depth (summer foliage ~0.65,
-  /// winter ~0.1); exponential average over this time constant (s of paired scans at
-  /// 37.5 Hz); 0 = fixed at row_canopy_depth_factor.
+  /// The depth is adapted online, per row class (rows planted alike), from lanes where both
+  /// rows are fitted: the mapped row-to-row distance minus the measured one is twice the
+  /// depth (summer foliage ~0.65, winter ~0.1); exponential average over this time constant
+  /// (s of stamp time with paired scans); 0 = fixed at row_canopy_depth_factor.
   double row_canopy_adapt_time = 3.0;
   /// A row whose mapped end lies less than this ahead of the laser (in the driving
   /// direction) is seen only in part: its line fit is neither fused nor tested.
