@@ -115,27 +115,34 @@ def bench_drivers(root, quick):
     print('  (%.0f points per stereo frame)' % v['stereo_points_per_frame'])
 
 
-def bench_localisation(root, quick):
-    """Issue 5: this localiser, the same EKF fusing everything unsupervised and the same EKF
-    with only a Mahalanobis gate (robot_localization's option), on the same simulated sensor
-    streams (evaluate_localisation, in-process): fault-free runs (the full suite: 6 seeds x
-    10 min = 1 h) and one run per single fault of the model."""
+def run_evaluate_localisation(root, args):
+    """Runs evaluate_localisation with `args`; returns (runs of its JSON, wall s), or
+    (None, wall) with the error printed."""
     import json
-    print('localisation (evaluate_localisation --suite %s, three variants on the same data):'
-          % ('quick' if quick else 'full'), flush=True)
     tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
                         'evaluate_localisation')
     with tempfile.TemporaryDirectory() as tmp:
         out_json = os.path.join(tmp, 'loc.json')
         start = time.time()
-        out = subprocess.run([tool, '--suite', 'quick' if quick else 'full', '--json', out_json],
-                             capture_output=True, text=True)
+        out = subprocess.run([tool, *args, '--json', out_json], capture_output=True, text=True)
         wall = time.time() - start
         if out.returncode != 0:
             print('  evaluate_localisation failed: ' + out.stderr.strip()[-500:])
-            return
+            return None, wall
         with open(out_json) as f:
-            runs = json.load(f)['runs']
+            return json.load(f)['runs'], wall
+
+
+def bench_localisation(root, quick):
+    """Issue 5: this localiser, the same EKF fusing everything unsupervised and the same EKF
+    with only a Mahalanobis gate (robot_localization's option), on the same simulated sensor
+    streams (evaluate_localisation, in-process): fault-free runs (the full suite: 6 seeds x
+    10 min = 1 h) and one run per single fault of the model."""
+    print('localisation (evaluate_localisation --suite %s, three variants on the same data):'
+          % ('quick' if quick else 'full'), flush=True)
+    runs, wall = run_evaluate_localisation(root, ['--suite', 'quick' if quick else 'full'])
+    if runs is None:
+        return
     variants = ('supervised', 'unsupervised', 'gated')
     agg = {v: {'lat2': 0.0, 'head2': 0.0, 'n': 0.0, 'fa': 0, 'hours': 0.0} for v in variants}
     for r in runs:
@@ -220,13 +227,10 @@ def bench_localisation_orchards(root, quick, label, all_seeds):
     """Fault-free, summer and winter (evaluate_localisation --scenario on generated layouts,
     in-process): lateral error, false alarms per hour and the covariance's consistency,
     against the same EKF unsupervised and Mahalanobis-gated on the same data."""
-    import json
     seeds = all_seeds[:1] if quick else all_seeds
     duration = 120.0 if quick else 600.0
     print('localisation on %s orchards (seeds %s, fault-free, %.0f s each, summer and '
           'winter):' % (label, ', '.join(map(str, seeds)), duration), flush=True)
-    tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
-                        'evaluate_localisation')
     variants = ('supervised', 'unsupervised', 'gated')
     agg = {v: {'lat2': 0.0, 'n': 0.0, 'fa': 0, 'nees': 0.0, 'beyond': 0.0} for v in variants}
     with tempfile.TemporaryDirectory() as tmp:
@@ -241,18 +245,10 @@ def bench_localisation_orchards(root, quick, label, all_seeds):
                                 '--season', season, '--duration', str(duration)],
                                check=True, capture_output=True)
                 scenarios.append(sc)
-        out_json = os.path.join(tmp, 'loc.json')
-        args = [tool, '--json', out_json]
-        for sc in scenarios:
-            args += ['--scenario', sc]
-        start = time.time()
-        out = subprocess.run(args, capture_output=True, text=True)
-        wall = time.time() - start
-        if out.returncode != 0:
-            print('  evaluate_localisation failed: ' + out.stderr.strip()[-500:])
-            return
-        with open(out_json) as f:
-            runs = json.load(f)['runs']
+        runs, wall = run_evaluate_localisation(
+            root, [a for sc in scenarios for a in ('--scenario', sc)])
+    if runs is None:
+        return
     for r in runs:
         for v in variants:
             x = r['variants'][v]
