@@ -339,13 +339,15 @@ class LocaliserNodelet : public nodelet::Nodelet {
   // --- outputs --------------------------------------------------------------------------
   void afterInput(const ros::Time& stamp) {
     initialiseFromParameter(stamp);
-    if (!last_input_.isZero() && stamp + ros::Duration(config_.time_jump_reset) < last_input_) {
+    if (localiser_->resets() != resets_seen_) {
+      resets_seen_ = localiser_->resets();
       NODELET_WARN_STREAM("localiser: time jumped back from " << last_input_ << " to " << stamp
-                                                              << "; resetting tf");
+                                                              << "; reset, resetting tf");
       tf_buffer_->clear();
       last_published_ = ros::Time();
+      last_input_ = stamp;
     }
-    last_input_ = stamp;
+    if (stamp > last_input_) last_input_ = stamp;
     const LocaliserEstimate e = localiser_->estimate();
     if (!e.valid || e.stamp <= 0.0) return;
     const ros::Time t(e.stamp);
@@ -535,6 +537,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
   double initial_sigma_xy_ = 1.0, initial_sigma_yaw_ = 0.1;
   long fixes_without_position_ = 0, tf_misses_ = 0, bad_semantic_ = 0;
   ros::Time last_input_, last_published_;
+  long resets_seen_ = 0;
   ros::WallTime started_wall_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;

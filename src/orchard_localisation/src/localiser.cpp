@@ -123,6 +123,8 @@ void LocaliserConfig::validate() const {
           "history_interval", history_interval, "(0, 1] s");
   require(std::isfinite(time_jump_reset) && time_jump_reset > 0, "time_jump_reset", time_jump_reset,
           "> 0");
+  require(time_jump_inputs >= 1 && time_jump_inputs <= 10000, "time_jump_inputs",
+          static_cast<double>(time_jump_inputs), "1..10000");
   require(std::isfinite(input_timeout) && input_timeout > 0, "input_timeout", input_timeout, "> 0");
   require(min_init_quality >= 1 && min_init_quality <= 5, "min_init_quality", min_init_quality,
           "1..5");
@@ -259,6 +261,8 @@ struct Localiser::Impl : FilterState {
   std::vector<std::size_t> row_class;            // per map row: its class
   std::size_t row_classes = 0;
   std::array<double, 3> stream_newest{-kInf, -kInf, -kInf};  // gyro, steering, encoder
+  std::vector<Input> behind;  // inputs far behind the newest: a time jump, or stragglers
+  long resets = 0;            // time jumps back
 
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
       : FilterState(c.ekf),
@@ -350,6 +354,23 @@ struct Localiser::Impl : FilterState {
                               prior * std::pow(cfg.row_heading_sigma_floor, 2), -kInf});
   }
 
+  static const char* counterName(int kind) {
+    switch (kind) {
+      case kGyro:
+        return "gyro";
+      case kSteering:
+        return "steering";
+      case kEncoder:
+        return "encoder";
+      case kSemantic:
+        return "semantic";
+      case kGps:
+        return "gps";
+      default:
+        return "laser";
+    }
+  }
+
   // ---------------------------------------------------------------- queue
   // Inputs wait in `queue` until they are reorder_delay older than the newest stamp, then are
   // processed in stamp order. One that comes later than that (a loaded machine delivers some
@@ -364,7 +385,26 @@ struct Localiser::Impl : FilterState {
       return;
     }
     if (in.t < newest - cfg.time_jump_reset) {
-      resetState();  // bag loop / simulator restart: start again
+      // Far behind the newest stamp: the clock jumped back (bag loop, simulator restart) --
+      // or a straggler from before a stall of the machine, delivered after newer inputs. Only
+      // time_jump_inputs of them in a row, with nothing current in between, are a jump.
+      in.seq = seq++;
+      behind.push_back(std::move(in));
+      if (behind.size() < cfg.time_jump_inputs) return;
+      std::vector<Input> replay;
+      replay.swap(behind);
+      resetState();  // start again, from the inputs of the new time line
+      ++resets;
+      for (Input& b : replay) {
+        newest = std::max(newest, b.t);
+        queue.push(std::move(b));
+      }
+      process(horizon());
+      return;
+    }
+    if (!behind.empty()) {  // stragglers, not a jump: older than the history
+      for (const Input& b : behind) ++arrivals[counterName(b.kind)].stale;
+      behind.clear();
     }
     in.seq = seq++;
     const double lateness = std::isfinite(newest) ? newest - in.t : 0.0;
@@ -1323,6 +1363,7 @@ InputCounters Localiser::counters(const std::string& input) const {
 }
 
 long Localiser::refilterings() const { return impl_->refilterings; }
+long Localiser::resets() const { return impl_->resets; }
 
 const LocaliserConfig& Localiser::config() const { return impl_->cfg; }
 const ResidualModel& Localiser::residualModel() const { return impl_->rmodel; }

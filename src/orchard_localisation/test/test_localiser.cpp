@@ -441,11 +441,19 @@ TEST(Localiser, TimeJumpBackResetsAndReinitialises) {
   Drive d;
   d.run(loc, 15.0);
   ASSERT_TRUE(loc.initialised());
-  loc.addGyro(1.0, 0.0);  // bag loop: back by 14 s > time_jump_reset
+  // A straggler from before a stall (back by 14 s, then current inputs again): stale.
+  loc.addGyro(1.0, 0.0);
+  d.run(loc, 15.5);
+  EXPECT_TRUE(loc.initialised());
+  EXPECT_EQ(loc.resets(), 0);
+  EXPECT_EQ(loc.counters("gyro").stale, 1);
+  // Bag loop: back by 14 s > time_jump_reset, and the inputs stay there.
+  for (int k = 0; k < 20; ++k) loc.addGyro(1.0 + 0.01 * k, 0.0);
+  EXPECT_EQ(loc.resets(), 1);
   EXPECT_FALSE(loc.initialised());
   Drive d2;
-  d2.t = 1.0;
-  loc.setSemanticState(1.0, "open_field");
+  d2.t = 1.2;
+  loc.setSemanticState(1.2, "open_field");
   d2.run(loc, 20.0);
   EXPECT_TRUE(loc.initialised());
   EXPECT_LT(d2.posError(loc), 0.03);

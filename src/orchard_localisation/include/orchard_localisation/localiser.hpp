@@ -100,7 +100,10 @@ struct LocaliserConfig {
   double history_length = 2.0;     ///< s
   double history_interval = 0.02;  ///< s
   double time_jump_reset = 1.0;    ///< s, a jump back by more resets the localiser
-  double input_timeout = 0.2;      ///< s, a sensor silent this long is not used for prediction
+  /// ... once this many inputs in a row are that far behind (fewer, followed by a current
+  /// one, are stragglers from a stall of the machine: stale, no reset).
+  std::size_t time_jump_inputs = 20;
+  double input_timeout = 0.2;  ///< s, a sensor silent this long is not used for prediction
 
   // Initialisation: from GPS (quality >= min_init_quality) once the tractor has moved
   // init_distance in a straight line (heading from the displacement), unless initialise()
@@ -254,6 +257,8 @@ class Localiser {
   InputCounters counters(const std::string& input) const;  ///< encoder, steering, gyro, gps, laser
   /// How often the state was restored from the history for a late input.
   long refilterings() const;
+  /// How often a time jump back reset the localiser.
+  long resets() const;
   const LocaliserConfig& config() const;
   /// The residual generators and the fault signature matrix in use (extension).
   const ResidualModel& residualModel() const;
