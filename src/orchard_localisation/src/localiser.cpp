@@ -261,8 +261,9 @@ struct Localiser::Impl : FilterState {
   std::vector<std::size_t> row_class;            // per map row: its class
   std::size_t row_classes = 0;
   std::array<double, 3> stream_newest{-kInf, -kInf, -kInf};  // gyro, steering, encoder
-  std::vector<Input> behind;  // inputs far behind the newest: a time jump, or stragglers
-  long resets = 0;            // time jumps back
+  // Inputs far behind the newest, with their counter: a time jump, or stragglers.
+  std::vector<std::pair<Input, const char*>> behind;
+  long resets = 0;  // time jumps back
 
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
       : FilterState(c.ekf),
@@ -354,23 +355,6 @@ struct Localiser::Impl : FilterState {
                               prior * std::pow(cfg.row_heading_sigma_floor, 2), -kInf});
   }
 
-  static const char* counterName(int kind) {
-    switch (kind) {
-      case kGyro:
-        return "gyro";
-      case kSteering:
-        return "steering";
-      case kEncoder:
-        return "encoder";
-      case kSemantic:
-        return "semantic";
-      case kGps:
-        return "gps";
-      default:
-        return "laser";
-    }
-  }
-
   // ---------------------------------------------------------------- queue
   // Inputs wait in `queue` until they are reorder_delay older than the newest stamp, then are
   // processed in stamp order. One that comes later than that (a loaded machine delivers some
@@ -389,21 +373,21 @@ struct Localiser::Impl : FilterState {
       // or a straggler from before a stall of the machine, delivered after newer inputs. Only
       // time_jump_inputs of them in a row, with nothing current in between, are a jump.
       in.seq = seq++;
-      behind.push_back(std::move(in));
+      behind.emplace_back(std::move(in), counter);
       if (behind.size() < cfg.time_jump_inputs) return;
-      std::vector<Input> replay;
+      std::vector<std::pair<Input, const char*>> replay;
       replay.swap(behind);
       resetState();  // start again, from the inputs of the new time line
       ++resets;
-      for (Input& b : replay) {
-        newest = std::max(newest, b.t);
-        queue.push(std::move(b));
+      for (auto& b : replay) {
+        newest = std::max(newest, b.first.t);
+        queue.push(std::move(b.first));
       }
       process(horizon());
       return;
     }
     if (!behind.empty()) {  // stragglers, not a jump: older than the history
-      for (const Input& b : behind) ++arrivals[counterName(b.kind)].stale;
+      for (const auto& b : behind) ++arrivals[b.second].stale;
       behind.clear();
     }
     in.seq = seq++;
@@ -547,12 +531,8 @@ struct Localiser::Impl : FilterState {
   // sensors fell silent since the last decision; the prediction reads nothing else.
   const MotionModel& motionModelAt(double t) const {
     const auto& names = smodel.sensors();
-    std::vector<bool> ready(names.size(), true);
-    if (superviseOn()) {  // the mode's fused sensors (what fused() asks, once)
-      const std::vector<bool> u = sup->usable();
-      std::fill(ready.begin(), ready.end(), false);
-      for (std::size_t s : sup->modeData().fuse) ready[s] = u[s];
-    }
+    std::vector<bool> ready =  // the mode's fused sensors (what fused() asks, once)
+        superviseOn() ? sup->fusedMask() : std::vector<bool>(names.size(), true);
     for (std::size_t i = 0; i < names.size(); ++i) ready[i] = ready[i] && sourceReady(names[i], t);
     return smodel.motionModels()[smodel.motionModelFor(ready)];
   }
@@ -563,6 +543,7 @@ struct Localiser::Impl : FilterState {
     const double dt = t - t_pred;
     const MotionModel& mm = motionModelAt(t);
     motion_model = mm.name;
+    const bool speed_known = mm.speed != "none";
     double v = 0.0, var_v_psd = 0.0;  // speed and, for no source, the PSD of what it could be
     if (mm.speed == "encoder") {
       v = enc_v;
@@ -576,13 +557,13 @@ struct Localiser::Impl : FilterState {
       const double tau = t_pred - speed_missing_since;
       var_v_psd = std::pow(cfg.unknown_speed_sigma, 2) * (2.0 * tau + dt);
     }
-    if (mm.speed != "none") speed_missing_since = kNaN;
+    if (speed_known) speed_missing_since = kNaN;
     double rate = 0.0;
-    if (mm.turn == "gyro" && var_v_psd == 0.0) {
+    if (mm.turn == "gyro" && speed_known) {
       ekf.predictWithGyro(dt, v, gyro_rate);
       rate = gyro_rate - ekf.gyroBias();
       var_rate = std::pow(cfg.ekf.gyro_noise_density, 2) / std::max(dt, 1e-3);
-    } else if (mm.turn == "steering" && var_v_psd == 0.0) {
+    } else if (mm.turn == "steering" && speed_known) {
       ekf.predictWithSteering(dt, v, steer_angle);
       rate = steeringTurnRate(v, steer_angle, cfg.ekf.wheelbase);
       var_rate = std::pow(v * cfg.ekf.sigma_steering / cfg.ekf.wheelbase, 2);

@@ -210,15 +210,20 @@ SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
     }
     // A mode claiming a pose predicts with a speed and a turn-rate source it fuses.
     const SupervisorMode& mode = m.modes_[*found];
-    std::vector<bool> fused(n, false);
-    for (std::size_t s : mode.fuse) fused[s] = v[s];
-    const MotionModel& mm = m.motion_[m.motionModelFor(fused)];
+    const MotionModel& mm = m.motion_[m.motionModelFor(m.fusedMask(mode, v))];
     if (mode.gives == ModeGives::kPose && (mm.speed == "none" || mm.turn == "none"))
       modes.at(*found).fail("mode '" + mode.name + "' claims a pose but its motion model is '" +
                             mm.name + "' (speed " + mm.speed + ", turn " + mm.turn +
                             ") for validity vector " + vectorText(m.sensors_, v));
   }
   return m;
+}
+
+std::vector<bool> SupervisorModel::fusedMask(const SupervisorMode& mode,
+                                             const std::vector<bool>& usable) const {
+  std::vector<bool> fused(sensors_.size(), false);
+  for (std::size_t s : mode.fuse) fused[s] = usable[s];
+  return fused;
 }
 
 std::size_t SupervisorModel::motionModelFor(const std::vector<bool>& fused) const {
@@ -249,19 +254,18 @@ std::vector<bool> Supervisor::usable() const {
   return u;
 }
 
+std::vector<bool> Supervisor::fusedMask() const { return model_->fusedMask(modeData(), usable()); }
+
 std::vector<std::string> Supervisor::fusedSensors() const {
-  const std::vector<bool> u = usable();
+  const std::vector<bool> fused = fusedMask();
   std::vector<std::string> out;
   for (std::size_t s : modeData().fuse)
-    if (u[s]) out.push_back(model_->sensors()[s]);
+    if (fused[s]) out.push_back(model_->sensors()[s]);
   return out;
 }
 
 const MotionModel& Supervisor::motionModel() const {
-  const std::vector<bool> u = usable();
-  std::vector<bool> fused(u.size(), false);
-  for (std::size_t s : modeData().fuse) fused[s] = u[s];
-  return model_->motionModels()[model_->motionModelFor(fused)];
+  return model_->motionModels()[model_->motionModelFor(fusedMask())];
 }
 
 std::vector<std::string> Supervisor::residualSensors() const {

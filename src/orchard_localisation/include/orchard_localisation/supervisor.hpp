@@ -105,6 +105,8 @@ class SupervisorModel {
   const std::vector<MotionModel>& motionModels() const { return motion_; }
   /// Index of the first motion model whose sensors are all in `fused` (per sensor).
   std::size_t motionModelFor(const std::vector<bool>& fused) const;
+  /// Per sensor: fused in `mode` with these usable sensors (the mode's `fuse` among them).
+  std::vector<bool> fusedMask(const SupervisorMode& mode, const std::vector<bool>& usable) const;
 
  private:
   static SupervisorModel fromNode(const orchard_common::DataNode& root);
@@ -132,6 +134,7 @@ class Supervisor {
   const std::string& mode() const { return model_->modes()[mode_].name; }
   const SupervisorMode& modeData() const { return model_->modes()[mode_]; }
   std::vector<std::string> fusedSensors() const;
+  std::vector<bool> fusedMask() const;  ///< per sensor: fused in this mode
   /// The motion model of the prediction in this mode: the first whose sensors are all fused.
   const MotionModel& motionModel() const;
   /// Sensors the residuals (structural analysis) are to be computed for: the usable ones.
