@@ -93,4 +93,6 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # Bag replay of a generated faulted run (GPS step, gyro bias) through the nodelets.
   add_rostest(test/localisation_replay.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  # The same with a GPS ramp and an encoder scale fault (faults a Mahalanobis gate misses).
+  add_rostest(test/localisation_slow_faults_replay.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()

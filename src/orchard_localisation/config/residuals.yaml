@@ -57,7 +57,7 @@ residuals:
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     rate: 10
     window: 0.1
-    min_speed: 0.3
+    min_speed: 0.0
     normalisation: {sigma: 0.003, sigma_rel: 0.03, sigma_steer: 0.25}
     test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: turn_gyro_wheels
@@ -69,7 +69,10 @@ residuals:
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     rate: 2
     window: 0.5
-    min_speed: 0.3
+    # At any speed, standstill included: a tractor does not turn on the spot, so the wheel
+    # difference is then exactly 0 and a gyro bias is all the residual shows (the 0.5 s
+    # windows average the encoder quantisation, 1.29 mm, to 0.8 mrad/s at walking pace).
+    min_speed: 0.0
     normalisation: {sigma: 0.002, sigma_rel: 0.03, sigma_steer: 0.25}
     test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: speed_encoder_gps

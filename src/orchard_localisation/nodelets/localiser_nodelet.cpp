@@ -156,10 +156,16 @@ class LocaliserNodelet : public nodelet::Nodelet {
     config_.time_jump_reset = 5.0;
     pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
-    pnh.param("gps_correlation_time", config_.gps_correlation_time, config_.gps_correlation_time);
-    pnh.param("gps_white_sigma", config_.gps_white_sigma, config_.gps_white_sigma);
-    pnh.param("gps_reanchor_time", config_.gps_reanchor_time, config_.gps_reanchor_time);
-    pnh.param("gps_reanchor_sigma", config_.gps_reanchor_sigma, config_.gps_reanchor_sigma);
+    pnh.param("gps_bias_share", config_.gps_bias_share, config_.gps_bias_share);
+    pnh.param("gps_white_adapt_fixes", config_.gps_white_adapt_fixes,
+              config_.gps_white_adapt_fixes);
+    pnh.param("gps_white_sigma_floor", config_.gps_white_sigma_floor,
+              config_.gps_white_sigma_floor);
+    pnh.param("gnss_bias_time_constant", config_.ekf.gnss_bias_time_constant,
+              config_.ekf.gnss_bias_time_constant);
+    pnh.param("encoder_scale_sigma", config_.ekf.encoder_scale_sigma,
+              config_.ekf.encoder_scale_sigma);
+    pnh.param("encoder_scale_walk", config_.ekf.encoder_scale_walk, config_.ekf.encoder_scale_walk);
     // Operator's start pose (as rviz's "2D Pose Estimate" on /initialpose): the stack then
     // needs no motion to find its heading. "x y yaw" (map frame, rad) or empty.
     std::string initial;
@@ -503,6 +509,13 @@ class LocaliserNodelet : public nodelet::Nodelet {
     stat.add("position sigma (m)", std::sqrt(std::max(e.covariance(0, 0), e.covariance(1, 1))));
     stat.add("heading sigma (deg)", std::sqrt(e.covariance(2, 2)) * 180.0 / M_PI);
     stat.add("gyro bias (rad/s)", e.gyro_bias);
+    stat.addf("GNSS error estimate (m)", "%.3f %.3f", e.gnss_bias.x(), e.gnss_bias.y());
+    stat.addf("encoder scale error", "%.4f", e.encoder_scale);
+    for (int q : {4, 5, 2, 1}) {
+      const double w = localiser_->gpsWhiteSigma(q);
+      if (std::isfinite(w))
+        stat.addf("GNSS white sigma, quality " + std::to_string(q) + " (m)", "%.4f", w);
+    }
     for (const char* input : {"encoder", "steering", "gyro", "gps", "laser"}) {
       const InputCounters c = localiser_->counters(input);
       stat.addf(std::string(input) + " received/fused/stale/nonfinite/gated/excluded",
@@ -514,7 +527,6 @@ class LocaliserNodelet : public nodelet::Nodelet {
       if (c.stale > 0 && stat.level == diagnostic_msgs::DiagnosticStatus::OK)
         stat.mergeSummary(diagnostic_msgs::DiagnosticStatus::WARN,
                           std::string(input) + " inputs older than the filter history dropped");
-      if (std::string(input) == "gps") stat.addf("gps re-anchored", "%ld", c.reanchored);
     }
     stat.add("re-filterings from the history", localiser_->refilterings());
     stat.add("processing delay (s)", e.processing_delay);

@@ -31,8 +31,14 @@ namespace orchard_localisation {
 
 namespace {
 
-constexpr size_t kState = 4;
+constexpr size_t kState = LocalisationEkf::kStateSize;
+constexpr int kN = LocalisationEkf::kStateSize;
 constexpr size_t kAction = 2;
+using StateVector = LocalisationEkf::StateVector;
+using StateMatrix = LocalisationEkf::StateMatrix;
+constexpr int kPsi = LocalisationEkf::kPsi, kBg = LocalisationEkf::kGyroBias,
+              kBe = LocalisationEkf::kGnssE, kBn = LocalisationEkf::kGnssN,
+              kKs = LocalisationEkf::kScale;
 
 /// Symmetric (to a relative 1e-9) and positive definite.
 template <int N>
@@ -56,6 +62,8 @@ void chordFactor(double d, double& c, double& dc) {
   }
 }
 
+enum class TurnInput { kGyro, kSteering, kRate };
+
 template <size_t O>
 class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, double> {
   using Base = mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, double>;
@@ -63,8 +71,8 @@ class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, doubl
  public:
   using ObsVector = Eigen::Matrix<double, static_cast<int>(O), 1>;
   using ObsMatrix = Eigen::Matrix<double, static_cast<int>(O), static_cast<int>(O)>;
-  using ObsJacobian = Eigen::Matrix<double, static_cast<int>(O), static_cast<int>(kState)>;
-  using Model = std::function<void(const Eigen::Vector4d&, ObsVector&, ObsJacobian&)>;
+  using ObsJacobian = Eigen::Matrix<double, static_cast<int>(O), kN>;
+  using Model = std::function<void(const StateVector&, ObsVector&, ObsJacobian&)>;
 
   Kf() {
     this->KF_options.method = mrpt::bayes::kfEKFNaive;
@@ -79,11 +87,14 @@ class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, doubl
 
   // ---- the step to run
   bool predict = false;
-  bool gyro_model = true;
+  TurnInput turn = TurnInput::kGyro;
+  bool encoder_speed = true;  ///< ds is the encoders' (true distance (1 + k_s) ds)
   double dt = 0.0;
-  double ds = 0.0;        ///< distance of the step
-  double dpsi_input = 0;  ///< gyro: omega dt (bias removed in the model); steering: dpsi
-  double var_ds = 0.0, var_dpsi = 0.0, var_bias = 0.0;
+  double ds = 0.0;          ///< measured distance of the step
+  double dpsi_input = 0;    ///< gyro: omega dt (bias removed in the model); rate: dpsi
+  double steer_gain = 0.0;  ///< steering: tan(alpha) / L (dpsi = true ds x gain)
+  double gnss_phi = 1.0;    ///< Gauss-Markov decay of b over dt
+  double var_ds = 0.0, var_dpsi = 0.0, var_bias = 0.0, var_gnss = 0.0, var_scale = 0.0;
 
   bool observe = false;
   ObsVector z = ObsVector::Zero();
@@ -95,7 +106,7 @@ class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, doubl
   // ---- results of the update
   EkfUpdateResult result;
 
-  void run(Eigen::Vector4d& x, Eigen::Matrix4d& P) {
+  void run(StateVector& x, StateMatrix& P) {
     this->m_xkk.resize(kState);
     this->m_pkk.setSize(kState, kState);
     for (size_t i = 0; i < kState; ++i) {
@@ -113,67 +124,102 @@ class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, doubl
   }
 
  protected:
-  // Input Jacobian G = d x' / d [ds, dpsi] and the chord geometry at x.
-  void stepJacobians(const Eigen::Vector4d& x, double dpsi, Eigen::Matrix<double, 4, 2>& G,
-                     double& c, double& mid) const {
+  StateVector current() const {
+    StateVector x;
+    for (size_t i = 0; i < kState; ++i) x[static_cast<int>(i)] = this->m_xkk[i];
+    return x;
+  }
+
+  // The step at state x: true distance, heading change and its derivative by the distance.
+  double trueDistance(const StateVector& x) const {
+    return encoder_speed ? (1.0 + x[kKs]) * ds : ds;
+  }
+  double stepDpsi(const StateVector& x, double true_ds) const {
+    switch (turn) {
+      case TurnInput::kGyro:
+        return dpsi_input - x[kBg] * dt;
+      case TurnInput::kSteering:
+        return true_ds * steer_gain;
+      case TurnInput::kRate:
+        break;
+    }
+    return dpsi_input;
+  }
+
+  // Input Jacobian G = d [x, y, psi]' / d [true ds, dpsi] and the chord geometry at x.
+  static void stepJacobians(const StateVector& x, double true_ds, double dpsi,
+                            Eigen::Matrix<double, 3, 2>& G, double& c, double& mid) {
     double dc = 0.0;
     chordFactor(dpsi, c, dc);
-    mid = x[2] + 0.5 * dpsi;
+    mid = x[kPsi] + 0.5 * dpsi;
     G.setZero();
     G(0, 0) = c * std::cos(mid);
     G(1, 0) = c * std::sin(mid);
-    G(0, 1) = ds * (dc * std::cos(mid) - 0.5 * c * std::sin(mid));
-    G(1, 1) = ds * (dc * std::sin(mid) + 0.5 * c * std::cos(mid));
+    G(0, 1) = true_ds * (dc * std::cos(mid) - 0.5 * c * std::sin(mid));
+    G(1, 1) = true_ds * (dc * std::sin(mid) + 0.5 * c * std::cos(mid));
     G(2, 1) = 1.0;
   }
-
-  double stepDpsi(double bias) const { return gyro_model ? dpsi_input - bias * dt : dpsi_input; }
 
   void OnGetAction(typename Base::KFArray_ACT& out_u) const override {
     out_u[0] = ds;
     out_u[1] = dpsi_input;
   }
 
-  void OnTransitionModel(const typename Base::KFArray_ACT& in_u,
+  void OnTransitionModel(const typename Base::KFArray_ACT& /*in_u*/,
                          typename Base::KFArray_VEH& inout_x, bool& out_skip) const override {
     if (!predict) {
       out_skip = true;
       return;
     }
-    const double dpsi = gyro_model ? in_u[1] - inout_x[3] * dt : in_u[1];
+    StateVector x;
+    for (size_t i = 0; i < kState; ++i) x[static_cast<int>(i)] = inout_x[i];
+    const double tds = trueDistance(x);
+    const double dpsi = stepDpsi(x, tds);
     double c = 1.0, dc = 0.0;
     chordFactor(dpsi, c, dc);
-    const double mid = inout_x[2] + 0.5 * dpsi;
-    inout_x[0] += in_u[0] * c * std::cos(mid);
-    inout_x[1] += in_u[0] * c * std::sin(mid);
+    const double mid = x[kPsi] + 0.5 * dpsi;
+    inout_x[0] += tds * c * std::cos(mid);
+    inout_x[1] += tds * c * std::sin(mid);
     inout_x[2] += dpsi;
+    inout_x[kBe] *= gnss_phi;
+    inout_x[kBn] *= gnss_phi;
     out_skip = false;
   }
 
   void OnTransitionJacobian(typename Base::KFMatrix_VxV& F) const override {
-    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
-    Eigen::Matrix<double, 4, 2> G;
+    const StateVector x = current();
+    const double tds = trueDistance(x);
+    Eigen::Matrix<double, 3, 2> G;
     double c = 1.0, mid = 0.0;
-    stepJacobians(x, stepDpsi(x[3]), G, c, mid);
+    stepJacobians(x, tds, stepDpsi(x, tds), G, c, mid);
     F.setIdentity();
-    F(0, 2) = -ds * c * std::sin(mid);
-    F(1, 2) = ds * c * std::cos(mid);
-    if (gyro_model) {
-      // d dpsi / d b_g = -dt.
-      for (int r = 0; r < 3; ++r) F(r, 3) = -dt * G(r, 1);
+    F(0, 2) = -tds * c * std::sin(mid);
+    F(1, 2) = tds * c * std::cos(mid);
+    if (turn == TurnInput::kGyro)  // d dpsi / d b_g = -dt
+      for (int r = 0; r < 3; ++r) F(r, kBg) = -dt * G(r, 1);
+    if (encoder_speed) {  // d true ds / d k_s = ds (and the steering dpsi with it)
+      const double ddpsi = turn == TurnInput::kSteering ? ds * steer_gain : 0.0;
+      for (int r = 0; r < 3; ++r) F(r, kKs) = G(r, 0) * ds + G(r, 1) * ddpsi;
     }
+    F(kBe, kBe) = gnss_phi;
+    F(kBn, kBn) = gnss_phi;
   }
 
   void OnTransitionNoise(typename Base::KFMatrix_VxV& Q) const override {
-    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
-    Eigen::Matrix<double, 4, 2> G;
+    const StateVector x = current();
+    const double tds = trueDistance(x);
+    Eigen::Matrix<double, 3, 2> G;
     double c = 1.0, mid = 0.0;
-    stepJacobians(x, stepDpsi(x[3]), G, c, mid);
+    stepJacobians(x, tds, stepDpsi(x, tds), G, c, mid);
     const Eigen::Matrix2d M = Eigen::Vector2d(var_ds, var_dpsi).asDiagonal();
-    Eigen::Matrix4d q = G * M * G.transpose();
-    q(3, 3) += var_bias;
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) Q(i, j) = 0.5 * (q(i, j) + q(j, i));
+    StateMatrix q = StateMatrix::Zero();
+    q.topLeftCorner<3, 3>() = G * M * G.transpose();
+    q(kBg, kBg) += var_bias;
+    q(kBe, kBe) += var_gnss;
+    q(kBn, kBn) += var_gnss;
+    q(kKs, kKs) += var_scale;
+    for (int i = 0; i < kN; ++i)
+      for (int j = 0; j < kN; ++j) Q(i, j) = 0.5 * (q(i, j) + q(j, i));
   }
 
   void OnGetObservationNoise(typename Base::KFMatrix_OxO& out_R) const override {
@@ -223,19 +269,17 @@ class Kf : public mrpt::bayes::CKalmanFilterCapable<kState, O, 0, kAction, doubl
       out_predictions[0].fill(0.0);
       return;
     }
-    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
     ObsVector h;
     ObsJacobian H;
-    model(x, h, H);
+    model(current(), h, H);
     for (size_t i = 0; i < O; ++i) out_predictions[0][i] = h[static_cast<int>(i)];
   }
 
   void OnObservationJacobians(size_t /*idx*/, typename Base::KFMatrix_OxV& Hx,
                               typename Base::KFMatrix_OxF& /*Hy*/) const override {
-    const Eigen::Vector4d x(this->m_xkk[0], this->m_xkk[1], this->m_xkk[2], this->m_xkk[3]);
     ObsVector h;
     ObsJacobian H = ObsJacobian::Zero();
-    if (model) model(x, h, H);
+    if (model) model(current(), h, H);
     for (size_t i = 0; i < O; ++i)
       for (size_t j = 0; j < kState; ++j) Hx(i, j) = H(static_cast<int>(i), static_cast<int>(j));
   }
@@ -281,6 +325,9 @@ void EkfParameters::validate() const {
   requirePositive("gyro_bias_walk", gyro_bias_walk, true);
   requirePositive("sigma_steering", sigma_steering, true);
   requirePositive("sigma_heading_per_m", sigma_heading_per_m, true);
+  requirePositive("gnss_bias_time_constant", gnss_bias_time_constant, false);
+  requirePositive("encoder_scale_sigma", encoder_scale_sigma, false);
+  requirePositive("encoder_scale_walk", encoder_scale_walk, true);
 }
 
 std::string toString(EkfStatus s) {
@@ -304,18 +351,21 @@ struct LocalisationEkf::Impl {
   // The MRPT filter objects only hold the step being run: a copy has none until it runs a
   // step (constructing them costs ~0.1 ms; the localiser's filter history copies often), and
   // an assignment keeps the target's.
-  Impl(const Impl& o) : params(o.params), initialised(o.initialised), x(o.x), P(o.P) {}
+  Impl(const Impl& o)
+      : params(o.params), initialised(o.initialised), x(o.x), P(o.P), gnss_sigma(o.gnss_sigma) {}
   void assignState(const Impl& o) {
     params = o.params;
     initialised = o.initialised;
     x = o.x;
     P = o.P;
+    gnss_sigma = o.gnss_sigma;
   }
 
   EkfParameters params;
   bool initialised = false;
-  Eigen::Vector4d x = Eigen::Vector4d::Zero();
-  Eigen::Matrix4d P = Eigen::Matrix4d::Identity();
+  StateVector x = StateVector::Zero();
+  StateMatrix P = StateMatrix::Identity();
+  double gnss_sigma = 0.02;  ///< stationary sigma of b (setGnssErrorModel)
   std::unique_ptr<Kf<2>> kf2_;
   std::unique_ptr<Kf<1>> kf1_;
   Kf<2>& kf2() {
@@ -327,10 +377,10 @@ struct LocalisationEkf::Impl {
     return *kf1_;
   }
 
-  // gyro: rate_or_angle is the gyro rate (the bias state enters); otherwise the steering
-  // angle, or with `rates` the yaw rate itself, with the variances var_v (m/s)^2 of the speed
-  // and var_rate (rad/s)^2 of the rate per unit time (white: variance per step x dt).
-  EkfStatus predict(double dt, double v, double rate_or_angle, bool gyro, bool rates = false,
+  // rate_or_angle: the gyro rate (kGyro: the bias state enters), the steering angle
+  // (kSteering) or the yaw rate itself (kRate), with the variances var_v (m/s)^2 of the
+  // speed and var_rate (rad/s)^2 of the rate per unit time (white: variance per step x dt).
+  EkfStatus predict(double dt, double v, double rate_or_angle, TurnInput turn, bool encoder_speed,
                     double var_v = 0.0, double var_rate = 0.0) {
     if (!initialised) return EkfStatus::NotInitialised;
     if (!std::isfinite(dt) || !std::isfinite(v) || !std::isfinite(rate_or_angle) ||
@@ -343,27 +393,38 @@ struct LocalisationEkf::Impl {
     kf.predict = true;
     kf.observe = false;
     kf.model = nullptr;
-    kf.gyro_model = gyro;
+    kf.turn = turn;
+    kf.encoder_speed = encoder_speed;
     kf.dt = dt;
     kf.ds = v * dt;
+    kf.steer_gain = 0.0;
     const double ads = std::abs(kf.ds);
     kf.var_ds = params.sigma_distance * params.sigma_distance * ads;
-    if (rates) {
-      kf.var_ds += var_v * dt;
-      kf.dpsi_input = rate_or_angle * dt;
-      kf.var_dpsi = var_rate * dt;
-    } else if (gyro) {
-      kf.dpsi_input = rate_or_angle * dt;
-      kf.var_dpsi = params.gyro_noise_density * params.gyro_noise_density * dt;
-    } else {
-      const double c = std::cos(rate_or_angle);
-      kf.dpsi_input = kf.ds * std::tan(rate_or_angle) / params.wheelbase;
-      const double s = params.sigma_steering * ads / (c * c * params.wheelbase);
-      kf.var_dpsi = s * s + params.sigma_heading_per_m * params.sigma_heading_per_m * ads;
+    switch (turn) {
+      case TurnInput::kRate:
+        kf.var_ds += var_v * dt;
+        kf.dpsi_input = rate_or_angle * dt;
+        kf.var_dpsi = var_rate * dt;
+        break;
+      case TurnInput::kGyro:
+        kf.dpsi_input = rate_or_angle * dt;
+        kf.var_dpsi = params.gyro_noise_density * params.gyro_noise_density * dt;
+        break;
+      case TurnInput::kSteering: {
+        const double c = std::cos(rate_or_angle);
+        kf.steer_gain = std::tan(rate_or_angle) / params.wheelbase;
+        kf.dpsi_input = kf.ds * kf.steer_gain;
+        const double s = params.sigma_steering * ads / (c * c * params.wheelbase);
+        kf.var_dpsi = s * s + params.sigma_heading_per_m * params.sigma_heading_per_m * ads;
+        break;
+      }
     }
     kf.var_bias = params.gyro_bias_walk * params.gyro_bias_walk * dt;
-    Eigen::Vector4d xn = x;
-    Eigen::Matrix4d Pn = P;
+    kf.gnss_phi = std::exp(-dt / params.gnss_bias_time_constant);
+    kf.var_gnss = gnss_sigma * gnss_sigma * (1.0 - kf.gnss_phi * kf.gnss_phi);
+    kf.var_scale = params.encoder_scale_walk * params.encoder_scale_walk * dt;
+    StateVector xn = x;
+    StateMatrix Pn = P;
     kf.run(xn, Pn);
     if (!xn.allFinite() || !Pn.allFinite()) return EkfStatus::NonFinite;
     x = xn;
@@ -392,13 +453,13 @@ struct LocalisationEkf::Impl {
     kf.angle = angle;
     kf.model = std::move(model);
     kf.gate = gate;
-    Eigen::Vector4d xn = x;
-    Eigen::Matrix4d Pn = P;
+    StateVector xn = x;
+    StateMatrix Pn = P;
     kf.run(xn, Pn);
     kf.model = nullptr;
     r = kf.result;
     if (r.status == EkfStatus::Ok) {
-      if (!xn.allFinite() || !symmetricPositiveDefinite<4>(Pn)) {
+      if (!xn.allFinite() || !symmetricPositiveDefinite<kN>(Pn)) {
         r.status = EkfStatus::InvalidCovariance;
         return r;
       }
@@ -427,17 +488,30 @@ LocalisationEkf& LocalisationEkf::operator=(const LocalisationEkf& other) {
 LocalisationEkf::LocalisationEkf(LocalisationEkf&&) noexcept = default;
 LocalisationEkf& LocalisationEkf::operator=(LocalisationEkf&&) noexcept = default;
 
-void LocalisationEkf::reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance,
-                            double gyro_bias, double gyro_bias_sigma) {
-  if (!pose.allFinite() || !std::isfinite(gyro_bias)) {
+namespace {
+void checkPose(const char* what, const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance) {
+  if (!pose.allFinite()) {
     std::ostringstream s;
-    s << "LocalisationEkf::reset: non-finite pose (" << pose.transpose() << ") or gyro_bias "
-      << gyro_bias;
+    s << "LocalisationEkf::" << what << ": non-finite pose (" << pose.transpose() << ")";
     throw std::invalid_argument(s.str());
   }
   if (!symmetricPositiveDefinite<3>(covariance)) {
     std::ostringstream s;
-    s << "LocalisationEkf::reset: covariance is not symmetric positive definite:\n" << covariance;
+    s << "LocalisationEkf::" << what << ": covariance is not symmetric positive definite:\n"
+      << covariance;
+    throw std::invalid_argument(s.str());
+  }
+}
+}  // namespace
+
+void LocalisationEkf::reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance,
+                            double gyro_bias, double gyro_bias_sigma, double encoder_scale,
+                            double encoder_scale_sigma) {
+  checkPose("reset", pose, covariance);
+  if (!std::isfinite(gyro_bias) || !std::isfinite(encoder_scale)) {
+    std::ostringstream s;
+    s << "LocalisationEkf::reset: non-finite gyro_bias " << gyro_bias << " or encoder_scale "
+      << encoder_scale;
     throw std::invalid_argument(s.str());
   }
   if (!std::isfinite(gyro_bias_sigma) || gyro_bias_sigma <= 0.0) {
@@ -445,26 +519,70 @@ void LocalisationEkf::reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& 
     s << "LocalisationEkf::reset: gyro_bias_sigma = " << gyro_bias_sigma << " must be > 0";
     throw std::invalid_argument(s.str());
   }
-  impl_->x << pose[0], pose[1], orchard_common::wrapAngle(pose[2]), gyro_bias;
+  const double ks = encoder_scale_sigma > 0.0 && std::isfinite(encoder_scale_sigma)
+                        ? encoder_scale_sigma
+                        : impl_->params.encoder_scale_sigma;
+  impl_->x.setZero();
+  impl_->x.head<3>() << pose[0], pose[1], orchard_common::wrapAngle(pose[2]);
+  impl_->x[kGyroBias] = gyro_bias;
+  impl_->x[kScale] = encoder_scale;
   impl_->P.setZero();
   impl_->P.topLeftCorner<3, 3>() = 0.5 * (covariance + covariance.transpose());
-  impl_->P(3, 3) = gyro_bias_sigma * gyro_bias_sigma;
+  impl_->P(kGyroBias, kGyroBias) = gyro_bias_sigma * gyro_bias_sigma;
+  impl_->P(kGnssE, kGnssE) = impl_->P(kGnssN, kGnssN) = impl_->gnss_sigma * impl_->gnss_sigma;
+  impl_->P(kScale, kScale) = ks * ks;
   impl_->initialised = true;
 }
 
-EkfStatus LocalisationEkf::predictWithGyro(double dt, double v, double gyro_yaw_rate) {
-  return impl_->predict(dt, v, gyro_yaw_rate, true);
+void LocalisationEkf::resetPose(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance) {
+  checkPose("resetPose", pose, covariance);
+  if (!impl_->initialised) {
+    reset(pose, covariance);
+    return;
+  }
+  impl_->x.head<3>() << pose[0], pose[1], orchard_common::wrapAngle(pose[2]);
+  impl_->P.topRows<3>().setZero();
+  impl_->P.leftCols<3>().setZero();
+  impl_->P.topLeftCorner<3, 3>() = 0.5 * (covariance + covariance.transpose());
+}
+
+void LocalisationEkf::setGnssErrorModel(double sigma, bool new_process) {
+  if (!std::isfinite(sigma) || sigma <= 0.0) return;
+  Impl& m = *impl_;
+  if (m.initialised) {
+    if (new_process) {
+      for (int i : {kGnssE, kGnssN}) {
+        m.x[i] = 0.0;
+        m.P.row(i).setZero();
+        m.P.col(i).setZero();
+        m.P(i, i) = sigma * sigma;
+      }
+    } else if (sigma > m.gnss_sigma) {
+      const double extra = sigma * sigma - m.gnss_sigma * m.gnss_sigma;
+      m.P(kGnssE, kGnssE) += extra;
+      m.P(kGnssN, kGnssN) += extra;
+    }
+  }
+  m.gnss_sigma = sigma;
+}
+
+double LocalisationEkf::gnssErrorSigma() const { return impl_->gnss_sigma; }
+
+EkfStatus LocalisationEkf::predictWithGyro(double dt, double v, double gyro_yaw_rate,
+                                           bool encoder_speed) {
+  return impl_->predict(dt, v, gyro_yaw_rate, TurnInput::kGyro, encoder_speed);
 }
 
 EkfStatus LocalisationEkf::predictWithRates(double dt, double v, double var_v, double yaw_rate,
-                                            double var_rate) {
-  return impl_->predict(dt, v, yaw_rate, false, true, var_v, var_rate);
+                                            double var_rate, bool encoder_speed) {
+  return impl_->predict(dt, v, yaw_rate, TurnInput::kRate, encoder_speed, var_v, var_rate);
 }
 
-EkfStatus LocalisationEkf::predictWithSteering(double dt, double v, double steering_angle) {
+EkfStatus LocalisationEkf::predictWithSteering(double dt, double v, double steering_angle,
+                                               bool encoder_speed) {
   if (std::isfinite(steering_angle) && std::abs(steering_angle) >= 0.5 * M_PI - 1e-6)
     return EkfStatus::InvalidCovariance;
-  return impl_->predict(dt, v, steering_angle, false);
+  return impl_->predict(dt, v, steering_angle, TurnInput::kSteering, encoder_speed);
 }
 
 EkfUpdateResult LocalisationEkf::updateGps(const Eigen::Vector2d& antenna_position,
@@ -476,12 +594,14 @@ EkfUpdateResult LocalisationEkf::updateGps(const Eigen::Vector2d& antenna_positi
     return r;
   }
   const Eigen::Vector2d l = lever_arm;
-  auto model = [l](const Eigen::Vector4d& x, Kf<2>::ObsVector& h, Kf<2>::ObsJacobian& H) {
+  auto model = [l](const StateVector& x, Kf<2>::ObsVector& h, Kf<2>::ObsJacobian& H) {
     const double c = std::cos(x[2]), s = std::sin(x[2]);
-    h << x[0] + c * l[0] - s * l[1], x[1] + s * l[0] + c * l[1];
+    h << x[0] + c * l[0] - s * l[1] + x[kBe], x[1] + s * l[0] + c * l[1] + x[kBn];
     H.setZero();
     H(0, 0) = 1.0;
     H(1, 1) = 1.0;
+    H(0, kBe) = 1.0;
+    H(1, kBn) = 1.0;
     H(0, 2) = -s * l[0] - c * l[1];
     H(1, 2) = c * l[0] - s * l[1];
   };
@@ -509,8 +629,7 @@ EkfUpdateResult LocalisationEkf::updateRowLine(const Eigen::Vector2d& line_point
   const Eigen::Vector2d n(-d[1], d[0]);
   const double phi = std::atan2(d[1], d[0]);
   const Eigen::Vector2d p0 = line_point;
-  auto model = [d, n, phi, p0](const Eigen::Vector4d& x, Kf<2>::ObsVector& h,
-                               Kf<2>::ObsJacobian& H) {
+  auto model = [d, n, phi, p0](const StateVector& x, Kf<2>::ObsVector& h, Kf<2>::ObsJacobian& H) {
     h << n.dot(x.head<2>() - p0), orchard_common::wrapAngle(x[2] - phi);
     H.setZero();
     H(0, 0) = n[0];
@@ -525,7 +644,7 @@ EkfUpdateResult LocalisationEkf::updateRowLine(const Eigen::Vector2d& line_point
 }
 
 EkfUpdateResult LocalisationEkf::updateHeading(double psi, double variance, double nis_gate) {
-  auto model = [](const Eigen::Vector4d& x, Kf<1>::ObsVector& h, Kf<1>::ObsJacobian& H) {
+  auto model = [](const StateVector& x, Kf<1>::ObsVector& h, Kf<1>::ObsJacobian& H) {
     h[0] = orchard_common::wrapAngle(x[2]);
     H.setZero();
     H(0, 2) = 1.0;
@@ -538,11 +657,13 @@ EkfUpdateResult LocalisationEkf::updateHeading(double psi, double variance, doub
 }
 
 bool LocalisationEkf::initialised() const { return impl_->initialised; }
-LocalisationEkf::Vector4 LocalisationEkf::state() const { return impl_->x; }
-LocalisationEkf::Matrix4 LocalisationEkf::covariance() const { return impl_->P; }
+LocalisationEkf::StateVector LocalisationEkf::state() const { return impl_->x; }
+LocalisationEkf::StateMatrix LocalisationEkf::covariance() const { return impl_->P; }
 Eigen::Vector3d LocalisationEkf::pose() const { return impl_->x.head<3>(); }
 Eigen::Matrix3d LocalisationEkf::poseCovariance() const { return impl_->P.topLeftCorner<3, 3>(); }
-double LocalisationEkf::gyroBias() const { return impl_->x[3]; }
+double LocalisationEkf::gyroBias() const { return impl_->x[kGyroBias]; }
+Eigen::Vector2d LocalisationEkf::gnssBias() const { return {impl_->x[kGnssE], impl_->x[kGnssN]}; }
+double LocalisationEkf::encoderScale() const { return impl_->x[kScale]; }
 const EkfParameters& LocalisationEkf::params() const { return impl_->params; }
 
 }  // namespace orchard_localisation

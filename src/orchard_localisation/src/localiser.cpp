@@ -139,14 +139,12 @@ void LocaliserConfig::validate() const {
           row_noise_adapt_time, ">= 0 s");
   require(std::isfinite(gps_sigma_floor) && gps_sigma_floor > 0, "gps_sigma_floor", gps_sigma_floor,
           "> 0");
-  require(std::isfinite(gps_correlation_time) && gps_correlation_time >= 0, "gps_correlation_time",
-          gps_correlation_time, ">= 0 s");
-  require(std::isfinite(gps_white_sigma) && gps_white_sigma > 0, "gps_white_sigma", gps_white_sigma,
-          "> 0 m");
-  require(std::isfinite(gps_reanchor_time) && gps_reanchor_time >= 0, "gps_reanchor_time",
-          gps_reanchor_time, ">= 0 s");
-  require(std::isfinite(gps_reanchor_sigma) && gps_reanchor_sigma > 0, "gps_reanchor_sigma",
-          gps_reanchor_sigma, "> 0 m");
+  require(std::isfinite(gps_bias_share) && gps_bias_share >= 0 && gps_bias_share <= 0.99,
+          "gps_bias_share", gps_bias_share, "0..0.99");
+  require(std::isfinite(gps_white_adapt_fixes) && gps_white_adapt_fixes >= 0,
+          "gps_white_adapt_fixes", gps_white_adapt_fixes, ">= 0");
+  require(std::isfinite(gps_white_sigma_floor) && gps_white_sigma_floor > 0,
+          "gps_white_sigma_floor", gps_white_sigma_floor, "> 0 m");
   require(!constraint_model_file.empty(), "constraint_model_file", 0, "empty");
   require(!supervisor_file.empty(), "supervisor_file", 0, "empty");
   require(!residuals_file.empty(), "residuals_file", 0, "empty");
@@ -186,10 +184,15 @@ struct FilterState {
   double gps_t = -kInf, returns_t = -kInf, scan_t = -kInf;
   double first_t = kNaN;
   int last_quality = -1;
-  double last_gps_sigma = kNaN;  // sigma of the last fix the state is anchored to (fused)
-  double last_fix_t = kNaN;      // stamp of the previous fix (any)
-  double lockout_since = kNaN;   // GPS excluded with good fixes since (re-anchoring)
   std::deque<GpsFix> gps_hist;
+  // White share of the GNSS noise per fix quality (LocaliserConfig::gps_white_adapt_fixes):
+  // the variance per axis measured from consecutive fixes (NaN: none yet), the last fix
+  // with the filter heading then.
+  std::array<double, 10> gps_white_var{};
+  std::array<int, 10> gps_white_n{};  // samples in it (the prior counts as one)
+  std::optional<GpsFix> prev_fix;
+  double prev_fix_psi = 0.0;
+  int prev_fix_quality = -1;
   std::optional<GpsFix> speed_anchor;
   TurnWindow win_steer, win_wheels;
   double v_used = 0.0, rate_used = 0.0, var_v = 0.0, var_rate = 0.0;
@@ -334,10 +337,11 @@ struct Localiser::Impl : FilterState {
     odo = heading_int = 0.0;
     first_t = kNaN;
     last_quality = -1;
-    last_gps_sigma = kNaN;
-    last_fix_t = kNaN;
-    lockout_since = kNaN;
     gps_hist.clear();
+    gps_white_var.fill(kNaN);
+    gps_white_n.fill(0);
+    prev_fix.reset();
+    prev_fix_quality = -1;
     speed_anchor.reset();
     win_steer.clear();
     win_wheels.clear();
@@ -545,7 +549,8 @@ struct Localiser::Impl : FilterState {
     motion_model = mm.name;
     const bool speed_known = mm.speed != "none";
     double v = 0.0, var_v_psd = 0.0;  // speed and, for no source, the PSD of what it could be
-    if (mm.speed == "encoder") {
+    const bool encoder_speed = mm.speed == "encoder";  // scaled by the EKF's 1 + k_s
+    if (encoder_speed) {
       v = enc_v;
     } else if (mm.speed == "gps") {
       v = gpsSpeed();
@@ -560,11 +565,11 @@ struct Localiser::Impl : FilterState {
     if (speed_known) speed_missing_since = kNaN;
     double rate = 0.0;
     if (mm.turn == "gyro" && speed_known) {
-      ekf.predictWithGyro(dt, v, gyro_rate);
+      ekf.predictWithGyro(dt, v, gyro_rate, encoder_speed);
       rate = gyro_rate - ekf.gyroBias();
       var_rate = std::pow(cfg.ekf.gyro_noise_density, 2) / std::max(dt, 1e-3);
     } else if (mm.turn == "steering" && speed_known) {
-      ekf.predictWithSteering(dt, v, steer_angle);
+      ekf.predictWithSteering(dt, v, steer_angle, encoder_speed);
       rate = steeringTurnRate(v, steer_angle, cfg.ekf.wheelbase);
       var_rate = std::pow(v * cfg.ekf.sigma_steering / cfg.ekf.wheelbase, 2);
     } else {
@@ -583,11 +588,11 @@ struct Localiser::Impl : FilterState {
         rate = gyro_rate - ekf.gyroBias();
         psd = std::pow(cfg.ekf.gyro_noise_density, 2);
       }
-      ekf.predictWithRates(dt, v, var_v_psd, rate, psd);
+      ekf.predictWithRates(dt, v, var_v_psd, rate, psd, encoder_speed);
       var_rate = psd / std::max(dt, 1e-3);
     }
     if (mm.turn != "none") turn_missing_since = kNaN;
-    v_used = v;
+    v_used = encoder_speed ? v * (1.0 + ekf.encoderScale()) : v;  // the true speed
     rate_used = rate;
     var_v = std::pow(cfg.ekf.sigma_distance, 2) * std::abs(v) / std::max(dt, 1e-3) + var_v_psd;
     heading_int += rate * dt;
@@ -656,7 +661,8 @@ struct Localiser::Impl : FilterState {
       const auto si = smodel.sensorIndex(rmodel.sensors[i]);
       excluded[i] = (si && !validity[*si]) || data_fault[i];
     }
-    const CoverDiagnosis cd = isolateByCover(rmodel.signatures, alarms, active, excluded);
+    const CoverDiagnosis cd =
+        isolateByCover(rmodel.signatures, alarms, active, excluded, &rmodel.reads);
     diagnosis = cd.diagnosis;
     bool any_alarm = false;
     for (bool a : cd.effective_alarms) any_alarm = any_alarm || a;
@@ -831,35 +837,22 @@ struct Localiser::Impl : FilterState {
     while (!gps_hist.empty() && in.t - gps_hist.front().t > 1.0 + 1e-6)
       gps_hist.pop_front();  // GPS speed over 1 s
 
+    // The fix's error: the slow part as the EKF's Gauss-Markov state (a new process when
+    // the fix quality changes), the white part measured from consecutive fixes.
+    const double var = sigma * sigma;
+    const double white_var = std::min(whiteVariance(in, fix, var), var);
+    ekf.setGnssErrorModel(std::sqrt(std::max(var - white_var, 1e-3 * var)),
+                          in.quality != last_quality);
+    const Eigen::Matrix2d white = cov * (white_var / var);
     if (!initialised) {
       tryInitialise(in, cov);
       last_quality = in.quality;
-      last_gps_sigma = sigma;
-      last_fix_t = in.t;
       return;
     }
-    // A better fix after a worse one the state was anchored to: the state carries the worse
-    // fix's correlated error. Fused as white (RTK float), the filter followed that error
-    // while claiming less: its whole variance s^2 is added. Fused with the correlation
-    // scale, the covariance is honest and the state carries at most what the fixes could
-    // pull it by: the share P s^2 / (P + s^2) (<= P: an estimate that barely followed a
-    // 2.5 m single-point fix is not made 2.5 m uncertain, which would let the next faulty
-    // fix through).
-    if (std::isfinite(last_gps_sigma) && sigma < 0.5 * last_gps_sigma) {
-      Eigen::Matrix3d P = ekf.poseCovariance();
-      const double s2 = last_gps_sigma * last_gps_sigma;
-      const bool scaled = correlated(last_gps_sigma);
-      for (int k = 0; k < 2; ++k) P(k, k) += scaled ? P(k, k) * s2 / (P(k, k) + s2) : s2;
-      const auto s = ekf.state();
-      ekf.reset(ekf.pose(), P, s(3), std::sqrt(ekf.covariance()(3, 3)));
-      last_gps_sigma = sigma;
-    }
     last_quality = in.quality;
-    const double fix_dt = std::isfinite(last_fix_t) ? in.t - last_fix_t : kNaN;
-    last_fix_t = in.t;
 
     // Residuals: GPS innovation (dry run: gate -inf never fuses), speed, lateral.
-    const EkfUpdateResult dry = ekf.updateGps(in.p, cov, cfg.gps_lever_arm, -kInf);
+    const EkfUpdateResult dry = ekf.updateGps(in.p, white, cfg.gps_lever_arm, -kInf);
     for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
       const ResidualSpec& r = rmodel.residuals[j];
       if (r.kind == ResidualKind::kGpsInnovation && std::isfinite(dry.nis)) {
@@ -873,53 +866,61 @@ struct Localiser::Impl : FilterState {
     decide(in.t);
     if (!fused("gps")) {
       ++c.excluded;
-      checkLockout(in, cov, sigma);
       return;
     }
-    lockout_since = kNaN;
     const double gate = cfg.variant == FusionVariant::kGated ? cfg.gate_nis : kInf;
-    const EkfUpdateResult u =
-        ekf.updateGps(in.p, cov * correlationFactor(sigma, fix_dt), cfg.gps_lever_arm, gate);
+    const EkfUpdateResult u = ekf.updateGps(in.p, white, cfg.gps_lever_arm, gate);
     if (u.fused()) {
-      last_gps_sigma = sigma;
       ++c.fused;
     } else if (u.status == EkfStatus::Gated) {
       ++c.gated;
     }
   }
 
-  // Re-anchoring (LocaliserConfig::gps_reanchor_time): GPS excluded by the supervisor (not
-  // merely unfused in this mode) with good fixes only and no data fault for that long.
-  void checkLockout(const Input& in, const Eigen::Matrix2d& cov, double sigma) {
-    const auto gi = smodel.sensorIndex("gps");
-    const bool excluded = superviseOn() && gi && !sup->validity()[*gi];
-    if (!excluded || cfg.gps_reanchor_time <= 0.0 || sigma > cfg.gps_reanchor_sigma ||
-        data_fault[sensorCol("gps")]) {
-      lockout_since = kNaN;
-      return;
+  // The white variance per axis of this fix (LocaliserConfig::gps_white_adapt_fixes): the
+  // difference of consecutive fixes of one quality minus the antenna displacement the
+  // odometry gives, d, has E|d|^2 = 4 r + 4 s^2 (1 - phi) + sigma_distance^2 |ds| (r the white
+  // variance per axis, s the slow error's sigma, phi its decay over dt). Averaged over the
+  // fixes (the mean of the first ones, the prior counting as one), a sample outside the
+  // chi-square(2) 99.9 % gate of the current figure skipped (a jump is a fault, not noise);
+  // the prior is (1 - gps_bias_share) of the reported variance.
+  double whiteVariance(const Input& in, const GpsFix& fix, double var) {
+    const std::size_t q =
+        std::min<std::size_t>(static_cast<std::size_t>(std::max(in.quality, 0)), 9);
+    double& r = gps_white_var[q];
+    const double prior = (1.0 - cfg.gps_bias_share) * var;
+    int& n = gps_white_n[q];
+    if (std::isnan(r)) {
+      r = prior;
+      n = 1;
     }
-    if (std::isnan(lockout_since)) lockout_since = in.t;
-    if (in.t - lockout_since < cfg.gps_reanchor_time) return;
-    const Eigen::Vector3d x = ekf.pose();
-    const Eigen::Vector2d lever = leverInMap(x.z());
-    Eigen::Matrix3d P = ekf.poseCovariance();
-    P.topLeftCorner<2, 2>() = cov + Eigen::Matrix2d::Identity() * (sigma * sigma);
-    P(0, 2) = P(1, 2) = P(2, 0) = P(2, 1) = 0.0;
-    const auto st = ekf.state();
-    ekf.reset(Eigen::Vector3d(in.p.x() - lever.x(), in.p.y() - lever.y(), x.z()), P, st(3),
-              std::sqrt(ekf.covariance()(3, 3)));
-    const std::size_t gps_col = sensorCol("gps");
-    for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
-      if (rmodel.signatures.incidence[j][gps_col]) {  // the residuals GPS moves
-        tests[j].reset();
-        reports[j].alarm = false;
-        reports[j].statistic = 0.0;
+    const double psi = ekf.initialised() ? ekf.pose().z() : 0.0;
+    // The odometry's displacement: only from encoders that are fused (an excluded sensor is
+    // no input of the estimate, this one included).
+    const bool odometry = fused("encoder") && fresh(enc_t, fix.t);
+    if (cfg.gps_white_adapt_fixes > 0 && initialised && odometry && prev_fix &&
+        prev_fix_quality == in.quality && fix.t - prev_fix->t > 0.0 &&
+        fix.t - prev_fix->t <= 0.25) {
+      const double dt = fix.t - prev_fix->t;
+      const double ds = (fix.odo - prev_fix->odo) * (1.0 + ekf.encoderScale());
+      const double mid = 0.5 * (psi + prev_fix_psi);
+      const Eigen::Vector2d moved = ds * Eigen::Vector2d(std::cos(mid), std::sin(mid)) +
+                                    leverInMap(psi) - leverInMap(prev_fix_psi);
+      const Eigen::Vector2d d = (fix.p - prev_fix->p) - moved;
+      const double phi = std::exp(-dt / cfg.ekf.gnss_bias_time_constant);
+      const double slow = std::max(var - r, 0.0);
+      const double odo_var = std::pow(cfg.ekf.sigma_distance, 2) * std::abs(ds);
+      const double expected_axis = 2.0 * r + 2.0 * slow * (1.0 - phi) + 0.5 * odo_var;
+      if (d.squaredNorm() / expected_axis < 13.8) {
+        const double sample = 0.25 * (d.squaredNorm() - 4.0 * slow * (1.0 - phi) - odo_var);
+        n = std::min(n + 1, static_cast<int>(std::ceil(cfg.gps_white_adapt_fixes)));
+        r += (std::max(sample, 0.0) - r) / n;  // the mean, then an average over the last ones
       }
     }
-    speed_anchor.reset();
-    last_gps_sigma = sigma;
-    lockout_since = kNaN;
-    ++counters["gps"].reanchored;
+    prev_fix = fix;
+    prev_fix_psi = psi;
+    prev_fix_quality = in.quality;
+    return std::max(r, std::pow(cfg.gps_white_sigma_floor, 2));
   }
 
   // The GPS antenna's offset from base_link in the map frame at heading psi.
@@ -927,19 +928,6 @@ struct Localiser::Impl : FilterState {
     const double c = std::cos(psi), s = std::sin(psi);
     return {c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
             s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y()};
-  }
-
-  // A fix with this reported sigma has a time-correlated error (gps_white_sigma).
-  bool correlated(double sigma) const {
-    return cfg.gps_correlation_time > 0.0 && sigma > cfg.gps_white_sigma;
-  }
-
-  // Covariance scale of a fix with reported sigma, dt after the previous one (see
-  // LocaliserConfig::gps_correlation_time): 2 tau / dt for correlated fixes, at least 1.
-  double correlationFactor(double sigma, double dt) const {
-    if (!correlated(sigma)) return 1.0;
-    if (!std::isfinite(dt) || dt <= 0.0) dt = 0.1;
-    return std::max(1.0, 2.0 * cfg.gps_correlation_time / std::max(dt, 1e-3));
   }
 
   // Encoder vs GPS displacement over a window. A fix the GPS innovation test is alarmed on
@@ -1306,7 +1294,7 @@ LocaliserEstimate Localiser::estimate() const {
     LocalisationEkf& ahead = m.ahead;  // assigned: keeps its filter objects
     ahead = m.ekf;
     const double dt = m.newest - m.t_pred;
-    if (ahead.predictWithRates(dt, m.v_used, m.var_v * dt, m.rate_used, m.var_rate * dt) ==
+    if (ahead.predictWithRates(dt, m.v_used, m.var_v * dt, m.rate_used, m.var_rate * dt, false) ==
         EkfStatus::Ok) {
       e.stamp = m.newest;
       e.pose = ahead.pose();
@@ -1318,11 +1306,20 @@ LocaliserEstimate Localiser::estimate() const {
   e.var_speed = m.var_v;
   e.var_yaw_rate = m.var_rate;
   e.gyro_bias = m.ekf.gyroBias();
+  e.gnss_bias = m.ekf.gnssBias();
+  e.encoder_scale = m.ekf.encoderScale();
   e.motion_model = m.motion_model;
   return e;
 }
 
 std::vector<ResidualReport> Localiser::residuals() const { return impl_->reports; }
+
+double Localiser::gpsWhiteSigma(int quality) const {
+  if (quality < 0 || quality > 9) return kNaN;
+  const double r = impl_->gps_white_var[static_cast<std::size_t>(quality)];
+  if (std::isnan(r)) return kNaN;
+  return std::sqrt(std::max(r, std::pow(impl_->cfg.gps_white_sigma_floor, 2)));
+}
 const Supervisor& Localiser::supervisor() const { return *impl_->sup; }
 const Diagnosis& Localiser::lastDiagnosis() const { return impl_->diagnosis; }
 std::vector<RowFeature> Localiser::lastRowFeatures() const { return impl_->row_features; }

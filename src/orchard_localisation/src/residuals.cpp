@@ -356,6 +356,13 @@ ResidualModel residualModelFromNode(const DataNode& root, const std::string& sou
     m.signatures.incidence.push_back(row);
   }
   m.signatures.validate();
+  m.reads.faults = m.sensors;
+  for (const auto& r : m.residuals) {
+    m.reads.residuals.push_back(r.name);
+    std::vector<bool> row(m.sensors.size(), false);
+    for (std::size_t f = 0; f < m.sensors.size(); ++f) row[f] = contains(r.sensors, m.sensors[f]);
+    m.reads.incidence.push_back(row);
+  }
   return m;
 }
 }  // namespace
@@ -384,8 +391,11 @@ bool ResidualModel::exists(std::size_t residual, const std::string& semantic,
 // ------------------------------------------------------------------------ isolation
 
 CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
-                              const std::vector<bool>& active, const std::vector<bool>& excluded) {
+                              const std::vector<bool>& active, const std::vector<bool>& excluded,
+                              const FaultSignatureMatrix* reads) {
   m.validate();
+  if (reads && (reads->incidence.size() != m.incidence.size() || reads->faults != m.faults))
+    throw std::invalid_argument("isolateByCover: `reads` does not match the signature matrix");
   const std::size_t nr = m.residuals.size(), nf = m.faults.size();
   if (alarms.size() != nr || active.size() != nr || excluded.size() != nf)
     throw std::invalid_argument("isolateByCover: sizes (alarms " + std::to_string(alarms.size()) +
@@ -398,7 +408,8 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
     if (!alarms[j] || !active[j]) continue;
     bool explained = false;
     for (std::size_t f = 0; f < nf; ++f)
-      explained = explained || (excluded[f] && m.incidence[j][f]);
+      explained =
+          explained || (excluded[f] && (reads ? reads->incidence[j][f] : m.incidence[j][f]));
     out.effective_alarms[j] = !explained;
   }
   bool any = false;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <random>
 #include <set>
 #include <string>
 
@@ -89,7 +90,8 @@ struct Drive {
       if (k % 2 == 0) {
         const double q = metresPerCount(c);
         loc.addEncoders(t, std::llround(left / q), std::llround(right / q));
-        loc.addSteering(t, std::atan(w * c.ekf.wheelbase / v) + steering_fault(t));
+        const double steer = v == 0.0 ? 0.0 : std::atan(w * c.ekf.wheelbase / v);
+        loc.addSteering(t, steer + steering_fault(t));
       }
       if (k % 10 == 0 && t > skip_gps_until) pending_gps.emplace_back(t, antenna() + gps_offset(t));
       while (!pending_gps.empty() && pending_gps.front().first + gps_delay <= t + 1e-9) {
@@ -198,15 +200,19 @@ TEST(Localiser, GpsStepIsExcludedAndReincludedAfterTheHoldTime) {
 }
 
 // Single-point fixes (sigma 2.5 m) whose error is a slow process: here a constant 2 m
-// offset for 30 s, one realisation of the receiver's 20 s Gauss-Markov error. Taken as
-// white noise, 300 fixes drag the estimate most of the way to the offset while its
-// covariance claims about a decimetre; with the correlation scale (2 tau / dt) they carry
-// the information of about one independent fix and the estimate stays on the odometry,
-// consistent with its covariance.
+// offset for 30 s, one realisation of a receiver's Gauss-Markov error, and no white noise at
+// all. Taken as white noise (gps_bias_share 0, nothing measured), 300 fixes drag the estimate
+// most of the way to the offset while its covariance claims about a decimetre. With the GNSS
+// error state, and the white part measured from consecutive fixes (here: none), the offset
+// goes into the error state: the estimate stays on the odometry, consistent with its
+// covariance.
 TEST(Localiser, CorrelatedGpsErrorIsNotCountedAsWhiteNoise) {
-  auto run = [](double tau, double* nees) {
+  auto run = [](bool white, double* nees, double* white_sigma) {
     LocaliserConfig c = config();
-    c.gps_correlation_time = tau;
+    if (white) {
+      c.gps_bias_share = 0.0;
+      c.gps_white_adapt_fixes = 0.0;
+    }
     Localiser loc(theMap(), c);
     loc.setSemanticState(0.0, "open_field");
     Drive d;
@@ -218,51 +224,40 @@ TEST(Localiser, CorrelatedGpsErrorIsNotCountedAsWhiteNoise) {
     const auto e = loc.estimate();
     const Eigen::Vector2d err(e.pose.x() - d.x, e.pose.y() - d.y);
     *nees = err.dot(e.covariance.topLeftCorner<2, 2>().inverse() * err);
+    *white_sigma = loc.gpsWhiteSigma(1);
     EXPECT_TRUE(gpsValid(loc));  // 2 m against 2.5 m sigma: no alarm either way
     return err.norm();
   };
-  double nees_white = 0.0, nees_scaled = 0.0;
-  const double white = run(0.0, &nees_white);
-  const double scaled = run(20.0, &nees_scaled);
+  double nees_white = 0.0, nees_model = 0.0, sw = 0.0, sm = 0.0;
+  const double white = run(true, &nees_white, &sw);
+  const double model = run(false, &nees_model, &sm);
   EXPECT_GT(white, 0.8);
-  EXPECT_GT(nees_white, 9.21);  // beyond the 99 % ellipse it reports
-  EXPECT_LT(scaled, 0.25);
-  EXPECT_LT(nees_scaled, 9.21);
+  EXPECT_GT(nees_white, 9.21);    // beyond the 99 % ellipse it reports
+  EXPECT_LT(model, 0.5 * white);  // the rest is the model's own uncertainty: consistent
+  EXPECT_LT(nees_model, 9.21);
+  // Fixes that move exactly with the odometry have no white noise: the prior (0.79 m, a
+  // tenth of the variance) is averaged away over the 290 fixes, to 0.79 / sqrt(291).
+  EXPECT_LT(sm, 0.05);
+  EXPECT_NEAR(sw, 2.5, 1e-9);  // share 0, nothing measured: all of the reported sigma
 }
 
-// An estimate that is confidently wrong (3 m off along the track at sigma 5 cm, as after an
-// odometry fault or an absorbed GPS fault) with exact RTK-fixed GPS: the GPS innovation
-// test excludes GPS at once and, comparing GPS with that estimate, would keep it excluded
-// for ever. After gps_reanchor_time of good fixes the position is reset to GPS, and GPS is
-// re-included after its hold time.
-TEST(Localiser, ReanchorsOnGpsWhenTheEstimateIsTheOneThatIsWrong) {
-  auto run = [](double reanchor, double* reincluded_at) {
-    LocaliserConfig c = config();
-    c.gps_reanchor_time = reanchor;
-    Localiser loc(theMap(), c);
-    loc.setSemanticState(0.0, "open_field");
-    Drive d;
-    initialiseConfidently(loc, d, 3.0);
-    double excluded_at = -1.0;
-    *reincluded_at = -1.0;
-    d.run(loc, 40.0, [&] {
-      if (!gpsValid(loc) && excluded_at < 0) excluded_at = d.t;
-      if (excluded_at > 0 && gpsValid(loc) && *reincluded_at < 0) *reincluded_at = d.t;
-    });
-    EXPECT_NEAR(excluded_at, 0.1, 0.15);
-    return std::make_pair(d.posError(loc), loc.counters("gps").reanchored);
+// The white share of the GNSS noise is measured: RTK-fixed fixes with 1 cm of white noise on
+// a 2 cm reported sigma give 1 cm within the estimator's scatter (100 fixes averaged:
+// +-15 %), and a 0.5 m jump among them (a fault, not noise) is left out.
+TEST(Localiser, MeasuresTheWhiteShareOfTheGnssNoise) {
+  LocaliserConfig c = config();
+  Localiser loc(theMap(), c);
+  loc.setSemanticState(0.0, "open_field");
+  Drive d;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  d.gps_offset = [&](double t) -> Eigen::Vector2d {
+    const Eigen::Vector2d jump(t > 40.0 && t < 40.15 ? 0.5 : 0.0, 0.0);
+    return Eigen::Vector2d(0.01 * n01(rng), 0.01 * n01(rng)) + jump;
   };
-  double back = 0.0;
-  const auto [err, n] = run(15.0, &back);
-  EXPECT_EQ(n, 1);
-  EXPECT_LT(err, 0.05);
-  const double hold = 5.0;  // localisation_supervisor.yaml
-  EXPECT_GE(back, 15.0 + hold);
-  EXPECT_LE(back, 15.0 + hold + 4.5);
-  const auto [err_off, n_off] = run(0.0, &back);
-  EXPECT_EQ(n_off, 0);
-  EXPECT_LT(back, 0.0);  // never re-included
-  EXPECT_GT(err_off, 2.5);
+  initialiseConfidently(loc, d, 0.0);
+  d.run(loc, 60.0);
+  EXPECT_NEAR(loc.gpsWhiteSigma(4), 0.01, 0.0025);
 }
 
 TEST(Localiser, TheThreeVariantsDifferOnTheSameGpsStep) {
@@ -468,11 +463,11 @@ TEST(LocaliserConfig, InvalidValuesAreRejectedNamingTheParameter) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("reorder_delay"), std::string::npos);
   }
-  for (const char* name : {"gps_correlation_time", "gps_reanchor_time", "gps_white_sigma"}) {
+  for (const char* name : {"gps_bias_share", "gps_white_adapt_fixes", "gps_white_sigma_floor"}) {
     LocaliserConfig b = config();
-    if (std::string(name) == "gps_correlation_time") b.gps_correlation_time = -1.0;
-    if (std::string(name) == "gps_reanchor_time") b.gps_reanchor_time = NAN;
-    if (std::string(name) == "gps_white_sigma") b.gps_white_sigma = 0.0;
+    if (std::string(name) == "gps_bias_share") b.gps_bias_share = 1.5;
+    if (std::string(name) == "gps_white_adapt_fixes") b.gps_white_adapt_fixes = NAN;
+    if (std::string(name) == "gps_white_sigma_floor") b.gps_white_sigma_floor = 0.0;
     try {
       Localiser l(theMap(), b);
       ADD_FAILURE() << name;
@@ -542,6 +537,29 @@ TEST(Localiser, AStalledStreamHoldsTheProcessingASilentOneIsExcluded) {
       EXPECT_LT(d.posError(loc), 0.05);
     }
   }
+}
+
+// A gyro bias while the tractor stands (halted for an obstacle): nothing turns, the wheel
+// difference is exactly 0, and the bias would turn the estimate's heading (0.015 rad/s: 17 deg
+// in 20 s) if the gyro stayed in the prediction. The gyro-vs-wheels residual samples at
+// standstill too: the gyro is excluded within its 0.5 s windows and the CUSUM's few samples,
+// and the heading stays.
+TEST(Localiser, AGyroBiasAtStandstillIsDetected) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "headland");
+  Drive d;
+  d.v = 0.0;
+  d.gyro_fault = [](double t) { return t >= 10.0 ? 0.015 : 0.0; };
+  initialiseConfidently(loc, d, 0.0);
+  const auto& sup = loc.supervisor();
+  const std::size_t gyro = *sup.model().sensorIndex("gyro");
+  double excluded_at = -1.0;
+  d.run(loc, 30.0, [&] {
+    if (excluded_at < 0.0 && !sup.validity()[gyro]) excluded_at = d.t;
+  });
+  EXPECT_GT(excluded_at, 10.0);
+  EXPECT_LT(excluded_at, 12.0);
+  EXPECT_LT(d.headingError(loc), 0.02);  // 1.1 deg; not excluded: 0.3 rad
 }
 
 // An excluded sensor is never an input of the prediction (or of an update): once the faulty

@@ -158,6 +158,27 @@ TEST(Isolation, CoverPicksTheSingleFaultThatBestExplainsAPartialPattern) {
   EXPECT_FALSE(d.diagnosis.consistent);
 }
 
+// turn_gyro_wheels reads the wheel encoders, but an encoder fault is left out of its
+// signature (weak): with the encoder excluded, its alarm (the excluded encoder's garbage) is
+// explained by the encoder it reads, not blamed on the gyro -- with the signature alone it
+// would be.
+TEST(Isolation, AnAlarmOfAResidualReadingAnExcludedSensorIsExplained) {
+  const ResidualModel m = shipped();
+  const auto active = activeIn(m, "headland");
+  const std::size_t wheels = *m.residualIndex("turn_gyro_wheels");
+  const std::size_t encoder = *m.sensorIndex("encoder");
+  ASSERT_FALSE(m.signatures.incidence[wheels][encoder]);
+  ASSERT_TRUE(m.reads.incidence[wheels][encoder]);
+  std::vector<bool> alarms(m.residuals.size(), false), ex(m.sensors.size(), false);
+  alarms[wheels] = true;
+  ex[encoder] = true;
+  const auto by_signature = isolateByCover(m.signatures, alarms, active, ex);
+  ASSERT_TRUE(by_signature.best);
+  EXPECT_EQ(m.sensors[*by_signature.best], "gyro");
+  const auto by_reads = isolateByCover(m.signatures, alarms, active, ex, &m.reads);
+  EXPECT_FALSE(by_reads.diagnosis.detected);
+}
+
 TEST(ResidualMaths, TurnRatesAndDisplacementOnConstructedInputs) {
   // v tan(theta)/L: 2 m/s, 0.2 rad, L = 1.9 m.
   EXPECT_NEAR(steeringTurnRate(2.0, 0.2, 1.9), 2.0 * std::tan(0.2) / 1.9, 1e-12);

@@ -130,33 +130,18 @@ struct LocaliserConfig {
   /// otherwise (the estimate then converges within row_noise_adapt_time).
   double row_noise_prior_factor = 2.5;
   double gps_sigma_floor = 0.01;  ///< m
-  /// Time-correlated GPS errors (extension): in RTK float, DGPS or single mode a receiver's
-  /// error is a slow process (the simulator's: Gauss-Markov, 20 s), not white noise. Fusing
-  /// every 10 Hz fix with its reported covariance counts one error hundreds of times: the
-  /// filter follows it with a covariance that claims centimetres (measured: 2 m along the
-  /// row at sigma 0.14 m under DGPS and single-point fixes). A fix whose reported sigma
-  /// exceeds gps_white_sigma is therefore fused with its covariance scaled by 2 tau / dt
-  /// (dt: time since the previous fix), so that a stretch of fixes longer than tau carries
-  /// the information of one independent fix per 2 tau (the variance of the mean of a
-  /// Gauss-Markov process). The residual tests use the reported covariance. gps_correlation_time =
-  /// 0: off (every fix taken as white). RTK float (0.25 m) is still fused as white by default:
-  /// scaled as well, the along-row error in the rows drops from 16 to 3 cm and the covariance
-  /// gets 2.5x more consistent (evaluate_localisation), but a 5 % encoder scale fault then drifts
-  /// the estimate until the GPS innovation test blames GPS before the encoder-vs-GPS speed residual
-  /// has seen it (detected after 60 s instead of 28, mis-isolated, 0.9 m off in the headland).
-  double gps_correlation_time = 20.0;  ///< s, tau
-  double gps_white_sigma = 0.5;        ///< m, RTK fixed (2 cm) and float (25 cm) fused as white
-  /// Re-anchoring (extension): the GPS innovation test compares GPS with the estimate, so an
-  /// estimate that drifted while GPS was excluded (an odometry fault taken for a GPS fault,
-  /// a step absorbed before it was detected) keeps GPS excluded for ever. When GPS has been
-  /// excluded for gps_reanchor_time with every fix of at most gps_reanchor_sigma (RTK fixed
-  /// or float) and no data fault, the estimate is taken to be the one that is wrong: the
-  /// position is reset to the GPS fix (heading and bias kept), the GPS tests restart, and
-  /// the supervisor re-includes GPS after its hold time. The price: a GPS offset fault that
-  /// lasts longer than gps_reanchor_time is accepted until it ends (the lateral part is
-  /// still caught by the laser rows). 0 = never.
-  double gps_reanchor_time = 30.0;  ///< s
-  double gps_reanchor_sigma = 0.3;  ///< m
+  /// GNSS errors are slow, not white (multipath, atmosphere; RTK float, DGPS, single point
+  /// above all): the EKF carries them as a Gauss-Markov state b (ekf.hpp,
+  /// EkfParameters::gnss_bias_time_constant). A fix's reported covariance (GST sigmas,
+  /// floored at gps_sigma_floor) is split into the variance of b and white noise. Receivers
+  /// do not report the split: the white variance per fix quality is measured from the
+  /// differences of consecutive fixes against the odometry's displacement, averaged over
+  /// gps_white_adapt_fixes fixes (0 = not measured), never below gps_white_sigma_floor;
+  /// until then it is (1 - gps_bias_share) of the reported variance. A change of fix quality
+  /// starts a new error process.
+  double gps_bias_share = 0.9;
+  double gps_white_adapt_fixes = 100.0;
+  double gps_white_sigma_floor = 0.002;  ///< m (receiver noise of a few mm)
   /// Where the laser plane cuts the canopy (laser_height within a row's canopy_height), the
   /// returns come from the porous foliage, not the trunks: the fitted line lies
   /// row_canopy_depth_factor x canopy_radius nearer than the row line (mean measured on the
@@ -202,6 +187,8 @@ struct LocaliserEstimate {
   double speed = 0.0, yaw_rate = 0.0;  ///< body velocity (encoders, gyro or steering)
   double var_speed = 0.0, var_yaw_rate = 0.0;
   double gyro_bias = 0.0;
+  Eigen::Vector2d gnss_bias = Eigen::Vector2d::Zero();  ///< the EKF's GNSS error state (m)
+  double encoder_scale = 0.0;          ///< the EKF's encoder scale error k_s (true = (1 + k_s) x)
   ModeGives gives = ModeGives::kNone;  ///< pose, position only, or nothing
   std::string motion_model = "none";   ///< of the last prediction (supervisor motion_models)
   double processing_delay = 0.0;       ///< s behind the newest input that is processed
@@ -214,8 +201,7 @@ struct LocaliserEstimate {
 /// Counters per input kind, for /diagnostics.
 struct InputCounters {
   long received = 0, fused = 0, stale = 0, non_finite = 0, gated = 0, excluded = 0;
-  long reanchored = 0;  ///< gps only: position reset to GPS after a lock-out
-  long late = 0;        ///< came after later inputs had been processed: re-filtered, fused
+  long late = 0;  ///< came after later inputs had been processed: re-filtered, fused
   double max_lateness = 0.0, mean_lateness = 0.0;  ///< s behind the newest stamp at arrival
 };
 
@@ -257,6 +243,9 @@ class Localiser {
   InputCounters counters(const std::string& input) const;  ///< encoder, steering, gyro, gps, laser
   /// How often the state was restored from the history for a late input.
   long refilterings() const;
+  /// The white sigma per axis (m) of the fixes of this GGA quality, as measured
+  /// (LocaliserConfig::gps_white_adapt_fixes); NaN before the first fix of that quality.
+  double gpsWhiteSigma(int quality) const;
   /// How often a time jump back reset the localiser.
   long resets() const;
   const LocaliserConfig& config() const;

@@ -107,7 +107,10 @@ struct ResidualModel {
   std::vector<std::string> sensors;  ///< fault columns (supervisor sensor names)
   std::vector<ResidualSpec> residuals;
   FaultSignatureMatrix signatures;  ///< residuals x sensors, from the constraint sets
-  double confirm_time = 0.3;        ///< s an ambiguous alarm pattern is held before acting
+  /// residuals x sensors: the sensors whose data a residual reads (its `sensors`, weak ones
+  /// included). An alarm of a residual that reads an excluded sensor is explained by it.
+  FaultSignatureMatrix reads;
+  double confirm_time = 0.3;  ///< s an ambiguous alarm pattern is held before acting
   /// Data checks: a sensor silent (or without returns in the rows) longer than this is
   /// faulty (H1, isolated by construction).
   std::vector<std::pair<std::string, double>> data_timeouts;
@@ -131,14 +134,17 @@ struct ResidualModel {
 
 /// Isolation by cover (see the header comment). alarms/active per residual; `excluded` per
 /// sensor (columns of already excluded sensors are not candidates, and residuals that
-/// involve them are taken as explained and removed from the pattern first).
+/// involve them -- read their data, per `reads` if given, else per the signature -- are
+/// taken as explained and removed from the pattern first: what an excluded sensor outputs
+/// says nothing about the others).
 struct CoverDiagnosis {
   Diagnosis diagnosis;                 ///< candidates: covering single faults, best first
   std::optional<std::size_t> best;     ///< unique best-explaining sensor
   std::vector<bool> effective_alarms;  ///< the pattern after removing explained residuals
 };
 CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
-                              const std::vector<bool>& active, const std::vector<bool>& excluded);
+                              const std::vector<bool>& active, const std::vector<bool>& excluded,
+                              const FaultSignatureMatrix* reads = nullptr);
 
 // ---- residual maths (pure functions, used by the localiser; tested on constructed inputs)
 
