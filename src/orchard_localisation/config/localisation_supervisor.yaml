@@ -1,14 +1,16 @@
 # Localisation supervisor automaton (SPEC.md section 3), read by
 # orchard_localisation::SupervisorModel (include/orchard_localisation/supervisor.hpp).
 # State: validity kappa_l of each sensor. A sensor is excluded on an isolated H1 event and
-# re-included after H0 has held for hold_time seconds.
+# re-included after H0 has held for hold_time seconds. Every sensor is an input of the
+# localiser that a residual or data check of config/residuals.yaml can find faulty (checked
+# at start-up): a sensor nothing can exclude would be trusted for ever. The stereo camera is
+# not an input of the localisation (the semantic level supervises its data).
 sensors:
   gps: {hold_time: 5.0}
   gyro: {hold_time: 2.0}
   encoder: {hold_time: 2.0}
   steering: {hold_time: 2.0}
   laser_rows: {hold_time: 3.0}
-  stereo: {hold_time: 3.0}
 
 # Sensors a semantic state makes unavailable (no tree rows to see in headland/open field).
 semantic_states:
@@ -45,32 +47,26 @@ modes:
   - name: full
     all: [gps, encoder]
     any: [[gyro], [steering]]
-    fuse: [gps, gyro, encoder, steering, laser_rows, stereo]
-    residual_set: full
+    fuse: [gps, gyro, encoder, steering, laser_rows]
     gives: pose
   - name: no_gps
     all: [encoder, laser_rows]
     any: [[gyro], [steering]]
-    fuse: [gyro, encoder, steering, laser_rows, stereo]
-    residual_set: no_gps
+    fuse: [gyro, encoder, steering, laser_rows]
     gives: pose
   - name: dead_reckoning
     all: [encoder]
     any: [[gyro], [steering]]
-    fuse: [gyro, encoder, steering, stereo]
-    residual_set: dead_reckoning
+    fuse: [gyro, encoder, steering]
     gives: pose
   - name: gps_only
     all: [gps]
-    fuse: [gps, gyro, encoder, steering, laser_rows, stereo]
-    residual_set: gps_only
+    fuse: [gps, gyro, encoder, steering, laser_rows]
     gives: position
   - name: position_only
     all: [laser_rows]
-    fuse: [laser_rows, gyro, stereo]
-    residual_set: position_only
+    fuse: [laser_rows, gyro]
     gives: position
   - name: lost
     fuse: []
-    residual_set: none
     gives: none

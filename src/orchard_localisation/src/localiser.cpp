@@ -11,6 +11,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "orchard_common/data_file.hpp"
 #include "orchard_common/geometry.hpp"
 #include "orchard_localisation/constraint_model.hpp"
 #include "orchard_localisation/residuals.hpp"
@@ -277,6 +278,7 @@ struct Localiser::Impl : FilterState {
         rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())),
         ahead(c.ekf) {
     if (!map) throw std::invalid_argument("Localiser: no map");
+    validateAcrossFiles();
     // Row classes: rows planted alike (tree spacing, trunk and canopy) share their noise.
     for (std::size_t r = 0; r < map->rows().size(); ++r) {
       const auto& a = map->rows()[r];
@@ -486,6 +488,33 @@ struct Localiser::Impl : FilterState {
       snapshots.pop_front();
     while (!processed.empty() && before(keyOf(processed.front()), snapshots.front().next))
       processed.pop_front();
+  }
+
+  // Cross-file validation at start-up (orchard_common::DataFileError naming file, field and
+  // value): every sensor of the automaton is an input of the localiser, and something can
+  // find it faulty -- a residual whose signature has it, or a data check -- or it would be
+  // trusted for ever. (The residual model's sensors are checked to be the automaton's when
+  // it loads; the residual sets against the constraint model likewise.)
+  void validateAcrossFiles() const {
+    static const char* const kInputs[] = {"gps", "gyro", "encoder", "steering", "laser_rows"};
+    for (const std::string& s : smodel.sensors()) {
+      const std::string field = "sensors." + s;
+      if (std::find(std::begin(kInputs), std::end(kInputs), s) == std::end(kInputs))
+        throw orchard_common::DataFileError(
+            cfg.supervisor_file, 0, field, s,
+            "not an input of the localiser (gps, gyro, encoder, steering, laser_rows)");
+      const auto col = rmodel.sensorIndex(s);
+      bool detectable = false;
+      if (col) {
+        for (const auto& row : rmodel.signatures.incidence) detectable = detectable || row[*col];
+        for (const auto& [d, timeout] : rmodel.data_timeouts) detectable = detectable || d == s;
+      }
+      if (!detectable)
+        throw orchard_common::DataFileError(
+            cfg.supervisor_file, 0, field, s,
+            "no residual or data check of " + rmodel.source +
+                " can find this sensor faulty: it could never be excluded");
+    }
   }
 
   // ---------------------------------------------------------------- helpers

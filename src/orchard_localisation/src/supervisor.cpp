@@ -169,7 +169,7 @@ SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
   const DataNode modes = root["modes"];
   for (std::size_t i = 0, count = modes.size(1); i < count; ++i) {
     const DataNode md = modes.at(i);
-    md.allowOnly({"name", "all", "none", "any", "fuse", "residual_set", "gives"});
+    md.allowOnly({"name", "all", "none", "any", "fuse", "gives"});
     SupervisorMode mode;
     mode.name = md["name"].asString();
     for (const auto& other : m.modes_)
@@ -178,7 +178,6 @@ SupervisorModel SupervisorModel::fromNode(const DataNode& root) {
     if (auto v = md.optional("none")) mode.condition.none = sensorList(*v);
     if (auto v = md.optional("any")) mode.condition.any = groupList(*v);
     mode.fuse = sensorList(md["fuse"]);
-    mode.residual_set = md["residual_set"].asString();
     const std::string gives = md["gives"].asString();
     if (gives == "pose")
       mode.gives = ModeGives::kPose;

@@ -6,12 +6,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <random>
 #include <set>
+#include <sstream>
 #include <string>
 
+#include "orchard_common/data_file.hpp"
 #include "orchard_common/geometry.hpp"
 #include "orchard_localisation/localiser.hpp"
 #include "orchard_localisation/residuals.hpp"
@@ -452,6 +455,55 @@ TEST(Localiser, TimeJumpBackResetsAndReinitialises) {
   d2.run(loc, 20.0);
   EXPECT_TRUE(loc.initialised());
   EXPECT_LT(d2.posError(loc), 0.03);
+}
+
+// Cross-file validation at start-up: a sensor of the automaton that is no input of the
+// localiser, or that no residual or data check can find faulty, is an error naming the
+// supervisor file, the field and the sensor -- it would otherwise be trusted for ever.
+TEST(LocaliserConfig, EverySupervisedSensorIsAnInputThatCanBeExcluded) {
+  auto read = [](const std::string& path) {
+    std::ifstream f(path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
+  auto write = [](const std::string& name, const std::string& text) {
+    const std::string path = testing::TempDir() + name;
+    std::ofstream(path) << text;
+    return path;
+  };
+  auto replaced = [](std::string text, const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+    return text;
+  };
+  auto expectError = [](const LocaliserConfig& c, const std::string& field,
+                        const std::string& reason) {
+    try {
+      Localiser l(theMap(), c);
+      ADD_FAILURE() << "accepted " << field;
+    } catch (const orchard_common::DataFileError& e) {
+      EXPECT_EQ(e.file(), c.supervisor_file);
+      EXPECT_EQ(e.field(), field);
+      EXPECT_NE(std::string(e.what()).find(reason), std::string::npos) << e.what();
+    }
+  };
+  const std::string sup = read(kConfig + "/localisation_supervisor.yaml");
+  LocaliserConfig c = config();
+  c.supervisor_file =
+      write("stereo_supervisor.yaml",
+            replaced(sup, "  laser_rows: {hold_time: 3.0}\n",
+                     "  laser_rows: {hold_time: 3.0}\n  stereo: {hold_time: 3.0}\n"));
+  expectError(c, "sensors.stereo", "not an input of the localiser");
+  // Steering out of every signature (weak in turn_gyro_steering) and without a data check.
+  std::string res = read(kConfig + "/residuals.yaml");
+  res = replaced(res, "    weak: [encoder]\n", "    weak: [encoder, steering]\n");
+  res = replaced(res, "steering: 0.2, ", "");
+  c = config();
+  c.residuals_file = write("blind_residuals.yaml", res);
+  expectError(c, "sensors.steering", "could never be excluded");
+  EXPECT_NO_THROW(Localiser(theMap(), config()));
 }
 
 TEST(LocaliserConfig, InvalidValuesAreRejectedNamingTheParameter) {

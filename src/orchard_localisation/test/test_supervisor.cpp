@@ -41,16 +41,17 @@ double hold(const SupervisorModel& m, const std::string& s) {
 }
 
 // The mode the brief expects when exactly `faulty` is excluded, in a tree row (all available).
-const std::map<std::string, std::string> kSingleFaultMode = {
-    {"gps", "no_gps"},    {"gyro", "full"},       {"encoder", "gps_only"},
-    {"steering", "full"}, {"laser_rows", "full"}, {"stereo", "full"}};
+const std::map<std::string, std::string> kSingleFaultMode = {{"gps", "no_gps"},
+                                                             {"gyro", "full"},
+                                                             {"encoder", "gps_only"},
+                                                             {"steering", "full"},
+                                                             {"laser_rows", "full"}};
 
 }  // namespace
 
 TEST(SupervisorModel, LoadsShippedAutomaton) {
   const SupervisorModel m = shipped();
-  const std::vector<std::string> sensors = {"gps",      "gyro",       "encoder",
-                                            "steering", "laser_rows", "stereo"};
+  const std::vector<std::string> sensors = {"gps", "gyro", "encoder", "steering", "laser_rows"};
   EXPECT_EQ(m.sensors(), sensors);
   for (double h : m.holdTimes()) EXPECT_GT(h, 0.0);
   for (const char* s : {"open_field", "headland", "dense_trees", "sparse_trees", "end_of_row"})
@@ -68,12 +69,13 @@ TEST(SupervisorModel, LoadsShippedAutomaton) {
   EXPECT_EQ(m.modes()[m.modeFor({true, false, false, false, false, false})].name, "gps_only");
 }
 
-// The position invariant over all 64 vectors: 'lost' (gives none) iff no position source.
+// The position invariant over all 2^n vectors (32): 'lost' (gives none) iff no position source.
 TEST(SupervisorModel, LostExactlyWithoutPositionSource) {
   const SupervisorModel m = shipped();
-  for (unsigned mask = 0; mask < 64; ++mask) {
-    std::vector<bool> v(6);
-    for (int i = 0; i < 6; ++i) v[i] = (mask >> i) & 1u;
+  const std::size_t n = m.sensors().size();
+  for (unsigned mask = 0; mask < (1u << n); ++mask) {
+    std::vector<bool> v(n);
+    for (std::size_t i = 0; i < n; ++i) v[i] = (mask >> i) & 1u;
     const bool gps = v[0], gyro = v[1], enc = v[2], steer = v[3], rows = v[4];
     const bool position = gps || (enc && (gyro || steer)) || rows;
     const auto& mode = m.modes()[m.modeFor(v)];
@@ -137,7 +139,7 @@ TEST(Supervisor, MultipleSimultaneousFaultsDownToLastSensor) {
   Supervisor sup(m, "dense_trees");
   sup.update(1.0, "dense_trees", {h1("gps"), h1("gyro")});
   EXPECT_EQ(sup.mode(), "no_gps");  // encoder + steering + rows
-  sup.update(2.0, "dense_trees", {h1("steering"), h1("stereo")});
+  sup.update(2.0, "dense_trees", {h1("steering")});
   EXPECT_EQ(sup.mode(), "position_only");  // only laser rows give a position
   EXPECT_EQ(sup.fusedSensors(), std::vector<std::string>{"laser_rows"});
   EXPECT_FALSE(sup.lost());
@@ -160,7 +162,7 @@ TEST(Supervisor, NonIsolatedAlarmExcludesNothingButIsReported) {
   sup.update(1.0, "dense_trees", {h1("gyro", false), h1("steering", false)});
   EXPECT_TRUE(sup.ambiguous());
   EXPECT_EQ(sup.mode(), "full");
-  EXPECT_EQ(sup.validity(), std::vector<bool>(6, true));
+  EXPECT_EQ(sup.validity(), std::vector<bool>(m.sensors().size(), true));
   sup.update(1.1, "dense_trees", {});
   EXPECT_FALSE(sup.ambiguous());
 }
@@ -276,10 +278,10 @@ motion_models:
   - {name: gnss, speed: gps, turn: none}
   - {name: none, speed: none, turn: none}
 modes:
-  - {name: full, all: [gps, encoder], fuse: [gps, encoder], residual_set: full, gives: pose}
-  - {name: gnss, all: [gps], fuse: [gps], residual_set: gnss, gives: position}
-  - {name: dr, all: [encoder], fuse: [encoder], residual_set: dr, gives: pose}
-  - {name: lost, fuse: [], residual_set: none, gives: none}
+  - {name: full, all: [gps, encoder], fuse: [gps, encoder], gives: pose}
+  - {name: gnss, all: [gps], fuse: [gps], gives: position}
+  - {name: dr, all: [encoder], fuse: [encoder], gives: pose}
+  - {name: lost, fuse: [], gives: none}
 )";
 
 DataFileError loadError(const std::string& text) {
@@ -316,18 +318,15 @@ TEST(SupervisorModel, ValidationErrorsNameFileFieldAndValue) {
   }
   {
     // Without the catch-all 'lost' the empty vector has no mode.
-    const auto e = loadError(
-        replaced(kSmall, "  - {name: lost, fuse: [], residual_set: none, gives: none}\n", ""));
+    const auto e = loadError(replaced(kSmall, "  - {name: lost, fuse: [], gives: none}\n", ""));
     EXPECT_EQ(e.file(), "bad.yaml");
     EXPECT_EQ(e.field(), "modes");
     EXPECT_NE(e.reason().find("{gps=0, encoder=0}"), std::string::npos) << e.what();
   }
   {
     // 'lost' before 'dr': encoder alone would give no position though it is a source.
-    std::string t =
-        replaced(kSmall, "  - {name: lost, fuse: [], residual_set: none, gives: none}\n", "");
-    t = replaced(t, "  - {name: dr",
-                 "  - {name: lost, fuse: [], residual_set: none, gives: none}\n  - {name: dr");
+    std::string t = replaced(kSmall, "  - {name: lost, fuse: [], gives: none}\n", "");
+    t = replaced(t, "  - {name: dr", "  - {name: lost, fuse: [], gives: none}\n  - {name: dr");
     const auto e = loadError(t);
     EXPECT_EQ(e.field(), "modes[2]");
     EXPECT_NE(e.reason().find("{gps=0, encoder=1}"), std::string::npos) << e.what();
@@ -370,13 +369,13 @@ TEST(SupervisorModel, ValidationErrorsNameFileFieldAndValue) {
   }
 }
 
-// Every validity vector (2^6) in every semantic state: the motion model of the mode reads
+// Every validity vector (2^n) in every semantic state: the motion model of the mode reads
 // only sensors the mode fuses (so never an excluded one), and a mode claiming a pose has a
 // speed and a turn-rate source.
 TEST(Supervisor, EveryValidityVectorPredictsFromFusedSensorsOnly) {
   const SupervisorModel m = shipped();
   const std::size_t n = m.sensors().size();
-  ASSERT_EQ(n, 6u);
+  ASSERT_EQ(n, 5u);  // gps, gyro, encoder, steering, laser_rows
   std::set<std::string> seen;
   for (const auto& sem : m.semanticStates()) {
     for (unsigned mask = 0; mask < (1u << n); ++mask) {

@@ -10,8 +10,8 @@
 //  - modes in priority order (the FIRST mode whose condition holds is the mode). A condition
 //    is on the usable vector (valid AND available in the semantic state): `all` sensors usable,
 //    `none` of some usable, `any` of a list of groups (each group all usable). Every mode has
-//    an action (`fuse`: sensors fused, `residual_set`: key of the residual set) and `gives`
-//    (pose | position | none).
+//    an action (`fuse`: sensors fused; the residuals in use follow from the sensors and the
+//    semantic state, config/residuals.yaml) and `gives` (pose | position | none).
 //  - every one of the 2^n usable vectors must match a mode; a mode giving `none` must be
 //    matched exactly when no position source (also data: `position_sources`, groups) is usable.
 //
@@ -65,7 +65,6 @@ struct SupervisorMode {
   std::string name;
   ModeCondition condition;
   std::vector<std::size_t> fuse;  // sensor indices fused by the filter (restricted to usable)
-  std::string residual_set;       // key of the residual set
   ModeGives gives = ModeGives::kPose;
 };
 
@@ -139,7 +138,6 @@ class Supervisor {
   const MotionModel& motionModel() const;
   /// Sensors the residuals (structural analysis) are to be computed for: the usable ones.
   std::vector<std::string> residualSensors() const;
-  const std::string& residualSetKey() const { return modeData().residual_set; }
   bool ambiguous() const { return ambiguous_; }  ///< last update had a non-isolated H1
   bool lost() const { return modeData().gives == ModeGives::kNone; }
   const std::vector<SupervisorTransition>& history() const { return history_; }
