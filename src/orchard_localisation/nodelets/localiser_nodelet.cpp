@@ -8,6 +8,7 @@
 // localisation/row_lines (markers), map -> odom on /tf, /diagnostics.
 // Parameters: see the README table "orchard_localisation/Localiser".
 #include <diagnostic_updater/diagnostic_updater.h>
+
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
@@ -32,6 +33,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <pluginlib/class_list_macros.hpp>
@@ -156,6 +158,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     config_.time_jump_reset = 5.0;
     pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
+    pnh.param("status_wait", status_wait_, status_wait_);
     pnh.param("gps_bias_share", config_.gps_bias_share, config_.gps_bias_share);
     pnh.param("gps_white_adapt_fixes", config_.gps_white_adapt_fixes,
               config_.gps_white_adapt_fixes);
@@ -293,20 +296,52 @@ class LocaliserNodelet : public nodelet::Nodelet {
     localiser_->addGyro(m->header.stamp.toSec(), m->angular_velocity.z);
     afterInput(m->header.stamp);
   }
-  void onStatus(const orchard_msgs::GnssStatus::ConstPtr& m) { quality_ = m->quality; }
+  // A fix goes to the localiser with the quality of the GnssStatus of its own stamp: the
+  // driver publishes both with one stamp on two topics, and either may arrive first (the
+  // first fix of a new quality paired with the previous status would start no new GNSS
+  // error process). A fix waits for its status until a message stamped ~status_wait later
+  // arrives, then goes with the latest quality (counted); without any GnssStatus stream, it
+  // goes at once with what NavSatStatus says.
+  void onStatus(const orchard_msgs::GnssStatus::ConstPtr& m) {
+    quality_ = m->quality;
+    statuses_.emplace_back(m->header.stamp, m->quality);
+    while (statuses_.size() > 50) statuses_.pop_front();
+    latest_gnss_stamp_ = m->header.stamp.toSec();
+    releaseFixes();
+  }
   void onFix(const sensor_msgs::NavSatFix::ConstPtr& m) {
     if (m->status.status < sensor_msgs::NavSatStatus::STATUS_FIX || !std::isfinite(m->latitude) ||
         !std::isfinite(m->longitude)) {
       ++fixes_without_position_;
       return;
     }
+    pending_fixes_.push_back(m);
+    latest_gnss_stamp_ = m->header.stamp.toSec();
+    releaseFixes();
+  }
+  void releaseFixes() {
+    while (!pending_fixes_.empty()) {
+      const sensor_msgs::NavSatFix::ConstPtr m = pending_fixes_.front();
+      int quality = -1;
+      for (auto it = statuses_.rbegin(); it != statuses_.rend() && quality < 0; ++it)
+        if (it->first == m->header.stamp) quality = it->second;
+      if (quality < 0 && !statuses_.empty()) {
+        const double waited = latest_gnss_stamp_ - m->header.stamp.toSec();
+        if (waited >= 0.0 && waited < status_wait_) return;  // its status may still come
+        quality = quality_;
+        ++fixes_without_status_;
+      }
+      pending_fixes_.pop_front();
+      processFix(m, quality);
+    }
+  }
+  void processFix(const sensor_msgs::NavSatFix::ConstPtr& m, int quality) {
     const Eigen::Vector2d xy = map_->datum().wgs84ToMap({m->latitude, m->longitude});
     Eigen::Matrix2d cov;
     // NavSatFix covariance is ENU = the map's x, y (grid and true north differ by the
     // meridian convergence, a few degrees at most: negligible for a covariance).
     cov << m->position_covariance[0], m->position_covariance[1], m->position_covariance[3],
         m->position_covariance[4];
-    int quality = quality_;
     if (quality < 0) {  // no GnssStatus: take what NavSatStatus says
       quality = m->status.status == sensor_msgs::NavSatStatus::STATUS_GBAS_FIX   ? 4
                 : m->status.status == sensor_msgs::NavSatStatus::STATUS_SBAS_FIX ? 2
@@ -531,6 +566,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     stat.add("re-filterings from the history", localiser_->refilterings());
     stat.add("processing delay (s)", e.processing_delay);
     stat.add("fixes without position", fixes_without_position_);
+    stat.add("fixes without their GnssStatus", fixes_without_status_);
     stat.add("tf lookups missed", tf_misses_);
     stat.add("bad semantic states", bad_semantic_);
   }
@@ -545,6 +581,11 @@ class LocaliserNodelet : public nodelet::Nodelet {
   std::unique_ptr<Localiser> localiser_;
   std::string error_;
   int quality_ = -1;
+  std::deque<std::pair<ros::Time, int>> statuses_;  // the latest GnssStatus (stamp, quality)
+  std::deque<sensor_msgs::NavSatFix::ConstPtr> pending_fixes_;
+  double latest_gnss_stamp_ = 0.0;
+  double status_wait_ = 0.3;  // s of stamps
+  long fixes_without_status_ = 0;
   std::optional<Eigen::Vector3d> initial_pose_;
   double initial_sigma_xy_ = 1.0, initial_sigma_yaw_ = 0.1;
   long fixes_without_position_ = 0, tf_misses_ = 0, bad_semantic_ = 0;
