@@ -72,6 +72,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_row_features.cpp
     test/test_structural_analysis.cpp
     test/test_supervisor.cpp
+    test/test_fix_quality_pairing.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE

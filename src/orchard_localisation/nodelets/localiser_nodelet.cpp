@@ -33,7 +33,6 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <pluginlib/class_list_macros.hpp>
@@ -41,6 +40,7 @@
 
 #include "orchard_common/data_file.hpp"
 #include "orchard_drivers/odometry_model.hpp"
+#include "orchard_localisation/fix_quality_pairing.hpp"
 #include "orchard_localisation/localiser.hpp"
 #include "orchard_map/orchard_map.hpp"
 
@@ -159,6 +159,9 @@ class LocaliserNodelet : public nodelet::Nodelet {
     pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
     pnh.param("status_wait", status_wait_, status_wait_);
+    if (!(status_wait_ >= 0.0))
+      throw std::invalid_argument("parameter ~status_wait must be >= 0 s");
+    pairing_ = FixQualityPairing<sensor_msgs::NavSatFix::ConstPtr>(status_wait_);
     pnh.param("gps_bias_share", config_.gps_bias_share, config_.gps_bias_share);
     pnh.param("gps_white_adapt_fixes", config_.gps_white_adapt_fixes,
               config_.gps_white_adapt_fixes);
@@ -296,17 +299,10 @@ class LocaliserNodelet : public nodelet::Nodelet {
     localiser_->addGyro(m->header.stamp.toSec(), m->angular_velocity.z);
     afterInput(m->header.stamp);
   }
-  // A fix goes to the localiser with the quality of the GnssStatus of its own stamp: the
-  // driver publishes both with one stamp on two topics, and either may arrive first (the
-  // first fix of a new quality paired with the previous status would start no new GNSS
-  // error process). A fix waits for its status until a message stamped ~status_wait later
-  // arrives, then goes with the latest quality (counted); without any GnssStatus stream, it
-  // goes at once with what NavSatStatus says.
+  // A fix goes to the localiser with the quality of the GnssStatus of its own stamp
+  // (FixQualityPairing: the two topics arrive in either order).
   void onStatus(const orchard_msgs::GnssStatus::ConstPtr& m) {
-    quality_ = m->quality;
-    statuses_.emplace_back(m->header.stamp, m->quality);
-    while (statuses_.size() > 50) statuses_.pop_front();
-    latest_gnss_stamp_ = m->header.stamp.toSec();
+    pairing_.addStatus(m->header.stamp.toSec(), m->quality);
     releaseFixes();
   }
   void onFix(const sensor_msgs::NavSatFix::ConstPtr& m) {
@@ -315,25 +311,11 @@ class LocaliserNodelet : public nodelet::Nodelet {
       ++fixes_without_position_;
       return;
     }
-    pending_fixes_.push_back(m);
-    latest_gnss_stamp_ = m->header.stamp.toSec();
+    pairing_.addFix(m->header.stamp.toSec(), m);
     releaseFixes();
   }
   void releaseFixes() {
-    while (!pending_fixes_.empty()) {
-      const sensor_msgs::NavSatFix::ConstPtr m = pending_fixes_.front();
-      int quality = -1;
-      for (auto it = statuses_.rbegin(); it != statuses_.rend() && quality < 0; ++it)
-        if (it->first == m->header.stamp) quality = it->second;
-      if (quality < 0 && !statuses_.empty()) {
-        const double waited = latest_gnss_stamp_ - m->header.stamp.toSec();
-        if (waited >= 0.0 && waited < status_wait_) return;  // its status may still come
-        quality = quality_;
-        ++fixes_without_status_;
-      }
-      pending_fixes_.pop_front();
-      processFix(m, quality);
-    }
+    for (const auto& [fix, quality] : pairing_.release()) processFix(fix, quality);
   }
   void processFix(const sensor_msgs::NavSatFix::ConstPtr& m, int quality) {
     const Eigen::Vector2d xy = map_->datum().wgs84ToMap({m->latitude, m->longitude});
@@ -566,7 +548,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     stat.add("re-filterings from the history", localiser_->refilterings());
     stat.add("processing delay (s)", e.processing_delay);
     stat.add("fixes without position", fixes_without_position_);
-    stat.add("fixes without their GnssStatus", fixes_without_status_);
+    stat.add("fixes without their GnssStatus", pairing_.unpaired());
     stat.add("tf lookups missed", tf_misses_);
     stat.add("bad semantic states", bad_semantic_);
   }
@@ -580,12 +562,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
   LocaliserConfig config_;
   std::unique_ptr<Localiser> localiser_;
   std::string error_;
-  int quality_ = -1;
-  std::deque<std::pair<ros::Time, int>> statuses_;  // the latest GnssStatus (stamp, quality)
-  std::deque<sensor_msgs::NavSatFix::ConstPtr> pending_fixes_;
-  double latest_gnss_stamp_ = 0.0;
-  double status_wait_ = 0.3;  // s of stamps
-  long fixes_without_status_ = 0;
+  double status_wait_ = 0.3;  // s of stamps (~status_wait)
+  FixQualityPairing<sensor_msgs::NavSatFix::ConstPtr> pairing_{status_wait_};
   std::optional<Eigen::Vector3d> initial_pose_;
   double initial_sigma_xy_ = 1.0, initial_sigma_yaw_ = 0.1;
   long fixes_without_position_ = 0, tf_misses_ = 0, bad_semantic_ = 0;
