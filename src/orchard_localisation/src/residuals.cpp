@@ -348,21 +348,21 @@ ResidualModel residualModelFromNode(const DataNode& root, const std::string& sou
     if (m.residualIndex(r.name).has_value()) rs.at(i)["name"].fail("duplicate residual name");
     m.residuals.push_back(std::move(r));
   }
-  m.signatures.faults = m.sensors;
-  for (const auto& r : m.residuals) {
-    m.signatures.residuals.push_back(r.name);
-    std::vector<bool> row(m.sensors.size(), false);
-    for (std::size_t f = 0; f < m.sensors.size(); ++f) row[f] = contains(r.signature, m.sensors[f]);
-    m.signatures.incidence.push_back(row);
-  }
+  // residuals x sensors: the signature, and the sensors each residual reads.
+  auto matrix = [&m](std::vector<std::string> ResidualSpec::*column) {
+    FaultSignatureMatrix out;
+    out.faults = m.sensors;
+    for (const auto& r : m.residuals) {
+      out.residuals.push_back(r.name);
+      std::vector<bool> row(m.sensors.size(), false);
+      for (std::size_t f = 0; f < m.sensors.size(); ++f) row[f] = contains(r.*column, m.sensors[f]);
+      out.incidence.push_back(row);
+    }
+    return out;
+  };
+  m.signatures = matrix(&ResidualSpec::signature);
   m.signatures.validate();
-  m.reads.faults = m.sensors;
-  for (const auto& r : m.residuals) {
-    m.reads.residuals.push_back(r.name);
-    std::vector<bool> row(m.sensors.size(), false);
-    for (std::size_t f = 0; f < m.sensors.size(); ++f) row[f] = contains(r.sensors, m.sensors[f]);
-    m.reads.incidence.push_back(row);
-  }
+  m.reads = matrix(&ResidualSpec::sensors);
   return m;
 }
 }  // namespace
