@@ -158,10 +158,10 @@ class LocaliserNodelet : public nodelet::Nodelet {
     config_.time_jump_reset = 5.0;
     pnh.param("time_jump_reset", config_.time_jump_reset, config_.time_jump_reset);
     pnh.param("min_init_quality", config_.min_init_quality, config_.min_init_quality);
-    pnh.param("status_wait", status_wait_, status_wait_);
-    if (!(status_wait_ >= 0.0))
-      throw std::invalid_argument("parameter ~status_wait must be >= 0 s");
-    pairing_ = FixQualityPairing<sensor_msgs::NavSatFix::ConstPtr>(status_wait_);
+    double status_wait = 0.3;  // s of stamps
+    pnh.param("status_wait", status_wait, status_wait);
+    if (!(status_wait >= 0.0)) throw std::invalid_argument("parameter ~status_wait must be >= 0 s");
+    pairing_ = FixQualityPairing<sensor_msgs::NavSatFix::ConstPtr>(status_wait);
     pnh.param("gps_bias_share", config_.gps_bias_share, config_.gps_bias_share);
     pnh.param("gps_white_adapt_fixes", config_.gps_white_adapt_fixes,
               config_.gps_white_adapt_fixes);
@@ -562,8 +562,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
   LocaliserConfig config_;
   std::unique_ptr<Localiser> localiser_;
   std::string error_;
-  double status_wait_ = 0.3;  // s of stamps (~status_wait)
-  FixQualityPairing<sensor_msgs::NavSatFix::ConstPtr> pairing_{status_wait_};
+  FixQualityPairing<sensor_msgs::NavSatFix::ConstPtr> pairing_;  // ~status_wait
   std::optional<Eigen::Vector3d> initial_pose_;
   double initial_sigma_xy_ = 1.0, initial_sigma_yaw_ = 0.1;
   long fixes_without_position_ = 0, tf_misses_ = 0, bad_semantic_ = 0;

@@ -534,18 +534,6 @@ void LocalisationEkf::reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& 
   impl_->initialised = true;
 }
 
-void LocalisationEkf::resetPose(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance) {
-  checkPose("resetPose", pose, covariance);
-  if (!impl_->initialised) {
-    reset(pose, covariance);
-    return;
-  }
-  impl_->x.head<3>() << pose[0], pose[1], orchard_common::wrapAngle(pose[2]);
-  impl_->P.topRows<3>().setZero();
-  impl_->P.leftCols<3>().setZero();
-  impl_->P.topLeftCorner<3, 3>() = 0.5 * (covariance + covariance.transpose());
-}
-
 void LocalisationEkf::setGnssErrorModel(double sigma, bool new_process) {
   if (!std::isfinite(sigma) || sigma <= 0.0) return;
   Impl& m = *impl_;
@@ -565,8 +553,6 @@ void LocalisationEkf::setGnssErrorModel(double sigma, bool new_process) {
   }
   m.gnss_sigma = sigma;
 }
-
-double LocalisationEkf::gnssErrorSigma() const { return impl_->gnss_sigma; }
 
 EkfStatus LocalisationEkf::predictWithGyro(double dt, double v, double gyro_yaw_rate,
                                            bool encoder_speed) {

@@ -125,9 +125,6 @@ class LocalisationEkf {
   void reset(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance, double gyro_bias = 0.0,
              double gyro_bias_sigma = 0.002, double encoder_scale = 0.0,
              double encoder_scale_sigma = 0.0);
-  /// Sets the pose part only (x, y, psi and their 3x3 covariance; the other states and their
-  /// variances kept, the cross-covariances of the pose cleared). Throws as reset().
-  void resetPose(const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance);
 
   /// The GNSS error process of the fixes from now on: stationary sigma (m, per axis) of its
   /// slow part. new_process: the receiver's solution changed (fix quality): b restarts at 0
@@ -135,7 +132,6 @@ class LocalisationEkf {
   /// extra variance, a smaller one is reached by the Gauss-Markov decay. sigma <= 0 or
   /// non-finite: ignored.
   void setGnssErrorModel(double sigma, bool new_process);
-  double gnssErrorSigma() const;
 
   /// Gyro input model: travels v dt with yaw rate gyro_yaw_rate - b_g. dt == 0 is a no-op
   /// (Ok), dt < 0 InvalidCovariance, non-finite input NonFinite. encoder_speed: v is the
