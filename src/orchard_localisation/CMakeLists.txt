@@ -31,10 +31,12 @@ add_library(${PROJECT_NAME}_core
   src/hypothesis_tests.cpp
   src/isolation.cpp
   src/localiser.cpp
+  src/residual_generator.cpp
   src/residuals.cpp
   src/row_features.cpp
   src/structural_analysis.cpp
   src/supervisor.cpp
+  src/tractor_equations.cpp
 )
 target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
   ${MRPT_LIBRARIES} ${PCL_LIBRARIES})
@@ -81,6 +83,7 @@ if(CATKIN_ENABLE_TESTING)
   # The localiser and its residual generators (config/residuals.yaml).
   catkin_add_gtest(test_${PROJECT_NAME}_localiser
     test/test_localiser.cpp
+    test/test_residual_generator.cpp
     test/test_residuals.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${PROJECT_NAME}_localiser ${PROJECT_NAME}_core GTest::gtest_main)

@@ -50,8 +50,9 @@ residuals:
            false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: turn_gyro_steering
     description: "gyro turn rate (EKF bias removed) vs the steering model v tan(theta) / L"
-    kind: turn_gyro_steering
+    kind: sequential
     constraints: [m1, m2, m4, c3]
+    residual_equation: m4
     weak: [encoder]
     weak_reason: "an encoder scale error changes v tan(theta)/L by the same few per cent only"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
@@ -61,11 +62,12 @@ residuals:
     normalisation: {sigma: 0.003, sigma_rel: 0.03, sigma_steer: 0.25}
     test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: turn_gyro_wheels
-    description: "gyro turn rate vs the wheel-difference turn rate (the differential form of f_odo,rot of c3)"
-    kind: turn_gyro_wheels
-    constraints: [m1, m2, m4, c3]
-    weak: [encoder, steering]
-    weak_reason: "the wheel-difference form of c3 does not use theta; an encoder scale error scales the difference by a few per cent only"
+    description: "gyro turn rate vs the rear wheels' difference turn rate (c7)"
+    kind: sequential
+    constraints: [m1, m4, c7]
+    residual_equation: m4
+    weak: [encoder]
+    weak_reason: "an encoder scale error scales the wheel difference by a few per cent only"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     rate: 2
     window: 0.5
@@ -76,11 +78,13 @@ residuals:
     normalisation: {sigma: 0.002, sigma_rel: 0.03, sigma_steer: 0.25}
     test: {type: cusum, change: 3.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: speed_encoder_gps
-    description: "encoder distance vs GPS antenna displacement over 5 s"
-    kind: speed_encoder_gps
+    description: "GPS antenna displacement vs the dead-reckoned one (encoders, steering model) over 5 s, along the motion"
+    kind: sequential
     constraints: [m1, m2, m3, c1, c2, c3, c4, c5]
+    residual_equation: m3
+    component: along_motion
     weak: [steering]
-    weak_reason: "the heading only rotates the displacement; its length does not depend on it"
+    weak_reason: "the steering model only turns the displacement; its component along the motion barely changes"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     # 5 s windows: the GPS error is a 20 s Gauss-Markov process, its change over T grows as
     # sqrt(2 (1 - exp(-T/20))) sigma (0.66 sigma at 5 s) while a scale fault grows as T

@@ -63,7 +63,7 @@ ConstraintModel ConstraintModel::fromNode(const DataNode& root) {
     const DataNode item = list.at(i);
     if (!item.isMap()) item.fail("a constraint must be a map with name and variables");
     item.allowOnly({"name", "variables", "sensor", "dropped_in", "differential", "solvable_for",
-                    "description"});
+                    "equation", "extension", "description"});
     Constraint c;
     c.name = item["name"].asString();
     if (!names.insert(c.name).second) item["name"].fail("duplicate constraint name");
@@ -97,6 +97,8 @@ ConstraintModel ConstraintModel::fromNode(const DataNode& root) {
           solvable->at(j).fail("not an unknown variable of this constraint");
     }
     c.differential = item.get("differential", false);
+    c.equation = item.get("equation", "");
+    c.extension = item.get("extension", false);
     c.description = item.get("description", "");
     m.constraints_.push_back(std::move(c));
   }
@@ -124,6 +126,26 @@ ConstraintModel ConstraintModel::variant(const std::vector<std::string>& availab
     out.constraints_.push_back(c);
   }
   return out;
+}
+
+ConstraintModel ConstraintModel::without(const std::vector<std::string>& constraint_names) const {
+  ConstraintModel out = *this;
+  out.constraints_.clear();
+  for (const auto& name : constraint_names)
+    if (std::none_of(constraints_.begin(), constraints_.end(),
+                     [&name](const Constraint& c) { return c.name == name; }))
+      throw ModelVariantError("unknown constraint '" + name + "' (not in the model " + source_ +
+                              ")");
+  for (const auto& c : constraints_)
+    if (!contains(constraint_names, c.name)) out.constraints_.push_back(c);
+  return out;
+}
+
+ConstraintModel ConstraintModel::withoutExtensions() const {
+  std::vector<std::string> names;
+  for (const auto& c : constraints_)
+    if (c.extension) names.push_back(c.name);
+  return without(names);
 }
 
 }  // namespace orchard_localisation

@@ -58,17 +58,11 @@ bool rowState(const std::string& s) {
   return s == "dense_trees" || s == "sparse_trees" || s == "end_of_row";
 }
 
-// Accumulator of one windowed turn-rate residual.
-struct TurnWindow {
-  double time = 0.0, gyro = 0.0, model = 0.0, dist = 0.0, steer = 0.0;
-  void clear() { *this = TurnWindow(); }
-};
-
 struct GpsFix {
   double t = 0.0;
   Eigen::Vector2d p = Eigen::Vector2d::Zero();
   double sigma = 0.0;
-  double odo = 0.0, heading = 0.0, steer = 0.0;
+  double odo = 0.0;
 };
 
 }  // namespace
@@ -180,8 +174,7 @@ struct FilterState {
   double enc_t = -kInf, enc_v = 0.0;
   bool have_counts = false;
   std::int64_t last_left = 0, last_right = 0;
-  double odo = 0.0;          // cumulative encoder distance (calibrated)
-  double heading_int = 0.0;  // integrated turn rate of the predictions
+  double odo = 0.0;  // cumulative encoder distance (calibrated)
   double gps_t = -kInf, returns_t = -kInf, scan_t = -kInf;
   double first_t = kNaN;
   int last_quality = -1;
@@ -194,8 +187,8 @@ struct FilterState {
   std::optional<GpsFix> prev_fix;
   double prev_fix_psi = 0.0;
   int prev_fix_quality = -1;
-  std::optional<GpsFix> speed_anchor;
-  TurnWindow win_steer, win_wheels;
+  // Per residual: the generic generator of a sequential residual (residual_generator.hpp).
+  std::vector<std::optional<SequentialResidualGenerator>> gens;
   double v_used = 0.0, rate_used = 0.0, var_v = 0.0, var_rate = 0.0;
   double enc_rate = 0.0;              // wheel-difference turn rate of the last encoder step
   std::string motion_model = "none";  // of the last prediction
@@ -336,7 +329,7 @@ struct Localiser::Impl : FilterState {
     gyro_t = steer_t = enc_t = gps_t = returns_t = scan_t = -kInf;
     gyro_rate = steer_angle = enc_v = 0.0;
     have_counts = false;
-    odo = heading_int = 0.0;
+    odo = 0.0;
     first_t = kNaN;
     last_quality = -1;
     gps_hist.clear();
@@ -344,9 +337,11 @@ struct Localiser::Impl : FilterState {
     gps_white_n.fill(0);
     prev_fix.reset();
     prev_fix_quality = -1;
-    speed_anchor.reset();
-    win_steer.clear();
-    win_wheels.clear();
+    gens.clear();
+    for (const auto& r : rmodel.residuals) {
+      gens.emplace_back();
+      if (r.plan) gens.back().emplace(*r.plan, tractorEquations(), r.window);
+    }
     v_used = rate_used = var_v = var_rate = enc_rate = 0.0;
     motion_model = "none";
     speed_missing_since = turn_missing_since = kNaN;
@@ -624,7 +619,6 @@ struct Localiser::Impl : FilterState {
     v_used = encoder_speed ? v * (1.0 + ekf.encoderScale()) : v;  // the true speed
     rate_used = rate;
     var_v = std::pow(cfg.ekf.sigma_distance, 2) * std::abs(v) / std::max(dt, 1e-3) + var_v_psd;
-    heading_int += rate * dt;
     t_pred = t;
   }
 
@@ -811,40 +805,49 @@ struct Localiser::Impl : FilterState {
       init_turn += (fresh(gyro_t, in.t) ? gyro_rate - cfg.gyro_bias : 0.0) * dt;
       return;
     }
-    // Turn-rate residual windows (the gyro with the EKF's bias estimate).
-    const double g = gyro_rate - ekf.gyroBias();
-    if (fresh(gyro_t, in.t) && fresh(steer_t, in.t)) {
-      win_steer.time += dt;
-      win_steer.gyro += g * dt;
-      win_steer.model += steeringTurnRate(ds / dt, steer_angle, cfg.ekf.wheelbase) * dt;
-      win_steer.dist += std::abs(ds);
-      win_steer.steer += std::abs(steer_angle) * dt;
-    } else {
-      win_steer.clear();
-    }
-    if (fresh(gyro_t, in.t)) {
-      win_wheels.time += dt;
-      win_wheels.gyro += g * dt;
-      win_wheels.model += wheelTurnRate(dl, dr, cfg.track_width, dt) * dt;
-      win_wheels.dist += std::abs(ds);
-      win_wheels.steer += (fresh(steer_t, in.t) ? std::abs(steer_angle) : 0.0) * dt;
-    } else {
-      win_wheels.clear();
-    }
+    // Sequential residuals on the odometry clock: the knowns of this instant.
+    Values knowns = sensorKnowns(in.t);
+    Eigen::VectorXd counts(2);
+    counts << static_cast<double>(dl / k), static_cast<double>(dr / k);
+    knowns.set("n_enc", counts);
+    EquationContext ctx = equationContext(in.t);
+    ctx.dt = dt;
+    ctx.speed = ds / dt;
     for (std::size_t j = 0; j < rmodel.residuals.size(); ++j) {
-      const ResidualSpec& r = rmodel.residuals[j];
-      TurnWindow* w = r.kind == ResidualKind::kTurnGyroSteering ? &win_steer
-                      : r.kind == ResidualKind::kTurnGyroWheels ? &win_wheels
-                                                                : nullptr;
-      if (!w || w->time < r.window - 1e-6) continue;
-      const double speed = w->dist / w->time;
-      if (speed >= r.min_speed) {
-        const double res = (w->gyro - w->model) / w->time;
-        const double sd = r.normalisation.stddev(w->model / w->time, w->steer / w->time, kNaN);
-        sample(j, res, res / sd);
-      }
-      w->clear();
+      if (!gens[j]) continue;
+      if (auto s = gens[j]->step(knowns, ctx)) sequentialSample(j, *s);
     }
+  }
+
+  // The known variables of the sensors at `t` (a silent sensor's are absent).
+  Values sensorKnowns(double t) const {
+    Values v;
+    if (fresh(steer_t, t)) v.set("theta_meas", steer_angle);
+    if (fresh(gyro_t, t)) v.set("rho_gyro", gyro_rate);
+    if (ekf.initialised()) v.set("psi0", ekf.pose().z());
+    return v;
+  }
+
+  EquationContext equationContext(double t) const {
+    EquationContext c;
+    c.wheelbase = cfg.ekf.wheelbase;
+    c.track = cfg.track_width;
+    c.metres_per_count = metresPerCount();
+    c.gps_lever_arm = cfg.gps_lever_arm;
+    c.heading = ekf.initialised() ? ekf.pose().z() : 0.0;
+    c.gyro_bias = ekf.gyroBias();
+    c.steering = fresh(steer_t, t) ? steer_angle : kNaN;
+    return c;
+  }
+
+  // A sample of a sequential residual: the tested component, normalised.
+  void sequentialSample(std::size_t j, const GeneratorSample& s) {
+    const ResidualSpec& r = rmodel.residuals[j];
+    if (!(s.duration > 0.0) || s.distance / s.duration < r.min_speed) return;
+    const auto [res, magnitude] = testedComponent(s, r.component);
+    if (!std::isfinite(res)) return;
+    const double sd = r.normalisation.stddev(magnitude, s.mean_abs_steering, s.sigma_gps);
+    sample(j, res, res / sd);
   }
 
   void onGps(const Input& in) {
@@ -861,7 +864,7 @@ struct Localiser::Impl : FilterState {
     cov(1, 1) = std::max(cov(1, 1), floor2);
     const double sigma = std::sqrt(0.5 * cov.trace());
     gps_t = in.t;
-    GpsFix fix{in.t, in.p, sigma, odo, heading_int, steer_angle};
+    GpsFix fix{in.t, in.p, sigma, odo};
     gps_hist.push_back(fix);
     while (!gps_hist.empty() && in.t - gps_hist.front().t > 1.0 + 1e-6)
       gps_hist.pop_front();  // GPS speed over 1 s
@@ -886,8 +889,19 @@ struct Localiser::Impl : FilterState {
       const ResidualSpec& r = rmodel.residuals[j];
       if (r.kind == ResidualKind::kGpsInnovation && std::isfinite(dry.nis)) {
         sample(j, dry.nis, dry.nis);
-      } else if (r.kind == ResidualKind::kSpeedEncoderGps) {
-        speedResidual(j, r, fix);
+      } else if (gens[j] && gens[j]->evaluatedOn("R_gps") && !fused("gps")) {
+        // An excluded sensor's data starts and ends no window (and the statistic that
+        // carried its fault restarts): after the fault the first window starts afresh.
+        gens[j]->reset();
+        tests[j].reset();
+        reports[j].alarm = false;
+        reports[j].statistic = 0.0;
+      } else if (gens[j] && gens[j]->evaluatedOn("R_gps")) {
+        Values knowns = sensorKnowns(in.t);
+        knowns.set("R_gps", Eigen::VectorXd(in.p));
+        EquationContext ctx = equationContext(in.t);
+        ctx.sigma_gps = sigma;
+        if (auto s = gens[j]->measurement(in.t, knowns, ctx)) sequentialSample(j, *s);
       } else if (r.kind == ResidualKind::kLateralGpsLaser) {
         lateralResidual(j, r, fix, cov);
       }
@@ -957,35 +971,6 @@ struct Localiser::Impl : FilterState {
     const double c = std::cos(psi), s = std::sin(psi);
     return {c * cfg.gps_lever_arm.x() - s * cfg.gps_lever_arm.y(),
             s * cfg.gps_lever_arm.x() + c * cfg.gps_lever_arm.y()};
-  }
-
-  // Encoder vs GPS displacement over a window. A fix the GPS innovation test is alarmed on
-  // is known bad: its window would only repeat that alarm (a step gives a 2 m jump), so the
-  // window restarts and the test is reset (the GPS fault is explained by gps_innovation).
-  void speedResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix) {
-    for (std::size_t k = 0; k < rmodel.residuals.size(); ++k)
-      if (rmodel.residuals[k].kind == ResidualKind::kGpsInnovation && reports[k].alarm) {
-        speed_anchor.reset();
-        tests[j].reset();
-        reports[j].alarm = false;
-        reports[j].statistic = 0.0;
-        return;
-      }
-    if (!speed_anchor || fix.t - speed_anchor->t > 1.5 * r.window) {
-      speed_anchor = fix;
-      return;
-    }
-    if (fix.t - speed_anchor->t < r.window - 1e-6) return;
-    const GpsFix a = *speed_anchor;
-    speed_anchor = fix;
-    const double ds = fix.odo - a.odo;
-    if (std::abs(ds) / (fix.t - a.t) < r.min_speed) return;
-    const double predicted =
-        antennaDisplacement(ds, fix.heading - a.heading, cfg.gps_lever_arm.x());
-    const double res = predicted - (fix.p - a.p).norm();
-    const double sd = r.normalisation.stddev(ds, 0.5 * (std::abs(a.steer) + std::abs(fix.steer)),
-                                             std::max(a.sigma, fix.sigma));
-    sample(j, res, res / sd);
   }
 
   void lateralResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix,
@@ -1179,7 +1164,7 @@ struct Localiser::Impl : FilterState {
 
   void tryInitialise(const Input& in, const Eigen::Matrix2d& cov) {
     if (in.quality < cfg.min_init_quality) return;
-    GpsFix now{in.t, in.p, std::sqrt(0.5 * cov.trace()), odo, 0.0, 0.0};
+    GpsFix now{in.t, in.p, std::sqrt(0.5 * cov.trace()), odo};
     if (!init_first) {
       init_first = now;
       init_turn = 0.0;
@@ -1211,10 +1196,8 @@ struct Localiser::Impl : FilterState {
     ekf.reset(pose, P, cfg.gyro_bias, 0.002);
     initialised = true;
     t_pred = t;
-    heading_int = 0.0;
-    speed_anchor.reset();
-    win_steer.clear();
-    win_wheels.clear();
+    for (auto& g : gens)
+      if (g) g->reset();
     for (auto& test : tests) test.reset();
   }
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "orchard_common/data_file.hpp"
@@ -18,10 +19,8 @@ struct KindName {
   const char* name;
 };
 constexpr KindName kKinds[] = {
+    {ResidualKind::kSequential, "sequential"},
     {ResidualKind::kGpsInnovation, "gps_innovation"},
-    {ResidualKind::kTurnGyroSteering, "turn_gyro_steering"},
-    {ResidualKind::kTurnGyroWheels, "turn_gyro_wheels"},
-    {ResidualKind::kSpeedEncoderGps, "speed_encoder_gps"},
     {ResidualKind::kLateralGpsLaser, "lateral_gps_laser"},
     {ResidualKind::kRowInnovation, "row_innovation"},
 };
@@ -48,8 +47,9 @@ ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
                            const BipartiteGraph& graph,
                            const std::vector<std::pair<std::string, std::string>>& sensor_map,
                            const std::vector<std::string>& columns) {
-  n.allowOnly({"name", "kind", "constraints", "weak", "weak_reason", "semantic_states", "rate",
-               "window", "min_speed", "normalisation", "test", "description"});
+  n.allowOnly({"name", "kind", "constraints", "residual_equation", "component", "weak",
+               "weak_reason", "semantic_states", "rate", "window", "min_speed", "normalisation",
+               "test", "description"});
   ResidualSpec r;
   r.name = n["name"].asString();
   r.source = n.file() + ":" + std::to_string(n.line());
@@ -87,6 +87,29 @@ ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
       cs.at(i).fail(
           "constraint takes no part in the redundancy of the set (not in its over-determined "
           "part)");
+
+  if (r.kind == ResidualKind::kSequential) {
+    // The generic generator's plan: a minimal set (an MSO), solved along a matching.
+    const std::string eq = n.optional("residual_equation") ? n["residual_equation"].asString() : "";
+    try {
+      r.plan = planResidual(model, tractorEquations(), r.constraints, eq);
+    } catch (const PlanError& e) {
+      (n.optional("residual_equation") ? n["residual_equation"] : cs)
+          .fail(std::string("no residual generator for this set: ") + e.what());
+    }
+    if (auto comp = n.optional("component")) {
+      const std::string c = comp->asString();
+      if (c == "value")
+        r.component = ResidualComponent::kValue;
+      else if (c == "along_motion")
+        r.component = ResidualComponent::kAlongMotion;
+      else
+        comp->fail("unknown component (expected value or along_motion)");
+    }
+  } else {
+    for (const char* f : {"residual_equation", "component"})
+      if (n.has(f)) n[f].fail("only a sequential residual has this field");
+  }
 
   // Sensors needed: those of the measurement constraints.
   for (const auto& c : model.constraints())
@@ -140,9 +163,9 @@ ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
     r.normalisation.gps_factor = nn->get("gps_factor", 0.0);
     for (const char* f : {"sigma", "sigma_rel", "sigma_steer", "gps_factor"})
       if (nn->has(f)) (*nn)[f].asDouble(0.0, 1e3);
-    const bool nis =
+    const bool nis_kind =
         r.kind == ResidualKind::kGpsInnovation || r.kind == ResidualKind::kRowInnovation;
-    if (!nis && !(r.normalisation.sigma > 0.0))
+    if (!nis_kind && !(r.normalisation.sigma > 0.0))
       nn->fail("a scalar residual needs sigma > 0 (its constant noise)");
   } else if (r.kind != ResidualKind::kGpsInnovation && r.kind != ResidualKind::kRowInnovation) {
     n.fail("a scalar residual needs a normalisation (sigma > 0)");
@@ -439,21 +462,22 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
 
 // ------------------------------------------------------------------------ maths
 
+std::pair<double, double> testedComponent(const GeneratorSample& s, ResidualComponent c) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (c == ResidualComponent::kValue || s.residual.size() < 2 || s.predicted.size() < 2)
+    return {s.residual.size() ? s.residual(0) : nan,
+            s.predicted.size() ? std::abs(s.predicted(0)) : nan};
+  const double len = s.predicted.norm();
+  if (!(len > 1e-9)) return {nan, 0.0};
+  return {s.residual.dot(s.predicted) / len, len};
+}
+
 double steeringTurnRate(double v, double theta, double wheelbase) {
   return v * std::tan(theta) / wheelbase;
 }
 
 double wheelTurnRate(double d_left, double d_right, double track, double dt) {
   return (d_right - d_left) / (track * dt);
-}
-
-double antennaDisplacement(double ds, double dpsi, double lever_x) {
-  // base_link chord in the frame of the start of the window, then the lever arm rotation.
-  const double half = 0.5 * dpsi;
-  const double chord = std::abs(half) < 1e-9 ? ds : ds * std::sin(half) / half;
-  const Eigen::Vector2d base(chord * std::cos(half), chord * std::sin(half));
-  const Eigen::Vector2d lever(lever_x * (std::cos(dpsi) - 1.0), lever_x * std::sin(dpsi));
-  return (base + lever).norm();
 }
 
 double lineOffset(const Eigen::Vector2d& p, const Eigen::Vector2d& p0, const Eigen::Vector2d& d) {

@@ -59,7 +59,15 @@ void expectError(const std::string& from, const std::string& to, const std::stri
 }  // namespace
 
 TEST(ConstraintModel, ShippedTractorModelIsTable1) {
-  const ConstraintModel m = ConstraintModel::loadFile(kModel);
+  // The shipped file: Table 1 and c7 (the wheel-difference kinematics), an extension.
+  const ConstraintModel full = ConstraintModel::loadFile(kModel);
+  ASSERT_EQ(full.constraints().size(), 14u);
+  EXPECT_EQ(full.constraints()[6].name, "c7");
+  EXPECT_TRUE(full.constraints()[6].extension);
+  EXPECT_EQ(full.constraints()[6].equation, "odometry_rotation_wheels");
+  EXPECT_EQ(full.constraints()[6].variables, (std::vector<std::string>{"rho_b", "dL"}));
+  EXPECT_THROW(full.without({"c9"}), ModelVariantError);
+  const ConstraintModel m = full.withoutExtensions();
   EXPECT_EQ(m.unknowns(),
             (std::vector<std::string>{"dL", "theta", "R", "psi", "u_b", "u_g", "rho_b", "r"}));
   EXPECT_EQ(namesOf(m), (std::vector<std::string>{"c1", "c2", "c3", "c4", "c5", "c6", "m1", "m2",
@@ -97,7 +105,7 @@ TEST(ConstraintModel, VariantsDropAbsentSensorsAndStateConstraints) {
   } catch (const ModelVariantError& e) {
     EXPECT_NE(std::string(e.what()).find("'lidar'"), std::string::npos) << e.what();
   }
-  const ConstraintModel t = ConstraintModel::loadFile(kModel);
+  const ConstraintModel t = ConstraintModel::loadFile(kModel).withoutExtensions();
   EXPECT_EQ(t.variant(t.sensors(), "headland").constraints().size(), 10u);  // m5-m7 out
   EXPECT_EQ(t.variant(t.sensors(), "dense_trees").constraints().size(), 13u);
   EXPECT_EQ(t.variant({"encoder", "steering"}).constraints().size(), 8u);

@@ -57,7 +57,7 @@ std::string fileWith(const std::string& entry) {
          entry + "\n";
 }
 const std::string kGoodTurn =
-    "{name: t, kind: turn_gyro_steering, constraints: [m1, m2, m4, c3], "
+    "{name: t, kind: sequential, constraints: [m1, m2, m4, c3], "
     "semantic_states: [headland], rate: 10, normalisation: {sigma: 0.003}, "
     "test: {type: cusum, change: 3, false_alarm_interval: 3.6e5}}";
 
@@ -179,18 +179,13 @@ TEST(Isolation, AnAlarmOfAResidualReadingAnExcludedSensorIsExplained) {
   EXPECT_FALSE(by_reads.diagnosis.detected);
 }
 
-TEST(ResidualMaths, TurnRatesAndDisplacementOnConstructedInputs) {
+TEST(ResidualMaths, TurnRatesOffsetsAndNoiseOnConstructedInputs) {
   // v tan(theta)/L: 2 m/s, 0.2 rad, L = 1.9 m.
   EXPECT_NEAR(steeringTurnRate(2.0, 0.2, 1.9), 2.0 * std::tan(0.2) / 1.9, 1e-12);
   // A turn of radius R = 5 m at 1.5 m/s: the wheels at R -+ track/2 travel
   // (R -+ b/2) w dt; their difference over track and dt is w.
   const double w = 1.5 / 5.0, dt = 0.5, b = 1.3;
   EXPECT_NEAR(wheelTurnRate((5.0 - b / 2) * w * dt, (5.0 + b / 2) * w * dt, b, dt), w, 1e-12);
-  // Straight: the antenna moves as base_link.
-  EXPECT_NEAR(antennaDisplacement(1.5, 0.0, 0.3), 1.5, 1e-12);
-  // A quarter circle of radius 2 (ds = pi): base_link chord 2 sqrt(2); the antenna 0.3 m
-  // ahead goes from (0.3, 0) to (2, 2) + (0, 0.3) in the start frame -> |(1.7, 2.3)|.
-  EXPECT_NEAR(antennaDisplacement(M_PI, M_PI / 2, 0.3), std::hypot(1.7, 2.3), 1e-9);
   // Signed offset: + left of the direction.
   EXPECT_NEAR(lineOffset({1.0, 2.0}, {0.0, 0.0}, {0.0, 5.0}), -1.0, 1e-12);
   EXPECT_NEAR(lineOffset({-0.5, 2.0}, {0.0, 0.0}, {0.0, 5.0}), 0.5, 1e-12);
@@ -247,8 +242,18 @@ TEST(ResidualModelValidation, ErrorsNameFileLineFieldAndValue) {
       fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, weak: [encoder]")));
   EXPECT_EQ(e.field(), "residuals[0].weak");
   // Unknown kind, unknown key, overlapping window.
-  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("turn_gyro_steering"), "turn")));
+  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("sequential"), "turn")));
   EXPECT_EQ(e.field(), "residuals[0].kind");
+  // A residual equation with no generator: m1 as the residual needs c3 solved for dL.
+  e = loadError(fileWith(
+      std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, residual_equation: m1")));
+  EXPECT_EQ(e.field(), "residuals[0].residual_equation");
+  EXPECT_EQ(e.value(), "'m1'");
+  EXPECT_NE(std::string(e.what()).find("no residual generator"), std::string::npos) << e.what();
+  // Generator fields on an observer residual; an unknown component.
+  e = loadError(fileWith(
+      std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, component: sideways")));
+  EXPECT_EQ(e.field(), "residuals[0].component");
   e = loadError(
       fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, sigma: 1")));
   EXPECT_EQ(e.field(), "residuals[0].sigma");

@@ -63,7 +63,8 @@ std::set<std::vector<int>> bruteForceMsos(const BipartiteGraph& g) {
 }
 
 ConstraintModel tractor(const Names& sensors, const std::string& state = "") {
-  return ConstraintModel::loadFile(kModel).variant(sensors, state);
+  // Table 1 of the chapter (c7, the wheel-difference kinematics, extends it).
+  return ConstraintModel::loadFile(kModel).withoutExtensions().variant(sensors, state);
 }
 const Names kAll = {"encoder", "steering", "gps", "gyro", "laser"};
 

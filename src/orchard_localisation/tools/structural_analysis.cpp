@@ -1,4 +1,5 @@
-// structural_analysis [--model FILE] [--available SENSORS] [--semantic STATE] [--json OUT]
+// structural_analysis [--model FILE] [--available SENSORS] [--semantic STATE] [--extensions]
+//                     [--json OUT]
 // INTERFACES.md "Structural analysis tool". Exit 0 = done, 2 = bad arguments or bad model.
 #include <cstdlib>
 #include <fstream>
@@ -19,11 +20,13 @@ namespace {
 
 const char* kUsage =
     "usage: structural_analysis [--model FILE] [--available SENSORS] [--semantic STATE] "
-    "[--json OUT]\n"
+    "[--extensions] [--json OUT]\n"
     "  --model FILE       constraint model (default: $ORCHARD_TRACTOR_MODEL or the shipped\n"
     "                     config/tractor_model.yaml)\n"
     "  --available LIST   comma-separated sensors that are valid (default: all the model's)\n"
     "  --semantic STATE   semantic state whose model variant applies (e.g. headland)\n"
+    "  --extensions       include the model's `extension: true` constraints (not in the\n"
+    "                     chapter's Table 1, e.g. c7; left out by default)\n"
     "  --json OUT         write redundancy, mso_sets, isolability_classes, detectable,\n"
     "                     residuals as JSON\n";
 
@@ -47,12 +50,16 @@ int main(int argc, char** argv) {
   const char* env_model = std::getenv("ORCHARD_TRACTOR_MODEL");
   std::string model_path = env_model && *env_model ? env_model : ORCHARD_DEFAULT_MODEL;
   std::string available_text, semantic, json_path;
-  bool have_available = false;
+  bool have_available = false, extensions = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "-h" || arg == "--help") {
       std::cout << kUsage;
       return 0;
+    }
+    if (arg == "--extensions") {
+      extensions = true;
+      continue;
     }
     if (arg != "--model" && arg != "--available" && arg != "--semantic" && arg != "--json")
       return usageError("unknown argument '" + arg + "'");
@@ -67,7 +74,8 @@ int main(int argc, char** argv) {
     if (arg == "--json") json_path = value;
   }
   try {
-    const auto model = orchard_localisation::ConstraintModel::loadFile(model_path);
+    const auto full = orchard_localisation::ConstraintModel::loadFile(model_path);
+    const auto model = extensions ? full : full.withoutExtensions();
     const std::vector<std::string> available =
         have_available ? splitCommas(available_text) : model.sensors();
     const auto variant = model.variant(available, semantic);

@@ -24,6 +24,11 @@ struct Constraint {
   /// differential one, integral causality). Empty = any unknown it involves, except that a
   /// differential constraint defaults to its first unknown (the integrated state).
   std::vector<std::string> solvable_for;
+  /// Name of the equation's functions (residual_generator.hpp, tractorEquations()); "" =
+  /// none (the constraint is used by the structural analysis and the observer only).
+  std::string equation;
+  /// Not in Table 1 of the chapter (`extension: true`): left out by withoutExtensions().
+  bool extension = false;
   std::string description;
 };
 
@@ -53,6 +58,11 @@ class ConstraintModel {
   /// Undeclared sensor or state names throw ModelVariantError naming the value.
   ConstraintModel variant(const std::vector<std::string>& available_sensors,
                           const std::string& semantic_state = "") const;
+  /// The model without the named constraints (e.g. {"c7"}: Table 1 of the chapter).
+  /// Unknown names throw ModelVariantError.
+  ConstraintModel without(const std::vector<std::string>& constraint_names) const;
+  /// The model without its `extension: true` constraints (the chapter's Table 1).
+  ConstraintModel withoutExtensions() const;
 
  private:
   std::string source_;

@@ -32,17 +32,24 @@
 #include "orchard_localisation/constraint_model.hpp"
 #include "orchard_localisation/hypothesis_tests.hpp"
 #include "orchard_localisation/isolation.hpp"
+#include "orchard_localisation/residual_generator.hpp"
 
 namespace orchard_localisation {
 
-/// What a residual compares (the computation in the localiser).
+/// How a residual is generated. `sequential`: from the constraint equations of its set by
+/// the generic generator (residual_generator.hpp). The others are observer residuals: the
+/// EKF (or the row-line association) is their generator.
 enum class ResidualKind {
-  kGpsInnovation,     ///< GPS vs dead reckoning: the EKF's GPS innovation (NIS, 2 dof)
-  kTurnGyroSteering,  ///< gyro turn rate (bias removed) vs v tan(theta) / L
-  kTurnGyroWheels,    ///< gyro turn rate vs wheel-difference turn rate (dR - dL) / (track dt)
-  kSpeedEncoderGps,   ///< encoder distance vs GPS antenna displacement over a window
-  kLateralGpsLaser,   ///< GPS cross-row offset vs laser row offset (same mapped row)
-  kRowInnovation,     ///< laser row-line innovation vs map prediction (NIS, 2 dof)
+  kSequential,       ///< generic sequential generation along a matching of its set
+  kGpsInnovation,    ///< GPS vs dead reckoning: the EKF's GPS innovation (NIS, 2 dof)
+  kLateralGpsLaser,  ///< GPS cross-row offset vs laser row offset (same mapped row)
+  kRowInnovation,    ///< laser row-line innovation vs map prediction (NIS, 2 dof)
+};
+
+/// The scalar a vector residual of a sequential generator is tested on.
+enum class ResidualComponent {
+  kValue,        ///< the (scalar) residual itself
+  kAlongMotion,  ///< the component along the predicted displacement over the window
 };
 std::string toString(ResidualKind k);
 std::optional<ResidualKind> residualKindFromString(const std::string& s);
@@ -62,6 +69,10 @@ struct Normalisation {
 struct ResidualSpec {
   std::string name;
   ResidualKind kind = ResidualKind::kGpsInnovation;
+  /// Sequential residuals: the plan derived from the set (the residual equation may be
+  /// named with `residual_equation`), and the component tested.
+  std::optional<GeneratorPlan> plan;
+  ResidualComponent component = ResidualComponent::kValue;
   std::vector<std::string> constraints;      ///< constraint names of the model
   std::vector<std::string> sensors;          ///< needed (supervisor names), derived
   std::vector<std::string> weak;             ///< sensors of the set not in the signature
@@ -146,16 +157,17 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
                               const std::vector<bool>& active, const std::vector<bool>& excluded,
                               const FaultSignatureMatrix* reads = nullptr);
 
+/// The tested scalar of a sequential generator's sample and the magnitude of the compared
+/// signal (for the normalisation): kValue: r(0), |predicted(0)|; kAlongMotion: r . u with u
+/// the unit predicted displacement, and its length. NaN if undefined (no motion).
+std::pair<double, double> testedComponent(const GeneratorSample& s, ResidualComponent c);
+
 // ---- residual maths (pure functions, used by the localiser; tested on constructed inputs)
 
-/// Steering-model turn rate v tan(theta) / L.
+/// Steering-model turn rate v tan(theta) / L (the prediction's motion model).
 double steeringTurnRate(double v, double theta, double wheelbase);
 /// Wheel-difference turn rate (dR - dL) / (track dt).
 double wheelTurnRate(double d_left, double d_right, double track, double dt);
-/// Antenna displacement predicted from the encoder distance ds and the heading change dpsi
-/// over the window (arc with the lever arm l = antenna x in base_link): chord of the arc plus
-/// the lever arm rotation, |chord + (A(dpsi) - I) l|.
-double antennaDisplacement(double ds, double dpsi, double lever_x);
 /// Signed offset of a point from the line (p0, direction d), + = left of d.
 double lineOffset(const Eigen::Vector2d& p, const Eigen::Vector2d& p0, const Eigen::Vector2d& d);
 
