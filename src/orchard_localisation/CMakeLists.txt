@@ -34,6 +34,7 @@ add_library(${PROJECT_NAME}_core
   src/residual_generator.cpp
   src/residuals.cpp
   src/row_features.cpp
+  src/signature_design.cpp
   src/structural_analysis.cpp
   src/supervisor.cpp
   src/tractor_equations.cpp

@@ -3,23 +3,27 @@
 # the Localiser. Every residual names its constraint set of config/tractor_model.yaml
 # (Table 1); at load the set is checked to be structurally overdetermined with every
 # constraint in its over-determined part, and to exist in each semantic state listed.
-# The fault signature matrix (sensor faults x residuals) is derived from the sets: a
-# residual is sensitive to the sensors of its m-constraints minus `weak` ones (faults that
-# barely move it; listing them would break isolation by matching).
-#
-# Signatures (1 = the sensor's fault moves the residual strongly):
+# `kind: sequential` residuals are computed by the generic generator from the equations of
+# their set (include/orchard_localisation/residual_generator.hpp; each constraint names its
+# equation in tractor_model.yaml); the set must be an MSO set (one more constraint than
+# unknowns) with a plan under integral causality. The others are observer residuals: the
+# EKF's innovations and the row association are their generators.
+# The fault signature matrix (sensor faults x residuals) is derived, never written: a sensor
+# of a residual's set is in its signature iff its design fault (signature_design below)
+# moves the tested quantity by the test's detectable amount at one of the design drives,
+# computed by running the set's generator plan on that drive with and without the fault
+# (observer residuals: over one update interval). Sensors that cannot be evaluated (the
+# laser's constraints have no equation) stay in (structural). With the shipped files:
 #                        gps  gyro  encoder  steering  laser_rows
 #   gps_innovation        1    .      .        .         .
 #   turn_gyro_steering    .    1      .        1         .
 #   turn_gyro_wheels      .    1      .        .         .
 #   speed_encoder_gps     1    .      1        .         .
 #   lateral_gps_laser     1    .      .        .         1      (rows only)
-#   row_innovation        .    .      .        .         1      (rows only)
-# Between the rows all five columns differ; in the headland / open field (no laser rows)
-# gps {gps_innovation, speed_encoder_gps}, gyro {turn_gyro_steering, turn_gyro_wheels},
-# encoder {speed_encoder_gps} and steering {turn_gyro_steering} still differ. Isolation:
-# the single fault whose signature covers the alarms and leaves the fewest of its active
-# residuals silent; an ambiguous pattern is held `confirm_time` before it is acted on.
+#   row_innovation        .    1      1        1         1      (rows only, structural)
+# (scripts/structural_analysis --residuals prints the responses.) Isolation: the single
+# fault whose signature covers the alarms and leaves the fewest of its active residuals
+# silent; an ambiguous pattern is held `confirm_time` before it is acted on.
 #
 # Noise normalisation: z = r / sqrt(sigma^2 + (sigma_rel m)^2 + (sigma_steer |theta| m)^2 +
 # (gps_factor sigma_gps)^2), m = magnitude of the compared signal. Figures from the
@@ -37,13 +41,28 @@ isolation: {confirm_time: 1.2}
 # sensor; laser_rows: no valid return at all in a row state while the map puts trees in
 # the laser's fan (blackout).
 data_timeouts: {gps: 0.5, gyro: 0.2, encoder: 0.2, steering: 0.2, laser_rows: 0.25}
+# What the signatures are derived for: the smallest fault per sensor the diagnosis is
+# required to find (the fault suite's lower bounds: a 0.3 m GPS step, a 2 % encoder scale
+# error, 0.005 rad/s (0.3 deg/s) of gyro bias, a 0.02 rad (1.1 deg) steering offset) and the
+# drives it must find them in (a row at working speed, a headland turn). gps_sigma: the
+# fixes' sigma at design, RTK fixed (receiver specification 1-2 cm).
+signature_design:
+  gps_sigma: 0.02
+  faults:
+    gps: {offset: 0.3}
+    gyro: {offset: 0.005}
+    encoder: {scale: 0.02}
+    steering: {offset: 0.02}
+  drives:
+    - {name: row, speed: 1.5, steering: 0.0}
+    - {name: headland_turn, speed: 1.0, steering: 0.35}
 residuals:
   - name: gps_innovation
     description: "GPS vs dead reckoning: NIS of the EKF's GPS innovation, before fusing it"
     kind: gps_innovation
     constraints: [m1, m2, m3, m4, c1, c2, c4, c5]
-    weak: [encoder, steering, gyro]
-    weak_reason: "the 10 Hz GPS updates keep the prediction error of an odometry fault below the GPS noise"
+    # The innovation's sigma at design (RTK fixed): the test itself uses the EKF's S.
+    normalisation: {sigma: 0.02}
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     rate: 10
     test: {type: chi_square, dof: 2, change: 100, single_sample: true,
@@ -53,8 +72,6 @@ residuals:
     kind: sequential
     constraints: [m1, m2, m4, c3]
     residual_equation: m4
-    weak: [encoder]
-    weak_reason: "an encoder scale error changes v tan(theta)/L by the same few per cent only"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     rate: 10
     window: 0.1
@@ -66,8 +83,6 @@ residuals:
     kind: sequential
     constraints: [m1, m4, c7]
     residual_equation: m4
-    weak: [encoder]
-    weak_reason: "an encoder scale error scales the wheel difference by a few per cent only"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     rate: 2
     window: 0.5
@@ -83,8 +98,6 @@ residuals:
     constraints: [m1, m2, m3, c1, c2, c3, c4, c5]
     residual_equation: m3
     component: along_motion
-    weak: [steering]
-    weak_reason: "the steering model only turns the displacement; its component along the motion barely changes"
     semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]
     # 5 s windows: the GPS error is a 20 s Gauss-Markov process, its change over T grows as
     # sqrt(2 (1 - exp(-T/20))) sigma (0.66 sigma at 5 s) while a scale fault grows as T
@@ -106,8 +119,6 @@ residuals:
     description: "laser row-line innovation (offset, heading) vs the map prediction, before fusing it"
     kind: row_innovation
     constraints: [m1, m2, m4, m5, m7, c1, c2, c4, c5, c6]
-    weak: [encoder, steering, gyro]
-    weak_reason: "the row updates at 37.5 Hz keep the prediction error of an odometry fault below the row-line noise"
     # Not at the row ends: the fitted lines of the last trees are short and biased there.
     semantic_states: [dense_trees, sparse_trees]
     rate: 37.5

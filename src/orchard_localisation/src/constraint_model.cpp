@@ -1,4 +1,5 @@
 #include "orchard_localisation/constraint_model.hpp"
+#include "names.hpp"
 
 #include <algorithm>
 #include <set>
@@ -10,9 +11,7 @@ namespace {
 
 using orchard_common::DataNode;
 
-bool contains(const std::vector<std::string>& v, const std::string& s) {
-  return std::find(v.begin(), v.end(), s) != v.end();
-}
+using names::contains;
 
 // A list of unique, non-empty names; a repeated name is an error at its element.
 std::vector<std::string> uniqueNames(const DataNode& list, const char* what) {
@@ -27,11 +26,7 @@ std::vector<std::string> uniqueNames(const DataNode& list, const char* what) {
   return out;
 }
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
+using names::joined;
 
 }  // namespace
 

@@ -271,6 +271,8 @@ struct Localiser::Impl : FilterState {
         rmodel(ResidualModel::loadFile(c.residuals_file, cmodel, smodel.sensors())),
         ahead(c.ekf) {
     if (!map) throw std::invalid_argument("Localiser: no map");
+    // The signatures of this vehicle's residuals (wheelbase, track, encoder, lever arm).
+    rmodel.deriveSignatures(equationContext(0.0));
     validateAcrossFiles();
     // Row classes: rows planted alike (tree spacing, trunk and canopy) share their noise.
     for (std::size_t r = 0; r < map->rows().size(); ++r) {
@@ -834,7 +836,7 @@ struct Localiser::Impl : FilterState {
     c.track = cfg.track_width;
     c.metres_per_count = metresPerCount();
     c.gps_lever_arm = cfg.gps_lever_arm;
-    c.heading = ekf.initialised() ? ekf.pose().z() : 0.0;
+    c.heading = ekf.initialised() ? ekf.pose().z() : 0.0;  // (vehicle only before)
     c.gyro_bias = ekf.gyroBias();
     c.steering = fresh(steer_t, t) ? steer_angle : kNaN;
     return c;

@@ -1,4 +1,5 @@
 #include "orchard_localisation/residual_generator.hpp"
+#include "names.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,15 +12,9 @@ namespace orchard_localisation {
 
 namespace {
 
-bool contains(const std::vector<std::string>& v, const std::string& s) {
-  return std::find(v.begin(), v.end(), s) != v.end();
-}
+using names::contains;
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string out;
-  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
+using names::joined;
 
 const Constraint& constraintOf(const ConstraintModel& model, const std::string& name) {
   for (const auto& c : model.constraints())

@@ -1,4 +1,5 @@
 #include "orchard_localisation/residuals.hpp"
+#include "names.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -25,15 +26,9 @@ constexpr KindName kKinds[] = {
     {ResidualKind::kRowInnovation, "row_innovation"},
 };
 
-bool contains(const std::vector<std::string>& v, const std::string& s) {
-  return std::find(v.begin(), v.end(), s) != v.end();
-}
+using names::contains;
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string out;
-  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
+using names::joined;
 
 // The constraint model's sensor name -> the supervisor's (laser -> laser_rows by default).
 std::string mapSensor(const std::vector<std::pair<std::string, std::string>>& map,
@@ -47,9 +42,13 @@ ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
                            const BipartiteGraph& graph,
                            const std::vector<std::pair<std::string, std::string>>& sensor_map,
                            const std::vector<std::string>& columns) {
-  n.allowOnly({"name", "kind", "constraints", "residual_equation", "component", "weak",
-               "weak_reason", "semantic_states", "rate", "window", "min_speed", "normalisation",
-               "test", "description"});
+  for (const char* f : {"weak", "weak_reason"})
+    if (n.has(f))
+      n[f].fail(
+          "signatures are derived from the design faults (signature_design), not written by "
+          "hand");
+  n.allowOnly({"name", "kind", "constraints", "residual_equation", "component", "semantic_states",
+               "rate", "window", "min_speed", "normalisation", "test", "description"});
   ResidualSpec r;
   r.name = n["name"].asString();
   r.source = n.file() + ":" + std::to_string(n.line());
@@ -121,19 +120,16 @@ ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
     if (!contains(columns, s))
       cs.fail("sensor " + s + " of the set is not one of the sensors: [" + joined(columns) + "]");
 
-  if (auto w = n.optional("weak")) {
-    r.weak = w->asStrings();
-    for (std::size_t i = 0; i < r.weak.size(); ++i)
-      if (!contains(r.sensors, r.weak[i]))
-        w->at(i).fail("weak sensor is not a sensor of the constraint set [" + joined(r.sensors) +
-                      "]");
-    if (!r.weak.empty() && !n.has("weak_reason"))
-      w->fail("weak sensors need a weak_reason (why their faults barely move the residual)");
+  r.signature = r.sensors;  // structural until deriveSignatures()
+  if (r.plan) {
+    r.design_plan = r.plan;
+  } else {
+    try {
+      r.design_plan = planResidual(model, tractorEquations(), r.constraints);
+    } catch (const PlanError&) {
+      // No generic plan (the laser's constraints have no equation): structural signature.
+    }
   }
-  for (const auto& s : r.sensors)
-    if (!contains(r.weak, s)) r.signature.push_back(s);
-  if (r.signature.empty())
-    n["constraints"].fail("every sensor of the set is weak: the residual detects nothing");
 
   // Semantic states where it exists: declared, and no constraint of the set dropped there.
   const DataNode ss = n["semantic_states"];
@@ -330,7 +326,8 @@ namespace {
 ResidualModel residualModelFromNode(const DataNode& root, const std::string& source,
                                     const ConstraintModel& model,
                                     const std::vector<std::string>& supervisor_sensors) {
-  root.allowOnly({"sensors", "model_sensors", "isolation", "data_timeouts", "residuals"});
+  root.allowOnly(
+      {"sensors", "model_sensors", "isolation", "data_timeouts", "signature_design", "residuals"});
   ResidualModel m;
   m.source = source;
   const DataNode sn = root["sensors"];
@@ -352,6 +349,8 @@ ResidualModel residualModelFromNode(const DataNode& root, const std::string& sou
       sensor_map.emplace_back(k, to);
     }
   }
+  for (const auto& ms : model.sensors())
+    m.model_sensors.emplace_back(ms, mapSensor(sensor_map, ms));
   if (auto iso = root.optional("isolation")) {
     iso->allowOnly({"confirm_time"});
     m.confirm_time =
@@ -361,6 +360,42 @@ ResidualModel residualModelFromNode(const DataNode& root, const std::string& sou
     for (const auto& k : dt->keys()) {
       if (!contains(m.sensors, k)) (*dt)[k].fail("not one of sensors [" + joined(m.sensors) + "]");
       m.data_timeouts.emplace_back(k, (*dt)[k].asDouble(1e-3, 600.0));
+    }
+  }
+  // The sensors' known variables (of their measurement constraints with an equation).
+  for (const auto& c : model.constraints()) {
+    if (c.sensor.empty() || c.equation.empty()) continue;
+    const std::string s = mapSensor(sensor_map, c.sensor);
+    for (const auto& v : c.variables)
+      if (!model.isUnknown(v)) {
+        m.sensor_knowns.emplace_back(s, v);
+        break;
+      }
+  }
+  {
+    const DataNode d = root["signature_design"];
+    d.allowOnly({"gps_sigma", "faults", "drives"});
+    m.design.gps_sigma = d["gps_sigma"].asDouble(1e-4, 100.0);
+    const DataNode f = d["faults"];
+    for (const auto& k : f.keys()) {
+      if (!contains(m.sensors, k)) f[k].fail("not one of sensors [" + joined(m.sensors) + "]");
+      f[k].allowOnly({"offset", "scale"});
+      SignatureDesign::Fault fault;
+      fault.sensor = k;
+      if (f[k].has("offset") == f[k].has("scale"))
+        f[k].fail("give exactly one of offset (+ size) or scale (x (1 + size))");
+      fault.scale = f[k].has("scale");
+      fault.size = f[k][fault.scale ? "scale" : "offset"].asDouble(1e-9, 1e3);
+      m.design.faults.push_back(fault);
+    }
+    const DataNode dr = d["drives"];
+    for (std::size_t i = 0; i < dr.size(1); ++i) {
+      dr.at(i).allowOnly({"name", "speed", "steering"});
+      SignatureDesign::Point p;
+      p.name = dr.at(i)["name"].asString();
+      p.speed = dr.at(i)["speed"].asDouble(0.01, 20.0);
+      p.steering = dr.at(i)["steering"].asDouble(-1.2, 1.2);
+      m.design.points.push_back(p);
     }
   }
   const BipartiteGraph graph = BipartiteGraph::fromModel(model);
@@ -412,6 +447,78 @@ bool ResidualModel::exists(std::size_t residual, const std::string& semantic,
 }
 
 // ------------------------------------------------------------------------ isolation
+
+namespace {
+// Groups of `items` with equal keys, in first-appearance order.
+std::vector<std::vector<std::string>> groups(const std::vector<std::string>& items,
+                                             const std::vector<std::vector<bool>>& keys) {
+  std::vector<std::vector<std::string>> out;
+  std::vector<std::vector<bool>> seen;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const auto it = std::find(seen.begin(), seen.end(), keys[i]);
+    if (it == seen.end()) {
+      seen.push_back(keys[i]);
+      out.push_back({items[i]});
+    } else {
+      out[static_cast<std::size_t>(it - seen.begin())].push_back(items[i]);
+    }
+  }
+  for (auto& g : out) std::sort(g.begin(), g.end());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+VariantIsolability isolabilityOf(const ResidualModel& rm, const ConstraintModel& model,
+                                 const std::vector<std::string>& present,
+                                 const std::string& semantic) {
+  VariantIsolability v;
+  v.present = present;
+  v.semantic = semantic;
+  std::vector<std::string> model_present;
+  for (const auto& [ms, ss] : rm.model_sensors)
+    if (contains(present, ss)) model_present.push_back(ms);
+  const StructuralAnalysisResult sa = analyse(model.variant(model_present, semantic));
+  // Structural key of a sensor: the MSO sets containing one of its constraints.
+  std::vector<std::vector<bool>> skeys, rkeys;
+  std::vector<std::string> detectable;
+  for (std::size_t j = 0; j < rm.residuals.size(); ++j)
+    if (rm.exists(j, semantic, present)) v.active.push_back(rm.residuals[j].name);
+  for (const auto& s : present) {
+    std::vector<std::string> cs;
+    for (const auto& c : model.constraints())
+      for (const auto& [ms, ss] : rm.model_sensors)
+        if (ss == s && c.sensor == ms) cs.push_back(c.name);
+    std::vector<bool> key;
+    bool any = false;
+    for (const auto& mso : sa.mso_sets) {
+      bool in = false;
+      for (const auto& c : cs) in = in || contains(mso, c);
+      key.push_back(in);
+      any = any || in;
+    }
+    std::vector<bool> rkey;
+    bool rany = false;
+    const auto f = rm.sensorIndex(s);
+    for (std::size_t j = 0; j < rm.residuals.size(); ++j) {
+      const bool in =
+          f && contains(v.active, rm.residuals[j].name) && rm.signatures.incidence[j][*f];
+      rkey.push_back(in);
+      rany = rany || in;
+    }
+    if (!rany) v.undetectable.push_back(s);
+    if (!any) continue;  // structurally undetectable: in no class
+    detectable.push_back(s);
+    skeys.push_back(key);
+    rkeys.push_back(rkey);
+  }
+  v.structural_classes = groups(detectable, skeys);
+  v.residual_classes = groups(detectable, rkeys);
+  bool seen_all = true;
+  for (const auto& s : detectable) seen_all = seen_all && !contains(v.undetectable, s);
+  v.complete = seen_all && v.structural_classes == v.residual_classes;
+  return v;
+}
 
 CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
                               const std::vector<bool>& active, const std::vector<bool>& excluded,

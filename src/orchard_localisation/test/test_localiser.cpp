@@ -496,9 +496,11 @@ TEST(LocaliserConfig, EverySupervisedSensorIsAnInputThatCanBeExcluded) {
             replaced(sup, "  laser_rows: {hold_time: 3.0}\n",
                      "  laser_rows: {hold_time: 3.0}\n  stereo: {hold_time: 3.0}\n"));
   expectError(c, "sensors.stereo", "not an input of the localiser");
-  // Steering out of every signature (weak in turn_gyro_steering) and without a data check.
+  // Steering out of every signature (a design fault too small to move turn_gyro_steering,
+  // no row_innovation, whose signature is structural) and without a data check.
   std::string res = read(kConfig + "/residuals.yaml");
-  res = replaced(res, "    weak: [encoder]\n", "    weak: [encoder, steering]\n");
+  res = replaced(res, "    steering: {offset: 0.02}\n", "    steering: {offset: 0.0001}\n");
+  res = res.substr(0, res.find("  - name: row_innovation"));
   res = replaced(res, "steering: 0.2, ", "");
   c = config();
   c.residuals_file = write("blind_residuals.yaml", res);

@@ -30,8 +30,20 @@ const ConstraintModel& model() {
 std::vector<std::string> supervisorSensors() {
   return SupervisorModel::loadFile(kConfig + "/localisation_supervisor.yaml").sensors();
 }
+// A tractor like the simulator's default (LocaliserConfig's defaults).
+EquationContext vehicle() {
+  EquationContext c;
+  c.wheelbase = 1.9;
+  c.track = 1.3;
+  c.metres_per_count = 2.0 * M_PI * 0.42 / 2048;
+  c.gps_lever_arm = Eigen::Vector2d(0.3, 0.0);
+  return c;
+}
 ResidualModel shipped() {
-  return ResidualModel::loadFile(kConfig + "/residuals.yaml", model(), supervisorSensors());
+  ResidualModel m =
+      ResidualModel::loadFile(kConfig + "/residuals.yaml", model(), supervisorSensors());
+  m.deriveSignatures(vehicle());
+  return m;
 }
 
 std::vector<bool> column(const ResidualModel& m, const std::string& sensor,
@@ -52,6 +64,8 @@ std::vector<bool> activeIn(const ResidualModel& m, const std::string& semantic) 
 std::string fileWith(const std::string& entry) {
   return "sensors: [gps, gyro, encoder, steering, laser_rows]\n"
          "model_sensors: {laser: laser_rows}\n"
+         "signature_design: {gps_sigma: 0.02, faults: {gyro: {offset: 0.005}}, "
+         "drives: [{name: row, speed: 1.5, steering: 0.0}]}\n"
          "residuals:\n"
          "  - " +
          entry + "\n";
@@ -74,9 +88,15 @@ DataFileError loadError(const std::string& text) {
 }  // namespace
 
 TEST(ResidualModel, ShippedSetLoadsWithSignaturesFromTheConstraintSets) {
+  // Before the derivation: the structural signatures (every sensor of the set).
+  const ResidualModel structural =
+      ResidualModel::loadFile(kConfig + "/residuals.yaml", model(), supervisorSensors());
+  const auto& gi = structural.residuals[*structural.residualIndex("gps_innovation")];
+  EXPECT_EQ(std::set<std::string>(gi.signature.begin(), gi.signature.end()),
+            (std::set<std::string>{"gps", "encoder", "steering", "gyro"}));
   const ResidualModel m = shipped();
   ASSERT_EQ(m.residuals.size(), 6u);
-  // Signatures = sensors of the m-constraints minus the weak ones.
+  // Derived: the sensors whose design fault moves the tested quantity detectably.
   const auto sig = [&](const std::string& r) {
     return std::set<std::string>(m.residuals[*m.residualIndex(r)].signature.begin(),
                                  m.residuals[*m.residualIndex(r)].signature.end());
@@ -86,12 +106,42 @@ TEST(ResidualModel, ShippedSetLoadsWithSignaturesFromTheConstraintSets) {
   EXPECT_EQ(sig("turn_gyro_wheels"), (std::set<std::string>{"gyro"}));
   EXPECT_EQ(sig("speed_encoder_gps"), (std::set<std::string>{"encoder", "gps"}));
   EXPECT_EQ(sig("lateral_gps_laser"), (std::set<std::string>{"gps", "laser_rows"}));
-  EXPECT_EQ(sig("row_innovation"), (std::set<std::string>{"laser_rows"}));
+  // No generic plan (the laser's constraints have no equation): structural.
+  EXPECT_EQ(sig("row_innovation"),
+            (std::set<std::string>{"laser_rows", "encoder", "steering", "gyro"}));
   // The lateral residual needs exactly gps and the laser (m3, m5, m7, c6).
   const auto& lat = m.residuals[*m.residualIndex("lateral_gps_laser")];
   EXPECT_EQ(std::set<std::string>(lat.sensors.begin(), lat.sensors.end()),
             (std::set<std::string>{"gps", "laser_rows"}));
   for (const auto& r : m.residuals) EXPECT_GT(r.threshold, 0.0) << r.name;
+}
+
+TEST(ResidualModel, DerivedResponsesFollowTheResidualEquations) {
+  const ResidualModel m = shipped();
+  const auto response = [&](const std::string& r, const std::string& s) {
+    for (const auto& [sensor, x] : m.residuals[*m.residualIndex(r)].response)
+      if (sensor == s) return x;
+    return -1.0;
+  };
+  // turn_gyro_steering, CUSUM mu1 = 3: detectable from 1.5 noise units. A 0.005 rad/s gyro
+  // bias against sqrt(0.003^2 + ...) in a row (turn rate 0): 0.005 / 0.003 = 1.67.
+  EXPECT_DOUBLE_EQ(m.residuals[*m.residualIndex("turn_gyro_steering")].detectable_response, 1.5);
+  EXPECT_NEAR(response("turn_gyro_steering", "gyro"), 0.005 / 0.003, 0.01);
+  // A 2 % encoder scale error in the headland turn (1 m/s, 0.35 rad: 0.19 rad/s): 0.0038 rad/s
+  // against the steering-dependent noise sqrt(0.003^2 + (0.03 w)^2 + (0.25 theta w)^2).
+  const double w = std::tan(0.35) / 1.9;
+  const double sd =
+      std::sqrt(std::pow(0.003, 2) + std::pow(0.03 * w, 2) + std::pow(0.25 * 0.35 * w, 2));
+  EXPECT_NEAR(response("turn_gyro_steering", "encoder"), 0.02 * w / sd, 0.01);
+  // The GPS innovation over one update interval (0.1 s): a 0.3 m step is 15 sigma of 2 cm;
+  // the steering angle is not read at all (c1's rear-axle speed does not use it).
+  EXPECT_NEAR(response("gps_innovation", "gps"), 15.0, 1e-6);
+  EXPECT_NEAR(response("gps_innovation", "steering"), 0.0, 1e-9);
+  EXPECT_LT(response("gps_innovation", "encoder"), 0.5);
+  // speed_encoder_gps: 2 % of the 7.5 m of a row window against its noise is detectable.
+  EXPECT_GT(response("speed_encoder_gps", "encoder"),
+            m.residuals[*m.residualIndex("speed_encoder_gps")].detectable_response);
+  EXPECT_TRUE(std::isnan(response("row_innovation", "gyro")));
 }
 
 TEST(ResidualModel, EverySingleSensorFaultHasADistinctSignatureInRowsAndHeadland) {
@@ -148,20 +198,20 @@ TEST(Isolation, CoverPicksTheSingleFaultThatBestExplainsAPartialPattern) {
   ex[*m.sensorIndex("steering")] = true;
   d = isolateByCover(m.signatures, alarms, active, ex);
   EXPECT_FALSE(d.diagnosis.detected);
-  // A pattern no single fault covers (gyro_wheels + row_innovation): nothing isolated.
+  // A pattern no single fault covers (gyro_wheels + lateral_gps_laser): nothing isolated.
   alarms.assign(m.residuals.size(), false);
   alarms[*m.residualIndex("turn_gyro_wheels")] = true;
-  alarms[*m.residualIndex("row_innovation")] = true;
+  alarms[*m.residualIndex("lateral_gps_laser")] = true;
   d = isolateByCover(m.signatures, alarms, active, none);
   EXPECT_TRUE(d.diagnosis.detected);
   EXPECT_FALSE(d.best);
   EXPECT_FALSE(d.diagnosis.consistent);
 }
 
-// turn_gyro_wheels reads the wheel encoders, but an encoder fault is left out of its
-// signature (weak): with the encoder excluded, its alarm (the excluded encoder's garbage) is
-// explained by the encoder it reads, not blamed on the gyro -- with the signature alone it
-// would be.
+// turn_gyro_wheels reads the wheel encoders, but a 2 % encoder scale error does not move it
+// detectably (out of its derived signature): with the encoder excluded, its alarm (the excluded
+// encoder's garbage) is explained by the encoder it reads, not blamed on the gyro -- with the
+// signature alone it would be.
 TEST(Isolation, AnAlarmOfAResidualReadingAnExcludedSensorIsExplained) {
   const ResidualModel m = shipped();
   const auto active = activeIn(m, "headland");
@@ -233,14 +283,11 @@ TEST(ResidualModelValidation, ErrorsNameFileLineFieldAndValue) {
   e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("false_alarm_interval: 3.6e5"),
                                             "false_alarm_interval: 0")));
   EXPECT_EQ(e.field(), "residuals[0].test.false_alarm_interval");
-  // Weak sensor that is not in the set, weak without a reason, all sensors weak.
-  e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"),
-                                            "rate: 10, weak: [gps], weak_reason: x")));
-  EXPECT_EQ(e.field(), "residuals[0].weak[0]");
-  EXPECT_EQ(e.value(), "'gps'");
+  // Signatures are derived: a hand override is refused.
   e = loadError(
       fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, weak: [encoder]")));
   EXPECT_EQ(e.field(), "residuals[0].weak");
+  EXPECT_NE(std::string(e.what()).find("derived"), std::string::npos) << e.what();
   // Unknown kind, unknown key, overlapping window.
   e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("sequential"), "turn")));
   EXPECT_EQ(e.field(), "residuals[0].kind");
@@ -331,4 +378,28 @@ TEST(ResidualTests, DesignedChangeIsDetectedQuickly) {
         r.test == TestKind::kCusum ? r.threshold / (r.change * r.change / 2) : 10.0;
     EXPECT_LE(delay, 2.0 * expected + 3) << r.name;
   }
+}
+
+// With every sensor valid, the shipped residuals isolate every single sensor fault the
+// structure (all MSO sets of the model variant) can isolate, between the rows and outside.
+TEST(ResidualModel, TheFullSensorSetReachesTheStructuralIsolability) {
+  const ResidualModel m = shipped();
+  for (const std::string sem : {"dense_trees", "sparse_trees", "headland", "open_field"}) {
+    std::vector<std::string> present = m.sensors;
+    const VariantIsolability v = isolabilityOf(m, model(), present, sem);
+    EXPECT_TRUE(v.complete) << sem;
+    EXPECT_TRUE(v.undetectable.empty() || (sem == "headland" || sem == "open_field")) << sem;
+    EXPECT_EQ(v.structural_classes, v.residual_classes) << sem;
+  }
+  // Without the steering angle only gyro and encoder remain for the turn: the structure
+  // still separates gps, gyro and encoder in the headland, the residuals too.
+  const VariantIsolability h = isolabilityOf(m, model(), {"gps", "gyro", "encoder"}, "headland");
+  EXPECT_EQ(h.structural_classes,
+            (std::vector<std::vector<std::string>>{{"encoder"}, {"gps"}, {"gyro"}}));
+  // Without the gyro, turn_gyro_* are gone: encoder and steering faults only structurally
+  // separable through MSO sets no shipped residual realises -- reported, not hidden.
+  const VariantIsolability s =
+      isolabilityOf(m, model(), {"gps", "encoder", "steering"}, "headland");
+  EXPECT_FALSE(s.complete);
+  EXPECT_FALSE(s.undetectable.empty());
 }

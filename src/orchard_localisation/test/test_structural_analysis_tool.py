@@ -66,3 +66,19 @@ def test_errors_exit_2(tmp_path):
     assert proc.returncode == 2
     assert str(bad) in proc.stderr and 'constraints[0].variables[0]' in proc.stderr
     assert "= 'y'" in proc.stderr
+
+
+def test_residual_report(tmp_path):
+    """--residuals: the shipped generators with their plans and derived signatures, and
+    the share of sensor sets x semantic states whose residuals reach the structure's
+    isolability (the JSON is unchanged)."""
+    config = os.path.join(os.path.dirname(__file__), '..', 'config')
+    proc, data = run(tmp_path, '--residuals', os.path.join(config, 'residuals.yaml'))
+    assert proc.returncode == 0, proc.stderr
+    assert set(data) == KEYS and data['redundancy'] == 5  # still the chapter's model
+    out = proc.stdout
+    assert 'turn_gyro_wheels [m1, m4, c7] sequential: dL <- m1, rho_b <- c7; residual m4' in out
+    assert 'signature {gps}; design fault responses' in out  # gps_innovation, derived
+    assert 'of 155' in out
+    proc, _ = run(tmp_path, '--residuals', '/nonexistent/residuals.yaml')
+    assert proc.returncode == 2 and '/nonexistent' in proc.stderr

@@ -1,6 +1,7 @@
 // structural_analysis [--model FILE] [--available SENSORS] [--semantic STATE] [--extensions]
 //                     [--json OUT]
 // INTERFACES.md "Structural analysis tool". Exit 0 = done, 2 = bad arguments or bad model.
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -10,7 +11,10 @@
 
 #include "orchard_common/data_file.hpp"
 #include "orchard_localisation/constraint_model.hpp"
+#include "orchard_localisation/localiser.hpp"
+#include "orchard_localisation/residuals.hpp"
 #include "orchard_localisation/structural_analysis.hpp"
+#include "orchard_localisation/supervisor.hpp"
 
 #ifndef ORCHARD_DEFAULT_MODEL
 #define ORCHARD_DEFAULT_MODEL "config/tractor_model.yaml"
@@ -20,13 +24,20 @@ namespace {
 
 const char* kUsage =
     "usage: structural_analysis [--model FILE] [--available SENSORS] [--semantic STATE] "
-    "[--extensions] [--json OUT]\n"
+    "[--extensions] [--residuals FILE [--supervisor FILE]] [--json OUT]\n"
     "  --model FILE       constraint model (default: $ORCHARD_TRACTOR_MODEL or the shipped\n"
     "                     config/tractor_model.yaml)\n"
     "  --available LIST   comma-separated sensors that are valid (default: all the model's)\n"
     "  --semantic STATE   semantic state whose model variant applies (e.g. headland)\n"
     "  --extensions       include the model's `extension: true` constraints (not in the\n"
     "                     chapter's Table 1, e.g. c7; left out by default)\n"
+    "  --residuals FILE   also report the residual file's generators (plans, derived\n"
+    "                     signatures with the design faults' responses) and, for every\n"
+    "                     sensor set and semantic state, whether the active residuals\n"
+    "                     isolate what the structure allows (full model, extensions too;\n"
+    "                     the vehicle: the localiser's default parameters)\n"
+    "  --supervisor FILE  the automaton whose sensors the residual file uses (default:\n"
+    "                     localisation_supervisor.yaml beside the residual file)\n"
     "  --json OUT         write redundancy, mso_sets, isolability_classes, detectable,\n"
     "                     residuals as JSON\n";
 
@@ -44,12 +55,85 @@ std::vector<std::string> splitCommas(const std::string& text) {
   return out;
 }
 
+std::string joined(const std::vector<std::string>& v, const char* sep = ", ") {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : sep) + s;
+  return out;
+}
+
+std::string classes(const std::vector<std::vector<std::string>>& cs) {
+  std::string out;
+  for (const auto& c : cs) out += (out.empty() ? "{" : " {") + joined(c) + "}";
+  return out;
+}
+
+void reportResiduals(const orchard_localisation::ConstraintModel& model, const std::string& path,
+                     std::string supervisor_path) {
+  using namespace orchard_localisation;
+  if (supervisor_path.empty()) {
+    const auto slash = path.find_last_of('/');
+    supervisor_path = (slash == std::string::npos ? std::string() : path.substr(0, slash + 1)) +
+                      "localisation_supervisor.yaml";
+  }
+  const SupervisorModel sup = SupervisorModel::loadFile(supervisor_path);
+  ResidualModel rm = ResidualModel::loadFile(path, model, sup.sensors());
+  const LocaliserConfig cfg;
+  EquationContext vehicle;
+  vehicle.wheelbase = cfg.ekf.wheelbase;
+  vehicle.track = cfg.track_width;
+  vehicle.metres_per_count =
+      2.0 * M_PI * cfg.wheel_radius / (cfg.counts_per_rev * cfg.encoder_scale);
+  vehicle.gps_lever_arm = cfg.gps_lever_arm;
+  rm.deriveSignatures(vehicle);
+  std::cout << "\nresiduals: " << path << "\n";
+  for (const auto& r : rm.residuals) {
+    std::cout << "  " << r.name << " [" << joined(r.constraints) << "] "
+              << (r.plan ? "sequential: " + r.plan->describe()
+                         : "observer" +
+                               std::string(r.design_plan
+                                               ? " (design plan: " + r.design_plan->describe() + ")"
+                                               : ""))
+              << "\n    signature {" << joined(r.signature) << "}; design fault responses";
+    for (const auto& [s, x] : r.response) {
+      std::ostringstream v;
+      v.precision(3);
+      v << x;
+      std::cout << " " << s << " " << (std::isnan(x) ? "structural" : v.str());
+    }
+    std::cout << " (detectable from " << r.detectable_response << ")\n";
+  }
+  // Every sensor set (of the residual file's sensors) in every semantic state.
+  std::size_t total = 0, complete = 0;
+  std::vector<std::string> incomplete;
+  const std::size_t n = rm.sensors.size();
+  for (const auto& state : model.semanticStates())
+    for (std::size_t mask = 1; mask < (1u << n); ++mask) {
+      std::vector<std::string> present;
+      for (std::size_t i = 0; i < n; ++i)
+        if (mask & (1u << i)) present.push_back(rm.sensors[i]);
+      const VariantIsolability v = isolabilityOf(rm, model, present, state);
+      ++total;
+      if (v.complete) {
+        ++complete;
+        continue;
+      }
+      incomplete.push_back(
+          state + " {" + joined(present) + "}: structure " + classes(v.structural_classes) +
+          ", residuals " + classes(v.residual_classes) +
+          (v.undetectable.empty() ? "" : ", unseen {" + joined(v.undetectable) + "}"));
+    }
+  std::cout << "sensor sets x semantic states where the active residuals isolate what the "
+               "structure allows: "
+            << complete << " of " << total << "\n";
+  for (const auto& line : incomplete) std::cout << "  short: " << line << "\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const char* env_model = std::getenv("ORCHARD_TRACTOR_MODEL");
   std::string model_path = env_model && *env_model ? env_model : ORCHARD_DEFAULT_MODEL;
-  std::string available_text, semantic, json_path;
+  std::string available_text, semantic, json_path, residuals_path, supervisor_path;
   bool have_available = false, extensions = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -61,7 +145,8 @@ int main(int argc, char** argv) {
       extensions = true;
       continue;
     }
-    if (arg != "--model" && arg != "--available" && arg != "--semantic" && arg != "--json")
+    if (arg != "--model" && arg != "--available" && arg != "--semantic" && arg != "--json" &&
+        arg != "--residuals" && arg != "--supervisor")
       return usageError("unknown argument '" + arg + "'");
     if (i + 1 >= argc) return usageError(arg + " needs a value");
     const std::string value = argv[++i];
@@ -72,6 +157,8 @@ int main(int argc, char** argv) {
     }
     if (arg == "--semantic") semantic = value;
     if (arg == "--json") json_path = value;
+    if (arg == "--residuals") residuals_path = value;
+    if (arg == "--supervisor") supervisor_path = value;
   }
   try {
     const auto full = orchard_localisation::ConstraintModel::loadFile(model_path);
@@ -92,6 +179,7 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
+    if (!residuals_path.empty()) reportResiduals(full, residuals_path, supervisor_path);
   } catch (const orchard_common::DataFileError& e) {
     std::cerr << "structural_analysis: " << e.what() << "\n";
     return 2;

@@ -73,10 +73,19 @@ struct ResidualSpec {
   /// named with `residual_equation`), and the component tested.
   std::optional<GeneratorPlan> plan;
   ResidualComponent component = ResidualComponent::kValue;
-  std::vector<std::string> constraints;      ///< constraint names of the model
-  std::vector<std::string> sensors;          ///< needed (supervisor names), derived
-  std::vector<std::string> weak;             ///< sensors of the set not in the signature
-  std::vector<std::string> signature;        ///< sensors - weak
+  std::vector<std::string> constraints;  ///< constraint names of the model
+  std::vector<std::string> sensors;      ///< needed (supervisor names), derived
+  /// The sensors whose design fault moves the residual's test (derived, see
+  /// ResidualModel::deriveSignatures); the structural one (= sensors) until then.
+  std::vector<std::string> signature;
+  /// Per sensor of the set: the design fault's response in units of the residual's noise
+  /// (NaN: not computable -- no equation or no plan -- the sensor stays in the signature).
+  std::vector<std::pair<std::string, double>> response;
+  double detectable_response = 0.0;  ///< the least response the test detects (derived)
+  /// The generator plan used to derive the signature (the residual's own for sequential
+  /// residuals; for observer residuals the plan of the same set, evaluated over one
+  /// update interval 1/rate: how a fault enters the innovation between corrections).
+  std::optional<GeneratorPlan> design_plan;
   std::vector<std::string> semantic_states;  ///< where it exists
   double rate = 10.0;                        ///< Hz, samples per second (for the ARL)
   double window = 0.1;                       ///< s, averaging window of one sample
@@ -114,6 +123,23 @@ class ResidualTest {
   std::optional<ChiSquareTest> chi_;
 };
 
+/// What the signatures are derived for (config/residuals.yaml `signature_design`): the
+/// smallest fault per sensor the diagnosis must find, and the drives it must find it in.
+struct SignatureDesign {
+  struct Fault {
+    std::string sensor;  ///< supervisor name
+    bool scale = false;  ///< scale error (x (1 + size)) or offset (+ size)
+    double size = 0.0;
+  };
+  struct Point {
+    std::string name;
+    double speed = 0.0, steering = 0.0;  ///< m/s, rad
+  };
+  std::vector<Fault> faults;
+  std::vector<Point> points;
+  double gps_sigma = 0.0;  ///< m, the fixes' sigma at design (the noise model's sigma_gps)
+};
+
 struct ResidualModel {
   std::vector<std::string> sensors;  ///< fault columns (supervisor sensor names)
   std::vector<ResidualSpec> residuals;
@@ -122,6 +148,12 @@ struct ResidualModel {
   /// included). An alarm of a residual that reads an excluded sensor is explained by it.
   FaultSignatureMatrix reads;
   double confirm_time = 0.3;  ///< s an ambiguous alarm pattern is held before acting
+  SignatureDesign design;
+  /// Supervisor sensor -> the known variable its measurement constraint's equation reads
+  /// (e.g. gps -> R_gps); sensors without an equation (the laser rows) are absent.
+  std::vector<std::pair<std::string, std::string>> sensor_knowns;
+  /// Constraint-model sensor -> supervisor sensor (model_sensors; identity if absent).
+  std::vector<std::pair<std::string, std::string>> model_sensors;
   /// Data checks: a sensor silent (or without returns in the rows) longer than this is
   /// faulty (H1, isolated by construction).
   std::vector<std::pair<std::string, double>> data_timeouts;
@@ -136,12 +168,39 @@ struct ResidualModel {
                                   const ConstraintModel& model,
                                   const std::vector<std::string>& supervisor_sensors);
 
+  /// Derives every residual's signature for the vehicle (wheelbase, track, metres per
+  /// count, lever arm): a sensor is in it iff its design fault, at some design drive, moves
+  /// the tested quantity by at least `detectable_response` noise units -- for a CUSUM the
+  /// designed change / 2 (the statistic's drift turns positive), for a chi-square CUSUM
+  /// sqrt(dof ln(lambda) / (1 - 1/lambda) - dof), for a GLR 1. Computed by running the
+  /// residual's generator plan on the design drive with and without the fault. Sensors
+  /// that cannot be evaluated stay in (structural). Rebuilds `signatures`; a residual left
+  /// with no sensor, or two sensors left indistinguishable, is a DataFileError.
+  void deriveSignatures(const EquationContext& vehicle);
+
   std::optional<std::size_t> residualIndex(const std::string& name) const;
   std::optional<std::size_t> sensorIndex(const std::string& name) const;
   /// True if the residual exists in `semantic` with all of `usable` sensors it needs.
   bool exists(std::size_t residual, const std::string& semantic,
               const std::vector<std::string>& present) const;
 };
+
+/// The residual set of one sensor set and semantic state against the structure: the
+/// sensor-fault isolability classes all MSO sets of the model variant give (a sensor's
+/// fault is a fault of its measurement constraints) and those the active residuals'
+/// (derived) signatures give. `complete`: equal -- the residuals isolate what the
+/// structure allows.
+struct VariantIsolability {
+  std::vector<std::string> present;  ///< supervisor sensor names
+  std::string semantic;
+  std::vector<std::string> active;  ///< residuals existing in the variant
+  std::vector<std::vector<std::string>> structural_classes, residual_classes;
+  std::vector<std::string> undetectable;  ///< present sensors no active residual sees
+  bool complete = false;
+};
+VariantIsolability isolabilityOf(const ResidualModel& residuals, const ConstraintModel& model,
+                                 const std::vector<std::string>& present,
+                                 const std::string& semantic);
 
 /// Isolation by cover (see the header comment). alarms/active per residual; `excluded` per
 /// sensor (columns of already excluded sensors are not candidates, and residuals that
