@@ -223,12 +223,69 @@ def bench_localisation_held_out(root, quick):
     bench_localisation_orchards(root, quick, 'held-out', HELD_OUT_ORCHARDS)
 
 
-def bench_localisation_orchards(root, quick, label, all_seeds):
+FALSE_ALARM_ORCHARDS = (301, 302, 303, 304, 305)
+
+
+def bench_localisation_false_alarms(root, quick):
+    """Issue 13: 0 false alarms in >= 10 h of fault-free driving on held-out layouts, summer
+    and winter: five layouts (seeds 301-305, used for no parameter) x two seasons x 1 h."""
+    bench_localisation_orchards(root, quick, 'false-alarm run', FALSE_ALARM_ORCHARDS,
+                                duration=3600.0)
+
+
+def bench_localisation_random(root, quick):
+    """Issue 13: a fault suite beyond the simulator's fixed faults (evaluate_localisation
+    --suite random, seed 1000, used for no parameter): GPS ramps 1-5 cm/s and steps 0.2-0.5 m
+    in random directions, multipath bursts leaving the canopy, freezes, gyro bias, encoder
+    scale and steering offsets of random size and sign, laser blackouts, double faults, a
+    third of the odometry faults in headland turns, summer or winter. Per fault kind:
+    detected, isolated, the worst lateral error against the gated EKF's."""
+    count = 9 if quick else 27
+    print('localisation, randomised fault suite (%d runs, seed 1000):' % count, flush=True)
+    runs, wall = run_evaluate_localisation(root, ['--suite', 'random', '--count', str(count)])
+    if runs is None:
+        return
+    kinds = {}
+    for r in runs:
+        faults = r['variants']['supervised']['faults']
+        for k, f in enumerate(faults):
+            sensor = 'laser_rows' if f['sensor'] == 'laser' else f['sensor']
+            single = len(faults) == 1
+            iso = f['excluded'] == [sensor] if single else sensor in f['excluded']
+            worst = {v: r['variants'][v]['faults'][k]['worst_lateral'] for v in r['variants']}
+            kinds.setdefault(f['label'], []).append((f['detected'], iso, worst))
+    gps_worst, ratios = 0.0, []
+    for name in sorted(kinds):
+        xs = kinds[name]
+        det = sum(1 for d, _, _ in xs if d) / len(xs)
+        iso = sum(1 for _, i, _ in xs if i) / len(xs)
+        ours = max(w['supervised'] for _, _, w in xs)
+        gated = max(w['gated'] for _, _, w in xs)
+        print('  %-24s n %2d  detected %3.0f %%  isolated %3.0f %%  worst lateral %6.1f cm '
+              '(gated %6.1f cm)' % (name, len(xs), 100 * det, 100 * iso, 100 * ours,
+                                    100 * gated), flush=True)
+        if name.startswith('gps'):
+            gps_worst = max(gps_worst, ours)
+        if name in ('gps_ramp', 'gps_step'):
+            ratios.append((name, gated / ours if ours > 0 else float('inf')))
+    allf = [x for xs in kinds.values() for x in xs]
+    row('random suite: faults detected', 100.0 * sum(1 for d, _, _ in allf if d) / len(allf),
+        '%', 100.0, 'target')
+    row('random suite: faults isolated', 100.0 * sum(1 for _, i, _ in allf if i) / len(allf),
+        '%', 100.0, 'target')
+    row('random suite: worst lateral in GPS faults (cm)', 100.0 * gps_worst, 'cm', 10.0,
+        'target', higher_is_better=False)
+    for name, ratio in ratios:
+        row('random suite: gated / ours worst lateral, %s' % name, ratio, 'x', 5.0, 'target')
+    print('  (%d runs in %.0f s wall)' % (len(runs), wall))
+
+
+def bench_localisation_orchards(root, quick, label, all_seeds, duration=600.0):
     """Fault-free, summer and winter (evaluate_localisation --scenario on generated layouts,
     in-process): lateral error, false alarms per hour and the covariance's consistency,
     against the same EKF unsupervised and Mahalanobis-gated on the same data."""
     seeds = all_seeds[:1] if quick else all_seeds
-    duration = 120.0 if quick else 600.0
+    duration = 120.0 if quick else duration
     print('localisation on %s orchards (seeds %s, fault-free, %.0f s each, summer and '
           'winter):' % (label, ', '.join(map(str, seeds)), duration), flush=True)
     variants = ('supervised', 'unsupervised', 'gated')
@@ -717,6 +774,8 @@ def main():
     parts = [('simulator', bench_simulator), ('simulator_live', bench_simulator_live),
              ('drivers', bench_drivers), ('localisation', bench_localisation),
              ('localisation_held_out', bench_localisation_held_out),
+             ('localisation_random', bench_localisation_random),
+             ('localisation_false_alarms', bench_localisation_false_alarms),
              ('semantic', bench_semantic), ('mission', bench_mission)]
     ap.add_argument('--only', default='',
                     help='comma-separated parts to run (%s); default all' %

@@ -30,6 +30,7 @@
 // the window are exactly the faulty one), and the localiser's cost (time per scan, per
 // second of data).
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -39,6 +40,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -75,11 +77,13 @@ struct Options {
   bool artifacts = false;
   bool trace = false;
   std::string only;
+  int count = 27;
 };
 
 struct Job {
   std::string name;
   os::Scenario scenario;
+  std::vector<std::string> labels;  ///< per fault: its kind in the summary ("" = sensor_type)
 };
 
 std::string modelSensor(const std::string& sim_sensor) {
@@ -444,6 +448,93 @@ std::vector<Job> suite(const std::string& name) {
   return jobs;
 }
 
+// --suite random: faults of random kind, size, direction and time on the default route
+// (in the rows and in headland turns), summer or winter, every run with its own noise seed.
+// Run i draws from seed * 1000 + i; the default seed (1000) was used to choose no parameter.
+// Route timeline (scenarios/winter.yaml): lanes end at 67, 145, 223, 303, 381, 458, 531 s;
+// the turns after them last 12-18 s.
+std::vector<Job> randomSuite(long seed, int count) {
+  const double kExits[] = {67.0, 145.0, 223.0, 303.0, 381.0, 458.0, 531.0};
+  const char* kKinds[] = {"gps_ramp",        "gps_step",       "gps_multipath",
+                          "gps_freeze",      "gyro_bias",      "encoder_scale",
+                          "steering_offset", "laser_blackout", "double"};
+  std::vector<Job> jobs;
+  for (int i = 0; i < count; ++i) {
+    std::mt19937_64 rng(static_cast<std::uint64_t>(seed) * 1000u + static_cast<std::uint64_t>(i));
+    auto U = [&rng](double a, double b) {
+      return std::uniform_real_distribution<double>(a, b)(rng);
+    };
+    auto sign = [&U]() { return U(0.0, 1.0) < 0.5 ? -1.0 : 1.0; };
+    auto across = [&U](double m) {
+      const double a = U(-M_PI, M_PI);
+      return std::vector<double>{m * std::cos(a), m * std::sin(a)};
+    };
+    Job j;
+    j.scenario = baseScenario();
+    j.scenario.seed = static_cast<std::uint64_t>(seed) * 1000u + static_cast<std::uint64_t>(i);
+    const bool winter = U(0.0, 1.0) < 0.5;
+    if (winter) j.scenario.season = os::Season::kWinter;
+    const std::string kind = kKinds[i % 9];
+    // A third of the odometry faults start in a headland turn.
+    const bool turn = U(0.0, 1.0) < 1.0 / 3.0;
+    const double exit = kExits[static_cast<int>(U(0.0, 6.999))];
+    const double start = turn ? exit + U(0.0, 8.0) : U(20.0, 520.0);
+    auto add = [&j](const std::string& label, const std::string& sensor, const std::string& type,
+                    double t0, double dur, std::vector<double> mag) {
+      os::FaultSpec f;
+      f.sensor = sensor;
+      f.type = type;
+      f.start = t0;
+      f.duration = dur;
+      f.magnitude = std::move(mag);
+      j.scenario.faults.push_back(f);
+      j.labels.push_back(label);
+    };
+    auto single = [&](const std::string& k, double t0) {
+      if (k == "gps_ramp") add(k, "gps", "ramp", t0, U(15.0, 40.0), across(U(0.01, 0.05)));
+      if (k == "gps_step") add(k, "gps", "step", t0, U(5.0, 20.0), across(U(0.2, 0.5)));
+      if (k == "gps_freeze") add(k, "gps", "freeze", t0, U(3.0, 10.0), {});
+      if (k == "gyro_bias") add(k, "gyro", "bias", t0, U(20.0, 40.0), {sign() * U(0.005, 0.03)});
+      if (k == "encoder_scale")
+        add(k, "encoder", "scale", t0, U(30.0, 60.0), {1.0 + sign() * U(0.02, 0.08)});
+      if (k == "steering_offset")
+        add(k, "steering", "offset", t0, U(15.0, 30.0), {sign() * U(0.02, 0.06)});
+    };
+    if (kind == "gps_multipath") {
+      // A burst of short jumps leaving the canopy at a lane's end.
+      double t = exit + U(-3.0, 1.0);
+      const int n = 3 + static_cast<int>(U(0.0, 3.999));
+      for (int k = 0; k < n; ++k) {
+        const double d = U(0.2, 1.0);
+        add(kind, "gps", "step", t, d, across(U(0.3, 1.5)));
+        t += d + U(1.0, 4.0);
+      }
+    } else if (kind == "laser_blackout") {
+      add(kind, "laser", "blackout", exit - U(10.0, 50.0), U(1.0, 5.0), {});
+    } else if (kind == "double") {
+      const char* odo[] = {"gyro_bias", "encoder_scale", "steering_offset"};
+      const std::string a = U(0.0, 1.0) < 0.5 ? "gps_step" : odo[static_cast<int>(U(0.0, 2.999))];
+      std::string b = odo[static_cast<int>(U(0.0, 2.999))];
+      while (b == a) b = odo[static_cast<int>(U(0.0, 2.999))];
+      single(a, start);
+      single(b, start + U(2.0, 10.0));
+      j.labels[0] = "double:" + a;
+      j.labels[1] = "double:" + b;
+    } else {
+      single(kind, start);
+    }
+    double end = 0.0;
+    for (const auto& f : j.scenario.faults) end = std::max(end, f.start + f.duration);
+    j.scenario.duration = std::min(600.0, end + 25.0);
+    char name[64];
+    std::snprintf(name, sizeof name, "r%02d_%s%s%s", i, kind.c_str(), turn ? "_turn" : "",
+                  winter ? "_w" : "");
+    j.name = name;
+    jobs.push_back(j);
+  }
+  return jobs;
+}
+
 std::string jsonNum(double x) {
   if (!std::isfinite(x)) return "null";
   std::ostringstream o;
@@ -454,9 +545,13 @@ std::string jsonNum(double x) {
 
 void usage() {
   std::cerr
-      << "usage: evaluate_localisation [--scenario FILE]... | [--suite quick|full] "
-         "[--seed N] [--duration S] [--json OUT] [--progress] [--gps-artifacts] [--only NAME]\n"
-         "  --only NAME: only the suite's runs whose name contains NAME\n";
+      << "usage: evaluate_localisation [--scenario FILE]... | [--suite quick|full|random] "
+         "[--count N] [--seed N] [--duration S] [--json OUT] [--progress] [--gps-artifacts] "
+         "[--only NAME]\n"
+         "  --only NAME: only the suite's runs whose name contains NAME\n"
+         "  --suite random: N (--count, default 27) runs with one fault (or a double fault, a\n"
+         "    multipath burst) of random kind, size, direction and time, summer or winter; --seed\n"
+         "    picks the draw (default 1000)\n";
 }
 
 }  // namespace
@@ -491,6 +586,8 @@ int main(int argc, char** argv) {
         opt.trace = true;
       else if (a == "--only")
         opt.only = next();
+      else if (a == "--count")
+        opt.count = std::stoi(next());
       else if (a == "--history")
         g_history = std::stod(next());
       else {
@@ -502,10 +599,15 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (!opt.suite.empty() && opt.suite != "quick" && opt.suite != "full") {
-    std::cerr << "--suite: unknown suite '" << opt.suite << "' (quick or full)\n";
+  if (!opt.suite.empty() && opt.suite != "quick" && opt.suite != "full" && opt.suite != "random") {
+    std::cerr << "--suite: unknown suite '" << opt.suite << "' (quick, full or random)\n";
     return 2;
   }
+  if (opt.count < 1) {
+    std::cerr << "--count: must be >= 1, got " << opt.count << "\n";
+    return 2;
+  }
+  const bool random_suite = opt.suite == "random";
   std::vector<Job> jobs;
   try {
     for (const auto& f : opt.scenarios) {
@@ -514,7 +616,9 @@ int main(int argc, char** argv) {
       j.scenario = os::loadScenario(f, kRepo);
       jobs.push_back(j);
     }
-    if (jobs.empty()) jobs = suite(opt.suite.empty() ? "quick" : opt.suite);
+    if (jobs.empty())
+      jobs = random_suite ? randomSuite(opt.seed >= 0 ? opt.seed : 1000, opt.count)
+                          : suite(opt.suite.empty() ? "quick" : opt.suite);
     if (!opt.only.empty()) {
       std::vector<Job> kept;
       for (auto& j : jobs)
@@ -526,7 +630,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   for (auto& j : jobs) {
-    if (opt.seed >= 0) j.scenario.seed = static_cast<std::uint64_t>(opt.seed);
+    if (opt.seed >= 0 && !random_suite) j.scenario.seed = static_cast<std::uint64_t>(opt.seed);
     if (opt.duration > 0) j.scenario.duration = opt.duration;
   }
 
@@ -625,6 +729,48 @@ int main(int argc, char** argv) {
       fault_free_time, scans ? 1e3 * cpu / scans : NAN,
       data_time > 0 ? 1e3 * cpu / data_time : NAN);
 
+  // Per fault kind: detection, isolation (a single fault: exactly its sensor excluded; a
+  // double fault or a burst: its sensor among the excluded), delays and the worst lateral
+  // error in the fault windows against the unsupervised and the gated EKF's.
+  struct KindStats {
+    int n = 0, detected = 0, isolated = 0;
+    double delay_sum = 0.0, delay_max = 0.0, worst[kVariants] = {0.0, 0.0, 0.0};
+  };
+  std::map<std::string, KindStats> kinds;
+  auto labelOf = [&jobs](std::size_t run, std::size_t f, const FaultResult& fr) {
+    const auto& l = jobs[run].labels;
+    return f < l.size() && !l[f].empty() ? l[f] : fr.sensor + "_" + fr.type;
+  };
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    const auto& faults = results[k].v[0].faults;
+    for (std::size_t f = 0; f < faults.size(); ++f) {
+      const FaultResult& fr = faults[f];
+      KindStats& ks = kinds[labelOf(k, f, fr)];
+      ++ks.n;
+      if (fr.detection_delay >= 0) {
+        ++ks.detected;
+        ks.delay_sum += fr.detection_delay;
+        ks.delay_max = std::max(ks.delay_max, fr.detection_delay);
+      }
+      const std::string s = modelSensor(fr.sensor);
+      if (faults.size() == 1 ? fr.excluded == std::set<std::string>{s} : fr.excluded.count(s) > 0)
+        ++ks.isolated;
+      for (int i = 0; i < kVariants; ++i)
+        ks.worst[i] = std::max(ks.worst[i], results[k].v[i].faults[f].worst_lateral);
+    }
+  }
+  if (!kinds.empty()) {
+    std::printf(
+        "\nper fault kind (supervised; worst lateral error in the fault windows, cm, and the "
+        "gated EKF's over ours):\n%-24s %3s %4s %4s %7s %7s %7s %7s %7s %6s\n",
+        "kind", "n", "det", "isol", "mean[s]", "max[s]", "ours", "unsup", "gated", "ratio");
+    for (const auto& [name, ks] : kinds)
+      std::printf("%-24s %3d %4d %4d %7.2f %7.2f %7.1f %7.1f %7.1f %6.1f\n", name.c_str(), ks.n,
+                  ks.detected, ks.isolated, ks.detected ? ks.delay_sum / ks.detected : NAN,
+                  ks.detected ? ks.delay_max : NAN, 100.0 * ks.worst[0], 100.0 * ks.worst[1],
+                  100.0 * ks.worst[2], ks.worst[0] > 0 ? ks.worst[2] / ks.worst[0] : NAN);
+  }
+
   if (!opt.json.empty()) {
     std::ofstream o(opt.json);
     o << "{\"runs\": [";
@@ -659,8 +805,9 @@ int main(int argc, char** argv) {
           << ", \"faults\": [";
         for (std::size_t f = 0; f < v.faults.size(); ++f) {
           const auto& fr = v.faults[f];
-          o << (f ? ", " : "") << "{\"sensor\": \"" << fr.sensor << "\", \"type\": \"" << fr.type
-            << "\", \"start\": " << jsonNum(fr.start) << ", \"end\": " << jsonNum(fr.end)
+          o << (f ? ", " : "") << "{\"label\": \"" << labelOf(k, f, fr) << "\", \"sensor\": \""
+            << fr.sensor << "\", \"type\": \"" << fr.type << "\", \"start\": " << jsonNum(fr.start)
+            << ", \"end\": " << jsonNum(fr.end)
             << ", \"worst_lateral\": " << jsonNum(fr.worst_lateral) << ", \"detection_delay\": "
             << jsonNum(fr.detection_delay >= 0 ? fr.detection_delay : NAN)
             << ", \"detected\": " << (fr.detection_delay >= 0 ? "true" : "false")

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rostest: bag replay of a generated faulted run through odometry + localiser nodelets.
 
-The test writes a 110 s simulated run of the default orchard (summer, lane d01|d02 then the
+The test writes a 130 s simulated run of the default orchard (summer, lane d01|d02 then the
 turn into d03|d04) with simulate_to_bag, then plays it with `rosbag play --clock`, the
 bag's truth /tf remapped away (the stack publishes map -> odom -> base_link itself).
 Two cases (private parameter ~case), times from the first ground-truth stamp:
@@ -11,7 +11,7 @@ step_bias (localisation_replay.test):
   - gyro bias of 0.02 rad/s at 85 s for 12 s (lane d03|d04).
 slow_faults (localisation_slow_faults_replay.test), faults a Mahalanobis gate does not see:
   - gps ramp of 2 cm/s across the rows at 30 s for 20 s (RTK float under the canopy);
-  - encoder scale 1.05 at 65 s for 40 s.
+  - encoder scale 1.05 at 65 s for 55 s.
 
 Asserted for step_bias (bounds from the issue's targets, widened where the replay adds
 transport):
@@ -54,11 +54,13 @@ from orchard_msgs.msg import ActiveFaults, LocalisationSupervisorState, Residual
 HERE = os.path.dirname(os.path.realpath(__file__))
 REPO = os.path.realpath(os.path.join(HERE, '..', '..', '..'))
 SIMULATE = os.path.join(REPO, 'catkin_ws', 'devel', 'lib', 'orchard_sim', 'simulate_to_bag')
-DURATION = 110.0
+DURATION = 130.0
 STEP_START, STEP_LEN = 40.0, 8.0
 BIAS_START, BIAS_LEN = 85.0, 12.0
 RAMP_START, RAMP_LEN, RAMP_RATE = 30.0, 20.0, 0.02
-SCALE_START, SCALE_LEN, SCALE = 65.0, 40.0, 1.05
+# 55 s: under RTK float (sigma 0.25 m) the 5 s windows of speed_encoder_gps see a 5 % scale
+# error at about 2 sigma; starting in the headland turn it is isolated after 40-45 s.
+SCALE_START, SCALE_LEN, SCALE = 65.0, 55.0, 1.05
 GPS_HOLD = 5.0  # config/localisation_supervisor.yaml gps hold_time
 FAULTS = {
     'step_bias': [
