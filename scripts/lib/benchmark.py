@@ -223,12 +223,13 @@ def bench_localisation_held_out(root, quick):
     bench_localisation_orchards(root, quick, 'held-out', HELD_OUT_ORCHARDS)
 
 
-FALSE_ALARM_ORCHARDS = (301, 302, 303, 304, 305)
+FALSE_ALARM_ORCHARDS = tuple(range(301, 331))
 
 
 def bench_localisation_false_alarms(root, quick):
     """Issue 13: 0 false alarms in >= 10 h of fault-free driving on held-out layouts, summer
-    and winter: five layouts (seeds 301-305, used for no parameter) x two seasons x 1 h."""
+    and winter: 30 layouts (seeds 301-330, used for no parameter) x two seasons, each run
+    its route over every row (about 10 minutes)."""
     bench_localisation_orchards(root, quick, 'false-alarm run', FALSE_ALARM_ORCHARDS,
                                 duration=3600.0)
 

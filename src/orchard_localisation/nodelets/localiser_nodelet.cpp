@@ -42,6 +42,7 @@
 #include "orchard_drivers/odometry_model.hpp"
 #include "orchard_localisation/fix_quality_pairing.hpp"
 #include "orchard_localisation/localiser.hpp"
+#include "orchard_localisation/residuals.hpp"
 #include "orchard_map/orchard_map.hpp"
 
 namespace orchard_localisation {
@@ -522,6 +523,20 @@ class LocaliserNodelet : public nodelet::Nodelet {
       if (!s.validity()[i]) excluded += (excluded.empty() ? "" : ",") + s.model().sensors()[i];
     stat.add("excluded sensors", excluded.empty() ? "none" : excluded);
     stat.add("ambiguous alarm", s.ambiguous());
+    {
+      // The residual set of the usable sensors and the semantic state, against the structure.
+      const VariantIsolability v = localiser_->residualSet();
+      std::string active, classes;
+      for (const auto& r : v.active) active += (active.empty() ? "" : " ") + r;
+      for (const auto& c : v.structural_classes) {
+        std::string g;
+        for (const auto& x : c) g += (g.empty() ? "" : ",") + x;
+        classes += (classes.empty() ? "{" : " {") + g + "}";
+      }
+      stat.add("active residuals", active.empty() ? "none" : active);
+      stat.add("residual set", v.complete ? "isolates what the structure allows"
+                                          : "short of the structure (" + classes + ")");
+    }
     const LocaliserEstimate e = localiser_->estimate();
     stat.add("position sigma (m)", std::sqrt(std::max(e.covariance(0, 0), e.covariance(1, 1))));
     stat.add("heading sigma (deg)", std::sqrt(e.covariance(2, 2)) * 180.0 / M_PI);

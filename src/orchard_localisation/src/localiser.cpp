@@ -261,6 +261,9 @@ struct Localiser::Impl : FilterState {
   // Inputs far behind the newest, with their counter: a time jump, or stragglers.
   std::vector<std::pair<Input, const char*>> behind;
   long resets = 0;  // time jumps back
+  // Per (usable sensors, semantic state): the residual set against the structure.
+  mutable std::map<std::pair<std::vector<std::string>, std::string>, VariantIsolability>
+      variant_cache;
 
   Impl(std::shared_ptr<const orchard_map::OrchardMap> m, const LocaliserConfig& c)
       : FilterState(c.ekf),
@@ -1359,5 +1362,19 @@ long Localiser::resets() const { return impl_->resets; }
 
 const LocaliserConfig& Localiser::config() const { return impl_->cfg; }
 const ResidualModel& Localiser::residualModel() const { return impl_->rmodel; }
+
+VariantIsolability Localiser::residualSet() const {
+  const Impl& m = *impl_;
+  std::vector<std::string> usable;
+  for (const auto& s : m.presentSensors(m.last_processed)) {
+    const auto si = m.smodel.sensorIndex(s);
+    if (!si || m.sup->validity()[*si]) usable.push_back(s);
+  }
+  const auto key = std::make_pair(usable, m.semantic);
+  auto it = m.variant_cache.find(key);
+  if (it == m.variant_cache.end())
+    it = m.variant_cache.emplace(key, isolabilityOf(m.rmodel, m.cmodel, usable, m.semantic)).first;
+  return it->second;
+}
 
 }  // namespace orchard_localisation

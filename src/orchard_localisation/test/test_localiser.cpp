@@ -325,6 +325,25 @@ TEST(Localiser, EachOdometryFaultExcludesOnlyTheFaultySensor) {
     // windows: the first full window after the onset ends by 25 s, two windows alarm).
     EXPECT_LE(first, faulty == "encoder" ? 31.0 : 22.0) << faulty;
     EXPECT_TRUE(loc.estimate().valid);
+    // The residual set follows the exclusion: no residual reading the faulty sensor is
+    // active, and the set is compared with the structure of the remaining sensors.
+    const VariantIsolability v = loc.residualSet();
+    EXPECT_EQ(std::find(v.present.begin(), v.present.end(), faulty), v.present.end()) << faulty;
+    const auto& rm = loc.residualModel();
+    for (const auto& name : v.active) {
+      const auto& sensors = rm.residuals[*rm.residualIndex(name)].sensors;
+      EXPECT_EQ(std::find(sensors.begin(), sensors.end(), faulty), sensors.end())
+          << name << " active with " << faulty << " excluded";
+    }
+    if (faulty == "encoder") {
+      // Without the wheel distances every shipped residual is gone in the headland (all read
+      // m1). The structure still has {m2, m4, c3, c7} (dL is one node: c7 would have to give
+      // it, but it gives only the wheels' difference), reported as a shortfall.
+      EXPECT_TRUE(v.active.empty());
+      EXPECT_FALSE(v.complete);
+    } else {
+      EXPECT_FALSE(v.active.empty()) << faulty;  // gps_innovation at least
+    }
   }
 }
 

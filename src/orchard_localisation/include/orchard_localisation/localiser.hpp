@@ -206,6 +206,7 @@ struct InputCounters {
 };
 
 class ResidualModel;
+struct VariantIsolability;
 
 class Localiser {
  public:
@@ -251,6 +252,12 @@ class Localiser {
   const LocaliserConfig& config() const;
   /// The residual generators and the fault signature matrix in use (extension).
   const ResidualModel& residualModel() const;
+  /// The residual set of the sensors usable now (not excluded, with data) in the current
+  /// semantic state against the structure (isolabilityOf): the residuals that exist, and
+  /// whether they isolate what all MSO sets of that model variant would. The set follows
+  /// every exclusion and state change at the next decision; the comparison is computed once
+  /// per variant.
+  VariantIsolability residualSet() const;
 
  private:
   struct Impl;
