@@ -332,6 +332,13 @@ def bench_localisation_orchards(root, quick, label, all_seeds, duration=600.0):
     print('  %-46s %10d in %.2f h (unsupervised %d, gated %d; target 0)' % (
         '%s: false alarms, fault-free' % label, agg['supervised']['fa'], hours,
         agg['unsupervised']['fa'], agg['gated']['fa']))
+    by_residual = {}
+    for r in runs:
+        for name, n in r['variants']['supervised'].get('false_alarms_by_residual', {}).items():
+            by_residual[name] = by_residual.get(name, 0) + n
+    if by_residual:
+        print('  %-46s %s' % ('%s: false alarms by residual' % label, ', '.join(
+            '%s %d' % kv for kv in sorted(by_residual.items(), key=lambda kv: -kv[1]))))
     n = max(agg['supervised']['n'], 1e-9)
     row('%s: position NEES (consistent: 2)' % label, agg['supervised']['nees'] / n, '', 2.0,
         'consistent', higher_is_better=False)

@@ -404,19 +404,24 @@ os::Scenario baseScenario() {
   return os::loadScenario(kRepo + "/scenarios/fault_free.yaml", kRepo);
 }
 
-Job faultJob(const std::string& name, const std::string& sensor, const std::string& type,
-             double start, double duration, std::vector<double> magnitude, double run) {
-  Job j;
-  j.name = name;
-  j.scenario = baseScenario();
-  j.scenario.duration = run;
+os::FaultSpec faultSpec(const std::string& sensor, const std::string& type, double start,
+                        double duration, std::vector<double> magnitude) {
   os::FaultSpec f;
   f.sensor = sensor;
   f.type = type;
   f.start = start;
   f.duration = duration;
   f.magnitude = std::move(magnitude);
-  j.scenario.faults = {f};
+  return f;
+}
+
+Job faultJob(const std::string& name, const std::string& sensor, const std::string& type,
+             double start, double duration, std::vector<double> magnitude, double run) {
+  Job j;
+  j.name = name;
+  j.scenario = baseScenario();
+  j.scenario.duration = run;
+  j.scenario.faults = {faultSpec(sensor, type, start, duration, std::move(magnitude))};
   return j;
 }
 
@@ -481,13 +486,7 @@ std::vector<Job> randomSuite(long seed, int count) {
     const double start = turn ? exit + U(0.0, 8.0) : U(20.0, 520.0);
     auto add = [&j](const std::string& label, const std::string& sensor, const std::string& type,
                     double t0, double dur, std::vector<double> mag) {
-      os::FaultSpec f;
-      f.sensor = sensor;
-      f.type = type;
-      f.start = t0;
-      f.duration = dur;
-      f.magnitude = std::move(mag);
-      j.scenario.faults.push_back(f);
+      j.scenario.faults.push_back(faultSpec(sensor, type, t0, dur, std::move(mag)));
       j.labels.push_back(label);
     };
     auto single = [&](const std::string& k, double t0) {
