@@ -36,7 +36,10 @@ max_consecutive_rejects: 5   # then the new counts are the reference (counter re
 # and time. The count quantisation (q = 1.29 mm) stays bounded in the pose (cumulative
 # counts) and only enters the velocity variances (q^2 / 12 / dt^2 for v).
 sigma_distance: 0.02    # m/sqrt(m): slip jitter (simulator: 0.005 per step) and its changes
-sigma_gyro_rate: 0.002  # rad/s/sqrt(Hz): the simulated gyro's white noise
+sigma_gyro_rate: 0.0002  # rad/sqrt(s) (= rad/s/sqrt(Hz)): the gyro's white noise density, its
+                         # angle random walk (0.69 deg/sqrt(h)); a gyro whose 100 Hz samples
+                         # scatter 2 mrad/s has 0.002 x sqrt(0.01 s). The localiser's EKF
+                         # uses the same figure (~gyro_noise_density).
 sigma_gyro_bias: 0.001  # rad/s: bias left after calibration (random walk over ~100 s)
 sigma_steering: 0.005   # rad: transducer noise 0.003 plus its 0.001 rad quantisation
 sigma_heading_per_m: 0.01  # rad/sqrt(m): lateral slip the kinematic models ignore

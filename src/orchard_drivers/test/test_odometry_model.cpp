@@ -263,8 +263,11 @@ TEST(OdometryModel, CovarianceGrowsWithDistanceAndTime) {
   still.duration = 10.0;
   drive(s, still);
   EXPECT_NEAR(s.state().covariance(0, 0), 0.0, 1e-5);
-  // sigma_gyro_rate^2 T + sigma_gyro_bias^2 * sum dt^2 over 10 s.
-  EXPECT_NEAR(s.state().covariance(2, 2), 0.002 * 0.002 * 10.0, 1e-6);
+  // sigma_gyro_rate^2 T + sigma_gyro_bias^2 * sum dt^2 over 10 s (500 encoder steps of 0.02 s).
+  EXPECT_NEAR(s.state().covariance(2, 2),
+              p.sigma_gyro_rate * p.sigma_gyro_rate * 10.0 +
+                  p.sigma_gyro_bias * p.sigma_gyro_bias * 500.0 * 0.02 * 0.02,
+              1e-9);
   EXPECT_TRUE(s.state().covariance.isApprox(s.state().covariance.transpose()));
 }
 

@@ -78,7 +78,7 @@ struct OdometryParameters {
   int max_consecutive_rejects = 5;  ///< then the new counts become the reference
   // Noise model (see above).
   double sigma_distance = 0.02;       ///< m/sqrt(m): slip random walk of the distance
-  double sigma_gyro_rate = 0.002;     ///< rad/s/sqrt(Hz): gyro white noise density
+  double sigma_gyro_rate = 0.0002;    ///< rad/sqrt(s): gyro white noise density (angle random walk)
   double sigma_gyro_bias = 0.001;     ///< rad/s: residual bias after calibration
   double sigma_steering = 0.005;      ///< rad: steering angle uncertainty
   double sigma_heading_per_m = 0.01;  ///< rad/sqrt(m): lateral slip of the kinematic models
