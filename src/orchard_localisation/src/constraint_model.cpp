@@ -1,9 +1,9 @@
 #include "orchard_localisation/constraint_model.hpp"
-#include "names.hpp"
 
 #include <algorithm>
 #include <set>
 
+#include "names.hpp"
 #include "orchard_common/data_file.hpp"
 
 namespace orchard_localisation {
@@ -12,7 +12,6 @@ namespace {
 using orchard_common::DataNode;
 
 using names::contains;
-
 // A list of unique, non-empty names; a repeated name is an error at its element.
 std::vector<std::string> uniqueNames(const DataNode& list, const char* what) {
   std::vector<std::string> out;

@@ -1,11 +1,11 @@
 #include "orchard_localisation/residual_generator.hpp"
-#include "names.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <set>
 #include <stdexcept>
 
+#include "names.hpp"
 #include "orchard_localisation/structural_analysis.hpp"
 
 namespace orchard_localisation {
@@ -13,7 +13,6 @@ namespace orchard_localisation {
 namespace {
 
 using names::contains;
-
 using names::joined;
 
 const Constraint& constraintOf(const ConstraintModel& model, const std::string& name) {

@@ -1,11 +1,11 @@
 #include "orchard_localisation/residuals.hpp"
-#include "names.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "names.hpp"
 #include "orchard_common/data_file.hpp"
 #include "orchard_localisation/structural_analysis.hpp"
 
@@ -27,7 +27,6 @@ constexpr KindName kKinds[] = {
 };
 
 using names::contains;
-
 using names::joined;
 
 // The constraint model's sensor name -> the supervisor's (laser -> laser_rows by default).
