@@ -97,6 +97,8 @@ struct FaultResult {
   double detection_delay = -1.0;  // -1: missed
   std::set<std::string> excluded;
   bool isolable = true;
+  /// Its sensor excluded, and only it (a single fault isolated).
+  bool excludedAlone() const { return excluded == std::set<std::string>{modelSensor(sensor)}; }
 };
 
 struct VariantResult {
@@ -695,8 +697,7 @@ int main(int argc, char** argv) {
         } else {
           det = "MISS";
         }
-        if (i == 0)
-          isol = f.excluded == std::set<std::string>{modelSensor(f.sensor)} ? "yes" : "no";
+        if (i == 0) isol = f.excludedAlone() ? "yes" : "no";
         for (const auto& s : f.excluded) excl += (excl.empty() ? "" : ",") + s;
       }
       const double fa_h = v.outside_time > 0 ? v.false_alarms / (v.outside_time / 3600.0) : NAN;
@@ -752,8 +753,7 @@ int main(int argc, char** argv) {
         ks.delay_max = std::max(ks.delay_max, fr.detection_delay);
       }
       const std::string s = modelSensor(fr.sensor);
-      if (faults.size() == 1 ? fr.excluded == std::set<std::string>{s} : fr.excluded.count(s) > 0)
-        ++ks.isolated;
+      if (faults.size() == 1 ? fr.excludedAlone() : fr.excluded.count(s) > 0) ++ks.isolated;
       for (int i = 0; i < kVariants; ++i)
         ks.worst[i] = std::max(ks.worst[i], results[k].v[i].faults[f].worst_lateral);
     }
@@ -816,9 +816,7 @@ int main(int argc, char** argv) {
             o << (fe ? "" : ", ") << "\"" << s << "\"";
             fe = false;
           }
-          o << "], \"isolated\": "
-            << (fr.excluded == std::set<std::string>{modelSensor(fr.sensor)} ? "true" : "false")
-            << "}";
+          o << "], \"isolated\": " << (fr.excludedAlone() ? "true" : "false") << "}";
         }
         o << "]}";
       }

@@ -145,6 +145,19 @@ void LocaliserConfig::validate() const {
   require(!residuals_file.empty(), "residuals_file", 0, "empty");
 }
 
+double LocaliserConfig::metresPerCount() const {
+  return 2.0 * M_PI * wheel_radius / (counts_per_rev * encoder_scale);
+}
+
+EquationContext vehicleContext(const LocaliserConfig& cfg) {
+  EquationContext c;
+  c.wheelbase = cfg.ekf.wheelbase;
+  c.track = cfg.track_width;
+  c.metres_per_count = cfg.metresPerCount();
+  c.gps_lever_arm = cfg.gps_lever_arm;
+  return c;
+}
+
 namespace {
 
 // Everything the filter, the tests and the supervisor know after processing the inputs up
@@ -534,10 +547,6 @@ struct Localiser::Impl : FilterState {
 
   bool fresh(double t_sensor, double now) const { return now - t_sensor <= cfg.input_timeout; }
 
-  double metresPerCount() const {
-    return 2.0 * M_PI * cfg.wheel_radius / (cfg.counts_per_rev * cfg.encoder_scale);
-  }
-
   // GNSS velocity along the estimated heading over the last second of fixes (NaN: too few).
   double gpsSpeed() const {
     if (gps_hist.size() < 2) return kNaN;
@@ -795,9 +804,11 @@ struct Localiser::Impl : FilterState {
     }
     const double dt = in.t - enc_t;
     if (dt <= 0.0) return;
-    const double k = metresPerCount();
-    const double dl = static_cast<double>(in.left - last_left) * k;
-    const double dr = static_cast<double>(in.right - last_right) * k;
+    const double k = cfg.metresPerCount();
+    Eigen::VectorXd counts(2);  // the encoder counts of this step (n_enc of m1)
+    counts << static_cast<double>(in.left - last_left), static_cast<double>(in.right - last_right);
+    const double dl = counts(0) * k;
+    const double dr = counts(1) * k;
     last_left = in.left;
     last_right = in.right;
     const double ds = 0.5 * (dl + dr);
@@ -812,8 +823,6 @@ struct Localiser::Impl : FilterState {
     }
     // Sequential residuals on the odometry clock: the knowns of this instant.
     Values knowns = sensorKnowns(in.t);
-    Eigen::VectorXd counts(2);
-    counts << static_cast<double>(dl / k), static_cast<double>(dr / k);
     knowns.set("n_enc", counts);
     EquationContext ctx = equationContext(in.t);
     ctx.dt = dt;
@@ -834,11 +843,7 @@ struct Localiser::Impl : FilterState {
   }
 
   EquationContext equationContext(double t) const {
-    EquationContext c;
-    c.wheelbase = cfg.ekf.wheelbase;
-    c.track = cfg.track_width;
-    c.metres_per_count = metresPerCount();
-    c.gps_lever_arm = cfg.gps_lever_arm;
+    EquationContext c = vehicleContext(cfg);
     c.heading = ekf.initialised() ? ekf.pose().z() : 0.0;  // (vehicle only before)
     c.gyro_bias = ekf.gyroBias();
     c.steering = fresh(steer_t, t) ? steer_angle : kNaN;

@@ -150,24 +150,22 @@ GeneratorPlan planWith(const ConstraintModel& model, const EquationRegistry& reg
   // of integrated states (read when a window starts, unless the residual equation gives
   // the state).
   std::vector<std::string> initial;
-  for (const auto& s : plan.steps)
-    if (s.integrate) {
-      const Equation& e = *registry.find(s.equation);
-      if (!re.solve.count(s.unknown) && !e.initial_value.empty())
-        plan.initial_knowns.push_back(e.initial_value);
-      if (!e.initial_value.empty()) initial.push_back(e.initial_value);
-    }
+  for (const auto& s : plan.steps) {
+    if (!s.integrate) continue;
+    const Equation& e = *registry.find(s.equation);
+    if (!e.initial_value.empty()) initial.push_back(e.initial_value);
+    if (re.solve.count(s.unknown)) continue;  // initialised from the residual equation
+    if (e.initial_value.empty())
+      throw PlanError("integrated state " + s.unknown + " of " + s.constraint +
+                      " has neither an initial value nor a solved form in " + residual);
+    plan.initial_knowns.push_back(e.initial_value);
+  }
   for (const auto& name : set)
     for (const auto& v : constraintOf(model, name).variables)
       if (!model.isUnknown(v) && !contains(initial, v)) {
         if (!contains(plan.knowns, v)) plan.knowns.push_back(v);
         if (name != residual && !contains(plan.step_knowns, v)) plan.step_knowns.push_back(v);
       }
-  for (const auto& s : plan.steps)
-    if (s.integrate && !re.solve.count(s.unknown) &&
-        registry.find(s.equation)->initial_value.empty())
-      throw PlanError("integrated state " + s.unknown + " of " + s.constraint +
-                      " has neither an initial value nor a solved form in " + residual);
   return plan;
 }
 
@@ -240,9 +238,6 @@ SequentialResidualGenerator::SequentialResidualGenerator(GeneratorPlan plan,
     if (!e) throw PlanError("unknown equation " + s.equation);
     eq_.push_back(e);
   }
-  // Known variables only the residual equation reads.
-  for (const auto& v : plan_.residual_knowns)
-    if (!contains(plan_.step_knowns, v)) step_only_residual_.insert(v);
   residual_eq_ = registry.find(plan_.residual_equation);
   if (!residual_eq_ || !residual_eq_->residual || !residual_eq_->predicted)
     throw PlanError("equation " + plan_.residual_equation + " has no residual form");
@@ -262,8 +257,8 @@ bool SequentialResidualGenerator::haveKnowns(const Values& knowns, bool initial)
       if (!knowns.has(v)) return false;
     return true;
   }
-  for (const auto& v : plan_.knowns)
-    if (!knowns.has(v) && (!plan_.dynamic || !step_only_residual_.count(v))) return false;
+  for (const auto& v : plan_.dynamic ? plan_.step_knowns : plan_.knowns)
+    if (!knowns.has(v)) return false;
   return true;
 }
 

@@ -120,9 +120,7 @@ ResidualSpec parseResidual(const DataNode& n, const ConstraintModel& model,
       cs.fail("sensor " + s + " of the set is not one of the sensors: [" + joined(columns) + "]");
 
   r.signature = r.sensors;  // structural until deriveSignatures()
-  if (r.plan) {
-    r.design_plan = r.plan;
-  } else {
+  if (!r.plan) {
     try {
       r.design_plan = planResidual(model, tractorEquations(), r.constraints);
     } catch (const PlanError&) {
@@ -406,23 +404,27 @@ ResidualModel residualModelFromNode(const DataNode& root, const std::string& sou
     m.residuals.push_back(std::move(r));
   }
   // residuals x sensors: the signature, and the sensors each residual reads.
-  auto matrix = [&m](std::vector<std::string> ResidualSpec::*column) {
+  m.rebuildMatrices();
+  return m;
+}
+}  // namespace
+
+void ResidualModel::rebuildMatrices() {
+  auto matrix = [this](std::vector<std::string> ResidualSpec::*column) {
     FaultSignatureMatrix out;
-    out.faults = m.sensors;
-    for (const auto& r : m.residuals) {
+    out.faults = sensors;
+    for (const auto& r : residuals) {
       out.residuals.push_back(r.name);
-      std::vector<bool> row(m.sensors.size(), false);
-      for (std::size_t f = 0; f < m.sensors.size(); ++f) row[f] = contains(r.*column, m.sensors[f]);
+      std::vector<bool> row(sensors.size(), false);
+      for (std::size_t f = 0; f < sensors.size(); ++f) row[f] = contains(r.*column, sensors[f]);
       out.incidence.push_back(row);
     }
     return out;
   };
-  m.signatures = matrix(&ResidualSpec::signature);
-  m.signatures.validate();
-  m.reads = matrix(&ResidualSpec::sensors);
-  return m;
+  signatures = matrix(&ResidualSpec::signature);
+  signatures.validate();
+  reads = matrix(&ResidualSpec::sensors);
 }
-}  // namespace
 
 std::optional<std::size_t> ResidualModel::residualIndex(const std::string& name) const {
   for (std::size_t i = 0; i < residuals.size(); ++i)

@@ -69,14 +69,14 @@ std::optional<std::pair<Value, double>> runWindow(const ResidualSpec& r, const D
                                                   const SignatureDesign::Fault* fault,
                                                   const Eigen::Vector2d& direction,
                                                   double gps_sigma) {
-  SequentialResidualGenerator g(*r.design_plan, tractorEquations(), window);
+  SequentialResidualGenerator g(*r.designPlan(), tractorEquations(), window);
   const int n = std::max(20, static_cast<int>(std::ceil(window / 0.01)));
   const double dt = window / n;
   EquationContext ctx = veh;
   ctx.speed = d.v;
   ctx.steering = d.theta;
   ctx.sigma_gps = gps_sigma;
-  const bool dynamic = r.design_plan->dynamic;
+  const bool dynamic = r.designPlan()->dynamic;
   auto faulty = [&](Values k, bool end) {
     if (fault && !fault_known.empty() &&
         (!dynamic || !g.evaluatedOn(fault_known) || fault->scale || end))
@@ -138,7 +138,7 @@ void ResidualModel::deriveSignatures(const EquationContext& vehicle) {
       const SignatureDesign::Fault* fault = nullptr;
       for (const auto& f : design.faults)
         if (f.sensor == sensor) fault = &f;
-      if (!r.design_plan || known.empty() || !fault || (nis && !(r.normalisation.sigma > 0.0))) {
+      if (!r.designPlan() || known.empty() || !fault || (nis && !(r.normalisation.sigma > 0.0))) {
         r.response.emplace_back(sensor, kNaN);  // not computable: structural
         signature.push_back(sensor);
         continue;
@@ -172,22 +172,10 @@ void ResidualModel::deriveSignatures(const EquationContext& vehicle) {
     r.signature = signature;
   }
   // The matrix; single sensor faults must stay distinguishable where all residuals exist.
-  signatures.faults = sensors;
-  signatures.residuals.clear();
-  signatures.incidence.clear();
-  for (const auto& r : residuals) {
-    signatures.residuals.push_back(r.name);
-    std::vector<bool> row(sensors.size(), false);
-    for (std::size_t f = 0; f < sensors.size(); ++f)
-      row[f] = std::find(r.signature.begin(), r.signature.end(), sensors[f]) != r.signature.end();
-    signatures.incidence.push_back(row);
-  }
-  signatures.validate();
+  rebuildMatrices();
   std::set<std::vector<bool>> columns;
   for (std::size_t f = 0; f < sensors.size(); ++f) {
-    std::vector<bool> c;
-    for (const auto& row : signatures.incidence) c.push_back(row[f]);
-    if (!columns.insert(c).second)
+    if (!columns.insert(signatures.column(f)).second)
       fail("signatures", sensors[f],
            "the derived signature of this sensor equals another's: single faults are not "
            "isolable with these residuals and design faults");

@@ -13,6 +13,7 @@
 #include <cmath>
 
 #include "orchard_localisation/residual_generator.hpp"
+#include "orchard_localisation/residuals.hpp"
 
 namespace orchard_localisation {
 namespace {
@@ -34,6 +35,27 @@ Value scalar(double x) { return Value::Constant(1, x); }
 
 double forwardSpeed(const Values& v, const EquationContext& c) {
   return c.dt > 0.0 ? 0.5 * (v("dL")(0) + v("dL")(1)) / c.dt : 0.0;
+}
+
+// An explicit constraint `output = f(others)`: solved for its output by f, predicted side f,
+// residual output - f.
+Equation explicitForm(const std::string& output, Equation::Fn f) {
+  Equation e;
+  e.predicted = f;
+  e.solve[output] = f;
+  e.residual = [output, f](const Values& v, const EquationContext& c) -> Value {
+    return v(output) - f(v, c);
+  };
+  return e;
+}
+
+// A differential constraint `state = int rate dt + initial`.
+Equation integral(const std::string& state, const std::string& rate, const std::string& initial) {
+  Equation e;
+  e.rate = [rate](const Values& v, const EquationContext&) -> Value { return v(rate); };
+  e.integrated = state;
+  e.initial_value = initial;
+  return e;
 }
 
 EquationRegistry build() {
@@ -86,67 +108,32 @@ EquationRegistry build() {
     };
     r.add("gyro_rate", e);
   }
-  {  // c1: u_b = f_odo,tran(dL, theta): rear axle speed forward, no lateral motion
-    Equation e;
-    e.predicted = [](const Values& v, const EquationContext& c) -> Value {
-      return vec2({forwardSpeed(v, c), 0.0});
-    };
-    e.solve["u_b"] = e.predicted;
-    e.residual = [p = e.predicted](const Values& v, const EquationContext& c) -> Value {
-      return v("u_b") - p(v, c);
-    };
-    r.add("odometry_translation", e);
-  }
+  // c1: u_b = f_odo,tran(dL, theta): rear axle speed forward, no lateral motion.
+  r.add("odometry_translation",
+        explicitForm("u_b", [](const Values& v, const EquationContext& c) -> Value {
+          return vec2({forwardSpeed(v, c), 0.0});
+        }));
   {  // c2: u_g = A_gb(psi) u_b
-    Equation e;
-    e.predicted = [](const Values& v, const EquationContext&) -> Value {
+    Equation e = explicitForm("u_g", [](const Values& v, const EquationContext&) -> Value {
       return rotation(v.scalar("psi")) * v("u_b");
-    };
-    e.solve["u_g"] = e.predicted;
+    });
     e.solve["u_b"] = [](const Values& v, const EquationContext&) -> Value {
       return rotation(v.scalar("psi")).transpose() * v("u_g");
     };
-    e.residual = [p = e.predicted](const Values& v, const EquationContext& c) -> Value {
-      return v("u_g") - p(v, c);
-    };
     r.add("body_to_ground", e);
   }
-  {  // c3: rho_b = f_odo,rot(dL, theta) = v tan(theta) / wheelbase (steering model)
-    Equation e;
-    e.predicted = [](const Values& v, const EquationContext& c) -> Value {
-      return scalar(forwardSpeed(v, c) * std::tan(v.scalar("theta")) / c.wheelbase);
-    };
-    e.solve["rho_b"] = e.predicted;
-    e.residual = [p = e.predicted](const Values& v, const EquationContext& c) -> Value {
-      return v("rho_b") - p(v, c);
-    };
-    r.add("odometry_rotation_steering", e);
-  }
-  {  // c7: rho_b = (dL_right - dL_left) / (track dt) (rear wheels' differential kinematics)
-    Equation e;
-    e.predicted = [](const Values& v, const EquationContext& c) -> Value {
-      return scalar(c.dt > 0.0 ? (v("dL")(1) - v("dL")(0)) / (c.track * c.dt) : 0.0);
-    };
-    e.solve["rho_b"] = e.predicted;
-    e.residual = [p = e.predicted](const Values& v, const EquationContext& c) -> Value {
-      return v("rho_b") - p(v, c);
-    };
-    r.add("odometry_rotation_wheels", e);
-  }
-  {  // c4: R = int u_g dt + R0
-    Equation e;
-    e.rate = [](const Values& v, const EquationContext&) -> Value { return v("u_g"); };
-    e.integrated = "R";
-    e.initial_value = "R0";
-    r.add("integrate_position", e);
-  }
-  {  // c5: psi = int rho_b dt + psi0
-    Equation e;
-    e.rate = [](const Values& v, const EquationContext&) -> Value { return v("rho_b"); };
-    e.integrated = "psi";
-    e.initial_value = "psi0";
-    r.add("integrate_heading", e);
-  }
+  // c3: rho_b = f_odo,rot(dL, theta) = v tan(theta) / wheelbase (steering model).
+  r.add("odometry_rotation_steering",
+        explicitForm("rho_b", [](const Values& v, const EquationContext& c) -> Value {
+          return scalar(steeringTurnRate(forwardSpeed(v, c), v.scalar("theta"), c.wheelbase));
+        }));
+  // c7: rho_b = (dL_right - dL_left) / (track dt) (rear wheels' differential kinematics).
+  r.add("odometry_rotation_wheels",
+        explicitForm("rho_b", [](const Values& v, const EquationContext& c) -> Value {
+          return scalar(c.dt > 0.0 ? wheelTurnRate(v("dL")(0), v("dL")(1), c.track, c.dt) : 0.0);
+        }));
+  r.add("integrate_position", integral("R", "u_g", "R0"));       // c4: R = int u_g dt + R0
+  r.add("integrate_heading", integral("psi", "rho_b", "psi0"));  // c5: psi = int rho_b dt + psi0
   return r;
 }
 

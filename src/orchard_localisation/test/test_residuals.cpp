@@ -13,6 +13,7 @@
 
 #include "orchard_common/data_file.hpp"
 #include "orchard_localisation/constraint_model.hpp"
+#include "orchard_localisation/localiser.hpp"
 #include "orchard_localisation/residuals.hpp"
 #include "orchard_localisation/supervisor.hpp"
 
@@ -30,15 +31,8 @@ const ConstraintModel& model() {
 std::vector<std::string> supervisorSensors() {
   return SupervisorModel::loadFile(kConfig + "/localisation_supervisor.yaml").sensors();
 }
-// A tractor like the simulator's default (LocaliserConfig's defaults).
-EquationContext vehicle() {
-  EquationContext c;
-  c.wheelbase = 1.9;
-  c.track = 1.3;
-  c.metres_per_count = 2.0 * M_PI * 0.42 / 2048;
-  c.gps_lever_arm = Eigen::Vector2d(0.3, 0.0);
-  return c;
-}
+// The localiser's default vehicle (wheelbase 1.9 m, track 1.3 m, 2048 counts on 0.42 m).
+EquationContext vehicle() { return vehicleContext(LocaliserConfig()); }
 ResidualModel shipped() {
   ResidualModel m =
       ResidualModel::loadFile(kConfig + "/residuals.yaml", model(), supervisorSensors());

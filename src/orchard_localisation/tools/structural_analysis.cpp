@@ -77,13 +77,7 @@ void reportResiduals(const orchard_localisation::ConstraintModel& model, const s
   }
   const SupervisorModel sup = SupervisorModel::loadFile(supervisor_path);
   ResidualModel rm = ResidualModel::loadFile(path, model, sup.sensors());
-  const LocaliserConfig cfg;
-  EquationContext vehicle;
-  vehicle.wheelbase = cfg.ekf.wheelbase;
-  vehicle.track = cfg.track_width;
-  vehicle.metres_per_count =
-      2.0 * M_PI * cfg.wheel_radius / (cfg.counts_per_rev * cfg.encoder_scale);
-  vehicle.gps_lever_arm = cfg.gps_lever_arm;
+  const EquationContext vehicle = vehicleContext(LocaliserConfig());
   rm.deriveSignatures(vehicle);
   std::cout << "\nresiduals: " << path << "\n";
   for (const auto& r : rm.residuals) {

@@ -30,6 +30,7 @@
 
 #include "orchard_localisation/ekf.hpp"
 #include "orchard_localisation/isolation.hpp"
+#include "orchard_localisation/residual_generator.hpp"
 #include "orchard_localisation/row_features.hpp"
 #include "orchard_localisation/supervisor.hpp"
 #include "orchard_map/orchard_map.hpp"
@@ -165,6 +166,8 @@ struct LocaliserConfig {
 
   /// Throws std::invalid_argument naming the parameter and its value.
   void validate() const;
+  /// m per encoder count: the wheel circumference over counts per revolution, calibrated.
+  double metresPerCount() const;
 };
 
 /// One residual as published on /localisation/residuals. After the residuals of
@@ -207,6 +210,10 @@ struct InputCounters {
 
 class ResidualModel;
 struct VariantIsolability;
+
+/// The vehicle's parameters the constraint equations read (wheelbase, track, metres per
+/// count, antenna lever arm); the estimator's quantities left at zero.
+EquationContext vehicleContext(const LocaliserConfig& c);
 
 class Localiser {
  public:

@@ -29,7 +29,6 @@
 #include <limits>
 #include <map>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -171,7 +170,6 @@ class SequentialResidualGenerator {
   GeneratorPlan plan_;
   std::vector<const Equation*> eq_;  ///< per step
   const Equation* residual_eq_ = nullptr;
-  std::set<std::string> step_only_residual_;  ///< knowns only the residual equation reads
   double window_;
   Values values_;
   bool started_ = false;

@@ -82,10 +82,14 @@ struct ResidualSpec {
   /// (NaN: not computable -- no equation or no plan -- the sensor stays in the signature).
   std::vector<std::pair<std::string, double>> response;
   double detectable_response = 0.0;  ///< the least response the test detects (derived)
-  /// The generator plan used to derive the signature (the residual's own for sequential
-  /// residuals; for observer residuals the plan of the same set, evaluated over one
-  /// update interval 1/rate: how a fault enters the innovation between corrections).
+  /// Observer residuals: the generator plan of the same set, if it has one, evaluated over
+  /// one update interval 1/rate to derive the signature (how a fault enters the innovation
+  /// between corrections).
   std::optional<GeneratorPlan> design_plan;
+  /// The plan the signature is derived with: `plan` (sequential) or `design_plan`.
+  const GeneratorPlan* designPlan() const {
+    return plan ? &*plan : design_plan ? &*design_plan : nullptr;
+  }
   std::vector<std::string> semantic_states;  ///< where it exists
   double rate = 10.0;                        ///< Hz, samples per second (for the ARL)
   double window = 0.1;                       ///< s, averaging window of one sample
@@ -177,6 +181,8 @@ struct ResidualModel {
   /// that cannot be evaluated stay in (structural). Rebuilds `signatures`; a residual left
   /// with no sensor, or two sensors left indistinguishable, is a DataFileError.
   void deriveSignatures(const EquationContext& vehicle);
+  /// `signatures` and `reads` from the residuals' `signature` and `sensors` lists.
+  void rebuildMatrices();
 
   std::optional<std::size_t> residualIndex(const std::string& name) const;
   std::optional<std::size_t> sensorIndex(const std::string& name) const;
