@@ -8,9 +8,10 @@
 // --history S: the localiser's filter history for late inputs (default its own, 2 s; 0 =
 // none), to measure what keeping it costs (in-process every input comes in order).
 // --trace (diagnostics, stderr): one line per second of the supervised variant (truth,
-// estimate, label, mode, rows, GPS quality, alarms), its row features against the truth,
-// and at the end the row-feature calibration figures (offset shortfall mean/std, heading
-// RMS per canopy radius: where row_canopy_depth_factor and the noise floors come from);
+// estimate, label, mode, rows, GPS quality, alarms), its row features against the truth
+// ("n" inliers/returns/trees), and at the end the row-feature calibration figures (offset
+// shortfall mean/std, heading RMS per canopy radius: where row_canopy_depth_factor and the
+// noise floors come from);
 // ORCHARD_TRACE_FROM / ORCHARD_TRACE_TO (s) print every residual at every truth tick.
 //
 // Suites: "full" = the fault-free default orchard (scenarios/fault_free.yaml) with seeds
@@ -383,12 +384,13 @@ RunResult runJob(const Job& job, const Options& opt) {
       for (const auto& f : rf) {
         const auto& row = map->rows()[f.row];
         const auto q = orchard_map::queryLine(row.start, row.end, {truth.x, truth.y}, truth.yaw);
-        std::fprintf(stderr,
-                     "    row %zu n %zu meas off %.3f head %.4f var %.2e %.2e | truth off %.3f "
-                     "head %.4f | pred %.3f %.4f\n",
-                     f.row, f.inliers, f.lateral_offset, f.heading, f.lateral_variance,
-                     f.heading_variance, q.lateral_offset, q.heading_error,
-                     f.predicted_lateral_offset, f.predicted_heading);
+        std::fprintf(
+            stderr,
+            "    row %zu n %zu/%zu/%zu meas off %.3f head %.4f var %.2e %.2e | truth off %.3f "
+            "head %.4f | pred %.3f %.4f\n",
+            f.row, f.inliers, f.points, f.trees, f.lateral_offset, f.heading, f.lateral_variance,
+            f.heading_variance, q.lateral_offset, q.heading_error, f.predicted_lateral_offset,
+            f.predicted_heading);
       }
     }
     if (opt.progress && t >= next_progress) {

@@ -6,8 +6,10 @@
 #include <pcl/sample_consensus/sac_model_line.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -37,6 +39,60 @@ void check(bool ok, const char* field, double value) {
   throw std::invalid_argument(os.str());
 }
 
+// The returns of one tree are one object: where the fitted band lies inside a tree's cloud
+// of returns (canopy at the scan height) moves the line for every return of that tree at
+// once. Each return of the group goes to its nearest mapped tree (along-row position
+// k * tree_spacing from the row's start); `variance` is the pooled within-tree variance of
+// the returns' perpendicular offsets from the fitted line, each tree's from the median
+// absolute deviation (1.4826 MAD: a few stray returns near a trunk do not widen it), and
+// the trees' along-row positions give `mean` and `sxx` (their spread).
+struct TreeScatter {
+  std::size_t trees = 0;
+  double variance = 0.0;  ///< m^2
+  double mean = 0.0;      ///< m, along the row from its start
+  double sxx = 0.0;       ///< m^2
+};
+
+double median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+TreeScatter treeScatter(const std::vector<Point2>& group, const Point2& R, const Point2& c,
+                        const Point2& u, const orchard_map::Row& row) {
+  std::map<long, std::vector<double>> trees;  // perpendicular offsets per mapped tree
+  const Point2 u_map = row.direction();
+  for (const Point2& q : group) {
+    const Point2 rel = (q - R) - c;
+    trees[std::lround((q - row.start).dot(u_map) / row.tree_spacing)].push_back(u.x() * rel.y() -
+                                                                                u.y() * rel.x());
+  }
+  TreeScatter out;
+  out.trees = trees.size();
+  if (trees.empty()) return out;
+  double ss_within = 0.0;
+  std::size_t dof = 0;
+  for (auto& [k, e] : trees) {
+    out.mean += static_cast<double>(k) * row.tree_spacing;
+    if (e.size() < 3) continue;  // no scale from one or two returns
+    const double m = median(e);
+    for (double& x : e) x = std::abs(x - m);
+    const double sd = 1.4826 * median(e);
+    ss_within += static_cast<double>(e.size() - 1) * sd * sd;
+    dof += e.size() - 1;
+  }
+  out.mean /= static_cast<double>(trees.size());
+  for (const auto& [k, e] : trees) {
+    (void)e;
+    const double d = static_cast<double>(k) * row.tree_spacing - out.mean;
+    out.sxx += d * d;
+  }
+  out.variance = dof > 0 ? ss_within / static_cast<double>(dof) : 0.0;
+  return out;
+}
+
 }  // namespace
 
 std::vector<Point2> scanToBase(const LaserScan2D& scan, const Pose2D& mount) {
@@ -61,6 +117,7 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
         params.ransac_threshold);
   check(params.ransac_iterations > 0, "ransac_iterations", params.ransac_iterations);
   check(params.min_extent >= 0.0, "min_extent", params.min_extent);
+  check(params.min_trees >= 1, "min_trees", static_cast<double>(params.min_trees));
   check(params.max_angle > 0.0 && params.max_angle <= M_PI / 2.0, "max_angle", params.max_angle);
   check(params.surface_offset_factor >= 0.0 && params.surface_offset_factor <= 1.0,
         "surface_offset_factor", params.surface_offset_factor);
@@ -164,6 +221,17 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     f.lateral_variance =
         sigma2 * (1.0 / static_cast<double>(n) + (s0 - s_mean) * (s0 - s_mean) / sxx);
     f.heading_variance = sigma2 / sxx;
+    const TreeScatter ts = treeScatter(Q, R, c, u, row);
+    f.trees = ts.trees;
+    if (f.trees < params.min_trees) continue;
+    if (ts.sxx > 0.0) {
+      const double s0_row = (R - row.start).dot(u_map);
+      const double m = static_cast<double>(ts.trees);
+      f.lateral_variance =
+          std::max(f.lateral_variance,
+                   ts.variance * (1.0 / m + (s0_row - ts.mean) * (s0_row - ts.mean) / ts.sxx));
+      f.heading_variance = std::max(f.heading_variance, ts.variance / ts.sxx);
+    }
     f.residual_rms = std::sqrt(ss_res / static_cast<double>(n));
 
     // Row-end cue: the farthest inlier ahead of the tractor in its driving direction.

@@ -262,3 +262,111 @@ TEST(RowFeatures, SurfaceCorrection) {
     EXPECT_LT(shortfall, kTrunk) << r.row;
   }
 }
+
+namespace {
+
+// Sparse rows whose canopy reaches down to the scan plane: trees every 2.5 m, canopies of
+// 0.8 m radius (gaps of 0.9 m between them), porous with extinction k (Beer-Lambert: a beam
+// crossing a canopy stops at an exponentially distributed depth), opaque trunks inside.
+const char* kSparseMap = R"(name: sparse_rows
+datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}
+rows:
+  - {id: a, start: [0.0, 0.0], end: [30.0, 0.0], tree_spacing: 2.5, trunk_radius: 0.1,
+     canopy_radius: 0.8, canopy_height: [0.4, 3.0]}
+  - {id: b, start: [0.0, 5.0], end: [30.0, 5.0], tree_spacing: 2.5, trunk_radius: 0.1,
+     canopy_radius: 0.8, canopy_height: [0.4, 3.0]}
+)";
+
+LaserScan2D simulateCanopy(const OrchardMap& map, const Pose2D& truth, double k,
+                           std::mt19937& rng) {
+  LaserScan2D s = emptyScan();
+  std::exponential_distribution<double> depth(k);
+  const auto hit = [](const Point2& o, const Point2& d, const Point2& c, double radius,
+                      double& r_in, double& r_out) {
+    const Point2 m = o - c;
+    const double b = m.dot(d), disc = b * b - (m.squaredNorm() - radius * radius);
+    if (disc < 0.0) return false;
+    r_in = -b - std::sqrt(disc);
+    r_out = -b + std::sqrt(disc);
+    return r_out > 0.0;
+  };
+  for (std::size_t i = 0; i < s.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(truth, s, i, o, d);
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& t : map.trees()) {
+      double a = 0.0, b = 0.0;
+      if (hit(o, d, t.position, t.trunk_radius, a, b) && a > 0.0) best = std::min(best, a);
+      if (hit(o, d, t.position, t.canopy_radius, a, b)) {
+        const double stop = std::max(a, 0.0) + depth(rng);
+        if (stop < b) best = std::min(best, stop);
+      }
+    }
+    if (best < s.range_max) s.ranges[i] = best;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(RowFeatures, CanopyAtScanHeightVarianceCoversTheScatter) {
+  // Each tree's returns are a cloud across its canopy, and where the fitted band lies inside
+  // it is one choice for all of that tree's returns: the offset's error scales with the
+  // number of trees in view, not of returns. The reported variance must cover it (the
+  // points-only figure, sigma^2 / n with n ~ 30 returns, is several times too small here),
+  // and not be so large that the line carries no information.
+  const auto map = OrchardMap::loadString(kSparseMap, "sparse_rows.yaml");
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> along(4.0, 20.0), across(-0.4, 0.4);
+  double z2 = 0.0;
+  int n = 0, beyond3 = 0;
+  for (double k : {2.5, 0.25}) {  // summer leaves, bare winter branches
+    for (int trial = 0; trial < 150; ++trial) {
+      const Pose2D truth{along(rng), 2.5 + across(rng), 1.0 * kDeg};
+      const auto f = extractRowFeatures(simulateCanopy(map, truth, k, rng), kMount, truth, map);
+      for (const auto& r : f.rows) {
+        EXPECT_GE(r.trees, 2u);
+        const double true_offset = r.row == 0 ? truth.y : truth.y - 5.0;
+        const double z = (r.lateral_offset - true_offset) / std::sqrt(r.lateral_variance);
+        if (!std::isfinite(z)) continue;
+        z2 += z * z;
+        ++n;
+        if (std::abs(z) > 3.0) ++beyond3;
+      }
+    }
+  }
+  ASSERT_GT(n, 300);
+  const double z_rms = std::sqrt(z2 / n);
+  std::printf("canopy rows: %d fits, z rms %.2f, beyond 3 sigma %.1f %%\n", n, z_rms,
+              100.0 * beyond3 / n);
+  // A bias (the canopy face is nearer than the trunk line) counts as error here: the
+  // localiser learns the canopy depth per row class, the fit does not know it. So the
+  // bound is on the tail, with a consistent Gaussian's 0.27 % beyond 3 sigma allowed to
+  // grow to 2 %, and the sd at most 5x the actual scatter.
+  EXPECT_LT(static_cast<double>(beyond3) / n, 0.02);
+  EXPECT_GT(z_rms, 0.2);
+}
+
+TEST(RowFeatures, OneTreeIsNoLine) {
+  // Returns from a single canopy span more than min_extent but define no row line.
+  const auto map = OrchardMap::loadString(kSparseMap, "sparse_rows.yaml");
+  const Pose2D truth{10.0, 2.5, 0.0};
+  std::mt19937 rng(3);
+  LaserScan2D scan = simulateCanopy(map, truth, 2.5, rng);
+  // Keep only the returns of the tree at (12.5, 0) (row a, k = 5).
+  const Point2 tree(12.5, 0.0);
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    if (!std::isfinite(scan.ranges[i])) continue;
+    Point2 o, d;
+    beam(truth, scan, i, o, d);
+    if ((o + d * scan.ranges[i] - tree).norm() > 0.9) scan.ranges[i] = INFINITY;
+  }
+  RowFeatureParams p;
+  p.min_points = 3;
+  p.min_extent = 0.5;
+  const auto f = extractRowFeatures(scan, kMount, truth, map, p);
+  EXPECT_GT(f.valid_returns, 5u);
+  EXPECT_EQ(find(f, 0), nullptr);
+  p.min_trees = 1;
+  EXPECT_NE(find(extractRowFeatures(scan, kMount, truth, map, p), 0), nullptr);
+}

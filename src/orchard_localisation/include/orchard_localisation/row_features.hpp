@@ -41,6 +41,9 @@ struct RowFeatureParams {
   int ransac_iterations = 200;
   /// Minimum along-row spread of the inliers (m): one trunk alone does not define a line.
   double min_extent = 1.0;
+  /// Mapped trees a fit's returns must come from: one tree alone (a canopy spans more than
+  /// min_extent) does not define a line.
+  std::size_t min_trees = 2;
   /// Fits whose direction differs more than this (rad) from the mapped row are rejected.
   double max_angle = 0.35;
   /// The returns lie on the facing side of the trunks, nearer to the tractor than the row
@@ -57,6 +60,7 @@ struct RowFeature {
   std::size_t row = 0;        ///< index into OrchardMap::rows()
   std::size_t points = 0;     ///< returns grouped to the row (|Q_j|)
   std::size_t inliers = 0;    ///< RANSAC inliers used in the least-squares refinement
+  std::size_t trees = 0;      ///< mapped trees the grouped returns belong to (nearest tree)
   double lateral_offset = 0;  ///< measured: base_link from the FITTED line (m), corrected
                               ///< for the trunk surface (surface_offset_factor)
   double heading = 0;         ///< measured: tractor heading relative to the fitted line (rad)
@@ -64,10 +68,17 @@ struct RowFeature {
   double predicted_heading = 0;         ///< pose-estimate heading relative to the mapped row
   double lateral_innovation = 0;        ///< lateral_offset - predicted_lateral_offset
   double heading_innovation = 0;        ///< heading - predicted_heading, wrapped
-  /// Variances from the fit residuals: with s the along-line coordinate of the inliers,
-  /// sigma^2 = sum(perpendicular residual^2) / (n - 2), the line's offset at base_link's
-  /// along-position s0 has var = sigma^2 (1/n + (s0 - mean s)^2 / Sxx) and its direction
-  /// var = sigma^2 / Sxx, Sxx = sum (s - mean s)^2 (ordinary least-squares line formulas).
+  /// Variances: the larger of two line-fit variances, each sigma^2 (1/n + (s0 - mean s)^2 /
+  /// Sxx) for the offset at base_link's along-position s0 and sigma^2 / Sxx for the
+  /// direction, Sxx = sum (s - mean s)^2 (least-squares line formulas):
+  /// - the points' figure: s the along-line coordinates of the n inliers, sigma^2 =
+  ///   sum(perpendicular residual^2) / (n - 2), as if every return were independent;
+  /// - the trees' figure: the returns of one tree move together (where the band of inliers
+  ///   lies inside a canopy's cloud of returns is one choice for all of them), so n is the
+  ///   number of trees, s their mapped along-row positions, and sigma^2 the pooled
+  ///   within-tree variance of all grouped returns' offsets from the fitted line.
+  /// The points' figure holds for trunk returns, the trees' one where the canopy reaches
+  /// down to the scan plane (sparse rows, few trees in view).
   double lateral_variance = 0;  ///< m^2
   double heading_variance = 0;  ///< rad^2
   double residual_rms = 0;      ///< m, RMS perpendicular residual of the inliers
