@@ -32,6 +32,20 @@ double foldHalfPi(double a) {
   return a;
 }
 
+// a x b of two plane vectors: the signed distance of b from the line along unit a, + = left.
+double cross(const Point2& a, const Point2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// Least-squares line through n samples (along-line positions s, scatter sigma^2 about the
+// line): the variance of its offset at along-position s0 and of its direction.
+struct LineVariance {
+  double lateral = 0.0;  ///< m^2
+  double heading = 0.0;  ///< rad^2
+};
+
+LineVariance lineFitVariance(double sigma2, double n, double s0, double s_mean, double sxx) {
+  return {sigma2 * (1.0 / n + (s0 - s_mean) * (s0 - s_mean) / sxx), sigma2 / sxx};
+}
+
 void check(bool ok, const char* field, double value) {
   if (ok) return;
   std::ostringstream os;
@@ -41,8 +55,9 @@ void check(bool ok, const char* field, double value) {
 
 // The returns of one tree are one object: where the fitted band lies inside a tree's cloud
 // of returns (canopy at the scan height) moves the line for every return of that tree at
-// once. Each return of the group goes to its nearest mapped tree (along-row position
-// k * tree_spacing from the row's start); `variance` is the pooled within-tree variance of
+// once. Each return of the group goes to its nearest planting position (k * tree_spacing
+// along the row from its start; missing trees and positions just past the ends count as
+// positions of their own); `variance` is the pooled within-tree variance of
 // the returns' perpendicular offsets from the fitted line, each tree's from the median
 // absolute deviation (1.4826 MAD: a few stray returns near a trunk do not widen it), and
 // the trees' along-row positions give `mean` and `sxx` (their spread).
@@ -66,8 +81,7 @@ TreeScatter treeScatter(const std::vector<Point2>& group, const Point2& R, const
   const Point2 u_map = row.direction();
   for (const Point2& q : group) {
     const Point2 rel = (q - R) - c;
-    trees[std::lround((q - row.start).dot(u_map) / row.tree_spacing)].push_back(u.x() * rel.y() -
-                                                                                u.y() * rel.x());
+    trees[std::lround((q - row.start).dot(u_map) / row.tree_spacing)].push_back(cross(u, rel));
   }
   TreeScatter out;
   out.trees = trees.size();
@@ -84,9 +98,8 @@ TreeScatter treeScatter(const std::vector<Point2>& group, const Point2& R, const
     dof += e.size() - 1;
   }
   out.mean /= static_cast<double>(trees.size());
-  for (const auto& [k, e] : trees) {
-    (void)e;
-    const double d = static_cast<double>(k) * row.tree_spacing - out.mean;
+  for (const auto& kv : trees) {
+    const double d = static_cast<double>(kv.first) * row.tree_spacing - out.mean;
     out.sxx += d * d;
   }
   out.variance = dof > 0 ? ss_within / static_cast<double>(dof) : 0.0;
@@ -177,7 +190,7 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     if (u.norm() < 1e-6) continue;
     u.normalize();
     if (u.dot(u_map) < 0.0) u = -u;  // orient like the mapped row
-    const double dphi = std::atan2(u_map.x() * u.y() - u_map.y() * u.x(), u_map.dot(u));
+    const double dphi = std::atan2(cross(u_map, u), u_map.dot(u));
     if (std::abs(dphi) > params.max_angle) continue;
 
     // Along-line coordinates and perpendicular residuals of the inliers.
@@ -189,7 +202,7 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
       const auto& pt = (*cloud)[static_cast<std::size_t>(inliers[k])];
       const Point2 rel = Point2(pt.x, pt.y) - c;
       s[k] = rel.dot(u);
-      const double e = u.x() * rel.y() - u.y() * rel.x();
+      const double e = cross(u, rel);
       ss_res += e * e;
       s_mean += s[k];
       s_min = std::min(s_min, s[k]);
@@ -208,7 +221,7 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     // base_link is the origin of the relative frame: its signed distance from the fitted
     // line, + = left of the (row-oriented) direction u.
     const Point2 rel0 = -c;
-    const double fitted = u.x() * rel0.y() - u.y() * rel0.x();
+    const double fitted = cross(u, rel0);
     const double surface = params.surface_offset_factor * row.trunk_radius;
     f.lateral_offset = fitted + (fitted >= 0.0 ? surface : -surface);
     f.heading = foldHalfPi(estimate.yaw - std::atan2(u.y(), u.x()));
@@ -217,21 +230,18 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     f.predicted_heading = mapped.heading_error;
     f.lateral_innovation = f.lateral_offset - f.predicted_lateral_offset;
     f.heading_innovation = orchard_common::wrapAngle(f.heading - f.predicted_heading);
-    const double s0 = rel0.dot(u);
-    f.lateral_variance =
-        sigma2 * (1.0 / static_cast<double>(n) + (s0 - s_mean) * (s0 - s_mean) / sxx);
-    f.heading_variance = sigma2 / sxx;
     const TreeScatter ts = treeScatter(Q, R, c, u, row);
     f.trees = ts.trees;
     if (f.trees < params.min_trees) continue;
+    LineVariance var = lineFitVariance(sigma2, static_cast<double>(n), rel0.dot(u), s_mean, sxx);
     if (ts.sxx > 0.0) {
-      const double s0_row = (R - row.start).dot(u_map);
-      const double m = static_cast<double>(ts.trees);
-      f.lateral_variance =
-          std::max(f.lateral_variance,
-                   ts.variance * (1.0 / m + (s0_row - ts.mean) * (s0_row - ts.mean) / ts.sxx));
-      f.heading_variance = std::max(f.heading_variance, ts.variance / ts.sxx);
+      const LineVariance by_tree = lineFitVariance(ts.variance, static_cast<double>(ts.trees),
+                                                   (R - row.start).dot(u_map), ts.mean, ts.sxx);
+      var.lateral = std::max(var.lateral, by_tree.lateral);
+      var.heading = std::max(var.heading, by_tree.heading);
     }
+    f.lateral_variance = var.lateral;
+    f.heading_variance = var.heading;
     f.residual_rms = std::sqrt(ss_res / static_cast<double>(n));
 
     // Row-end cue: the farthest inlier ahead of the tractor in its driving direction.

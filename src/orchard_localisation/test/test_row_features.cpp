@@ -53,6 +53,18 @@ void beam(const Pose2D& truth, const LaserScan2D& s, std::size_t i, Point2& o, P
   d = Point2(std::cos(a), std::sin(a));
 }
 
+// Where the ray o + r d (unit d) enters and leaves the circle (centre, radius): false if it
+// misses the circle's line.
+bool rayCircle(const Point2& o, const Point2& d, const Point2& centre, double radius, double& r_in,
+               double& r_out) {
+  const Point2 m = o - centre;
+  const double b = m.dot(d), disc = b * b - (m.squaredNorm() - radius * radius);
+  if (disc < 0.0) return false;
+  r_in = -b - std::sqrt(disc);
+  r_out = -b + std::sqrt(disc);
+  return true;
+}
+
 // Analytic scan: each beam's range to the nearest trunk circle (ray-circle intersection).
 LaserScan2D simulate(const OrchardMap& map, const Pose2D& truth) {
   LaserScan2D s = emptyScan();
@@ -61,12 +73,8 @@ LaserScan2D simulate(const OrchardMap& map, const Pose2D& truth) {
     beam(truth, s, i, o, d);
     double best = std::numeric_limits<double>::infinity();
     for (const auto& t : map.trees()) {
-      const Point2 m = o - t.position;
-      const double b = m.dot(d), c = m.squaredNorm() - kTrunk * kTrunk;
-      const double disc = b * b - c;
-      if (disc < 0.0) continue;
-      const double r = -b - std::sqrt(disc);
-      if (r > 0.0 && r < best) best = r;
+      double r = 0.0, r_out = 0.0;
+      if (rayCircle(o, d, t.position, kTrunk, r, r_out) && r > 0.0 && r < best) best = r;
     }
     if (best < s.range_max) s.ranges[i] = best;
   }
@@ -281,23 +289,14 @@ LaserScan2D simulateCanopy(const OrchardMap& map, const Pose2D& truth, double k,
                            std::mt19937& rng) {
   LaserScan2D s = emptyScan();
   std::exponential_distribution<double> depth(k);
-  const auto hit = [](const Point2& o, const Point2& d, const Point2& c, double radius,
-                      double& r_in, double& r_out) {
-    const Point2 m = o - c;
-    const double b = m.dot(d), disc = b * b - (m.squaredNorm() - radius * radius);
-    if (disc < 0.0) return false;
-    r_in = -b - std::sqrt(disc);
-    r_out = -b + std::sqrt(disc);
-    return r_out > 0.0;
-  };
   for (std::size_t i = 0; i < s.ranges.size(); ++i) {
     Point2 o, d;
     beam(truth, s, i, o, d);
     double best = std::numeric_limits<double>::infinity();
     for (const auto& t : map.trees()) {
       double a = 0.0, b = 0.0;
-      if (hit(o, d, t.position, t.trunk_radius, a, b) && a > 0.0) best = std::min(best, a);
-      if (hit(o, d, t.position, t.canopy_radius, a, b)) {
+      if (rayCircle(o, d, t.position, t.trunk_radius, a, b) && a > 0.0) best = std::min(best, a);
+      if (rayCircle(o, d, t.position, t.canopy_radius, a, b) && b > 0.0) {
         const double stop = std::max(a, 0.0) + depth(rng);
         if (stop < b) best = std::min(best, stop);
       }

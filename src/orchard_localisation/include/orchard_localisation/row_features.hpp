@@ -60,7 +60,7 @@ struct RowFeature {
   std::size_t row = 0;        ///< index into OrchardMap::rows()
   std::size_t points = 0;     ///< returns grouped to the row (|Q_j|)
   std::size_t inliers = 0;    ///< RANSAC inliers used in the least-squares refinement
-  std::size_t trees = 0;      ///< mapped trees the grouped returns belong to (nearest tree)
+  std::size_t trees = 0;      ///< planting positions the grouped returns fall to (nearest)
   double lateral_offset = 0;  ///< measured: base_link from the FITTED line (m), corrected
                               ///< for the trunk surface (surface_offset_factor)
   double heading = 0;         ///< measured: tractor heading relative to the fitted line (rad)
