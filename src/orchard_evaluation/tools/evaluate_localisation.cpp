@@ -61,6 +61,9 @@ namespace {
 
 const std::string kRepo = ORCHARD_REPO_DIR;
 std::map<double, std::array<double, 6>> g_stats;
+// --trace: the trees' bearings against the truth per canopy radius: n, sum err, sum err^2,
+// sum z^2 (z = err / reported sd), n |z| > 3, sum along-row error of the truth (m).
+std::map<double, std::array<double, 6>> g_tree_stats;
 double g_history = -1.0;  // --history S: the localiser's filter history (cost comparison)
 constexpr double kWindowAfter = 2.0;  // s after a fault for the worst error
 constexpr double kFalseMargin = 5.0;  // s after a fault before alarms count as false
@@ -288,6 +291,32 @@ RunResult runJob(const Job& job, const Options& opt) {
         st[3] += std::pow(orchard_common::wrapAngle(f.heading - q.heading_error), 2);
         st[4] += f.lateral_variance;
         st[5] += f.heading_variance;
+      }
+    }
+    if (opt.trace && out.laser) {  // the scan of this step: truth at its stamp
+      const auto bearings = locs[0].lastTreeBearings();
+      const ol::LocaliserConfig cfg0 = baseConfig(ol::FusionVariant::kSupervised);
+      const auto& m = cfg0.laser_mount;
+      const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
+      const Eigen::Vector2d laser(truth.x + c * m.x - sn * m.y, truth.y + sn * m.x + c * m.y);
+      for (const auto& b : bearings) {
+        const Eigen::Vector2d d = b.position - laser;
+        const double err =
+            orchard_common::wrapAngle(b.bearing - (std::atan2(d.y(), d.x()) - truth.yaw - m.yaw));
+        const double var = b.bearing_variance + std::pow(cfg0.tree_position_sigma / b.range, 2);
+        auto& st = g_tree_stats[map->rows()[b.row].canopy_radius];
+        st[0] += 1;
+        st[1] += err;
+        st[2] += err * err;
+        st[3] += err * err / var;
+        st[4] += std::abs(err) > 3.0 * std::sqrt(var) ? 1 : 0;
+        st[5] += std::abs(err) * b.reach / b.sin_row;
+        if (std::getenv("ORCHARD_TRACE_TREES") && std::abs(err) > 3.0 * std::sqrt(var))
+          std::fprintf(stderr,
+                       "tree t=%.2f row %zu k %d n %zu range %.2f reach %.2f sin %.2f err %.4f "
+                       "est-along-err %.3f\n",
+                       t, b.row, b.index, b.returns, b.range, b.reach, b.sin_row, err,
+                       b.along_error);
       }
     }
     for (int i = 0; i < kVariants; ++i) {
@@ -656,6 +685,14 @@ int main(int argc, char** argv) {
                  "%.3f %.4f\n",
                  r, n, m, std::sqrt(st[2] / n - m * m), std::sqrt(st[3] / n), std::sqrt(st[4] / n),
                  std::sqrt(st[5] / n));
+  }
+  for (const auto& [r, st] : g_tree_stats) {
+    const double n = st[0];
+    std::fprintf(stderr,
+                 "trees canopy %.2f: n %.0f bearing err mean %.2f mrad rms %.2f mrad | z rms "
+                 "%.2f, beyond 3 sd %.1f %% | along-row |err| mean %.3f m\n",
+                 r, n, 1e3 * st[1] / n, 1e3 * std::sqrt(st[2] / n), std::sqrt(st[3] / n),
+                 100.0 * st[4] / n, st[5] / n);
   }
   // Table.
   std::printf("%-22s %-12s %8s %8s %9s %8s %8s %9s %s\n", "scenario", "variant", "lat[cm]",

@@ -20,6 +20,7 @@
 #   turn_gyro_wheels      .    1      .        .         .
 #   speed_encoder_gps     1    .      1        .         .
 #   lateral_gps_laser     1    .      .        .         1      (rows only)
+#   along_gps_laser       1    .      .        .         1      (rows only)
 #   row_innovation        .    1      1        1         1      (rows only, structural)
 # (scripts/structural_analysis --residuals prints the responses.) Isolation: the single
 # fault whose signature covers the alarms and leaves the fewest of its active residuals
@@ -113,6 +114,18 @@ residuals:
     constraints: [m3, m5, m7, c6]
     semantic_states: [dense_trees, sparse_trees]
     rate: 10
+    normalisation: {sigma: 0.03, gps_factor: 1.5}
+    test: {type: cusum, change: 4.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
+  - name: along_gps_laser
+    description: "GPS along-row position (lever arm removed) vs the trees seen whole (their bearings from the laser to the mapped trees, rays met with the row lines), same mapped rows"
+    kind: along_gps_laser
+    # m6 (the trees' bearings) needs the row lines' offset and heading (m5, m7) to place the
+    # rays: a set of redundancy 2, all of it in the over-determined part.
+    constraints: [m3, m5, m6, m7, c6]
+    semantic_states: [dense_trees, sparse_trees]
+    rate: 10
+    # As lateral_gps_laser: the GPS part scaled by gps_factor; the trees' part is the mean's
+    # own variance (edge quantisation and tree_position_sigma, projected on the row).
     normalisation: {sigma: 0.03, gps_factor: 1.5}
     test: {type: cusum, change: 4.0, false_alarm_interval: 3.6e5, hysteresis: 0.3, hold: 1.0, cap: 2}
   - name: row_innovation

@@ -147,6 +147,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
     pnh.param("max_wait", config_.max_wait, config_.max_wait);
     pnh.param("laser_height", config_.laser_height, config_.laser_height);
     pnh.param("row_noise_adapt_time", config_.row_noise_adapt_time, config_.row_noise_adapt_time);
+    pnh.param("tree_bearings", config_.tree_bearings, config_.tree_bearings);
+    pnh.param("tree_position_sigma", config_.tree_position_sigma, config_.tree_position_sigma);
     pnh.param("row_noise_prior_factor", config_.row_noise_prior_factor,
               config_.row_noise_prior_factor);
     pnh.param("extrapolate_output", config_.extrapolate_output, config_.extrapolate_output);

@@ -629,6 +629,36 @@ EkfUpdateResult LocalisationEkf::updateRowLine(const Eigen::Vector2d& line_point
   return impl_->update<2>(impl_->kf2(), z, R, {false, true}, model, nis_gate);
 }
 
+EkfUpdateResult LocalisationEkf::updateBearing(const Eigen::Vector2d& landmark,
+                                               const Eigen::Vector3d& mount, double bearing,
+                                               double variance, double nis_gate) {
+  EkfUpdateResult r;
+  if (!impl_->initialised) return r;
+  if (!landmark.allFinite() || !mount.allFinite()) {
+    r.status = EkfStatus::NonFinite;
+    return r;
+  }
+  auto model = [landmark, mount](const StateVector& x, Kf<1>::ObsVector& h, Kf<1>::ObsJacobian& H) {
+    const double c = std::cos(x[2]), s = std::sin(x[2]);
+    // The sensor in the map frame and its derivative by psi.
+    const Eigen::Vector2d sensor(x[0] + c * mount.x() - s * mount.y(),
+                                 x[1] + s * mount.x() + c * mount.y());
+    const Eigen::Vector2d dsensor(-s * mount.x() - c * mount.y(), c * mount.x() - s * mount.y());
+    const Eigen::Vector2d d = landmark - sensor;
+    const double q = std::max(d.squaredNorm(), 1e-12);
+    h[0] = orchard_common::wrapAngle(std::atan2(d.y(), d.x()) - x[2] - mount.z());
+    H.setZero();
+    H(0, 0) = d.y() / q;  // d/dx atan2(ly - sy, lx - sx)
+    H(0, 1) = -d.x() / q;
+    H(0, 2) = (d.y() * dsensor.x() - d.x() * dsensor.y()) / q - 1.0;
+  };
+  Kf<1>::ObsVector z;
+  z[0] = bearing;
+  Kf<1>::ObsMatrix R;
+  R(0, 0) = variance;
+  return impl_->update<1>(impl_->kf1(), z, R, {true}, model, nis_gate);
+}
+
 EkfUpdateResult LocalisationEkf::updateHeading(double psi, double variance, double nis_gate) {
   auto model = [](const StateVector& x, Kf<1>::ObsVector& h, Kf<1>::ObsJacobian& H) {
     h[0] = orchard_common::wrapAngle(x[2]);

@@ -126,6 +126,8 @@ void LocaliserConfig::validate() const {
   require(std::isfinite(init_distance) && init_distance > 0.2, "init_distance", init_distance,
           "> 0.2 m");
   require(gate_nis > 0, "gate_nis", gate_nis, "> 0");
+  require(std::isfinite(tree_position_sigma) && tree_position_sigma >= 0, "tree_position_sigma",
+          tree_position_sigma, ">= 0 m");
   require(std::isfinite(row_lateral_sigma_floor) && row_lateral_sigma_floor > 0,
           "row_lateral_sigma_floor", row_lateral_sigma_floor, "> 0");
   require(std::isfinite(row_heading_sigma_floor) && row_heading_sigma_floor > 0,
@@ -166,6 +168,12 @@ namespace {
 struct FilterState {
   std::optional<Supervisor> sup;
   LocalisationEkf ekf;
+  // The GPS-free companion: the same predictions and laser updates as `ekf`, never a fix.
+  // Its heading is where the sequential residuals that compare GPS displacements with the
+  // dead-reckoned ones start their windows (psi0): a GPS fault the filter follows turns the
+  // filter's own heading with it (a ramp across the motion tilts the track), so a residual
+  // starting from that heading would not see it.
+  LocalisationEkf gps_free;
   bool initialised = false;
   double t_pred = 0.0;
   std::string semantic = "open_field";
@@ -178,6 +186,7 @@ struct FilterState {
   double pending_since = 0.0;
   std::vector<bool> pending_pattern;
   std::vector<RowFeature> row_features;
+  std::vector<TreeBearing> tree_bearings;  ///< of the last scan (row_features_t)
   double row_features_t = -kInf;
   std::map<std::string, InputCounters> counters;  // what processing did (fused, gated, ...)
 
@@ -321,6 +330,7 @@ struct Localiser::Impl : FilterState {
     stream_newest.fill(-kInf);
     sup.emplace(smodel, "open_field", 0.0);
     ekf = LocalisationEkf(cfg.ekf);
+    gps_free = LocalisationEkf(cfg.ekf);
     initialised = false;
     semantic = "open_field";
     rows_trusted = true;
@@ -604,10 +614,12 @@ struct Localiser::Impl : FilterState {
     double rate = 0.0;
     if (mm.turn == "gyro" && speed_known) {
       ekf.predictWithGyro(dt, v, gyro_rate, encoder_speed);
+      gps_free.predictWithGyro(dt, v, gyro_rate, encoder_speed);
       rate = gyro_rate - ekf.gyroBias();
       var_rate = std::pow(cfg.ekf.gyro_noise_density, 2) / std::max(dt, 1e-3);
     } else if (mm.turn == "steering" && speed_known) {
       ekf.predictWithSteering(dt, v, steer_angle, encoder_speed);
+      gps_free.predictWithSteering(dt, v, steer_angle, encoder_speed);
       rate = steeringTurnRate(v, steer_angle, cfg.ekf.wheelbase);
       var_rate = std::pow(v * cfg.ekf.sigma_steering / cfg.ekf.wheelbase, 2);
     } else {
@@ -627,6 +639,9 @@ struct Localiser::Impl : FilterState {
         psd = std::pow(cfg.ekf.gyro_noise_density, 2);
       }
       ekf.predictWithRates(dt, v, var_v_psd, rate, psd, encoder_speed);
+      // The gyro's rate with the companion's own bias estimate.
+      const double own = mm.turn == "gyro" ? gyro_rate - gps_free.gyroBias() : rate;
+      gps_free.predictWithRates(dt, v, var_v_psd, own, psd, encoder_speed);
       var_rate = psd / std::max(dt, 1e-3);
     }
     if (mm.turn != "none") turn_missing_since = kNaN;
@@ -838,7 +853,7 @@ struct Localiser::Impl : FilterState {
     Values v;
     if (fresh(steer_t, t)) v.set("theta_meas", steer_angle);
     if (fresh(gyro_t, t)) v.set("rho_gyro", gyro_rate);
-    if (ekf.initialised()) v.set("psi0", ekf.pose().z());
+    if (gps_free.initialised()) v.set("psi0", gps_free.pose().z());
     return v;
   }
 
@@ -914,6 +929,8 @@ struct Localiser::Impl : FilterState {
         if (auto s = gens[j]->measurement(in.t, knowns, ctx)) sequentialSample(j, *s);
       } else if (r.kind == ResidualKind::kLateralGpsLaser) {
         lateralResidual(j, r, fix, cov);
+      } else if (r.kind == ResidualKind::kAlongGpsLaser) {
+        alongResidual(j, r, fix);
       }
     }
     decide(in.t);
@@ -1008,10 +1025,45 @@ struct Localiser::Impl : FilterState {
     sample(j, res, res / sd);
   }
 
+  // The variance of the along-row error a tree's bearing implies: the bearing's (edge
+  // quantisation, and the tree's position across the line of sight) projected on the row.
+  double treeAlongVariance(const TreeBearing& b) const {
+    const double var_b = b.bearing_variance + std::pow(cfg.tree_position_sigma / b.range, 2);
+    return b.reach * b.reach * var_b / (b.sin_row * b.sin_row);
+  }
+
+  // GPS along-row position of base_link (lever arm removed) vs the trees seen whole, same
+  // mapped row: (GPS - estimate) - (trees - estimate), the trees' part as the inverse-variance
+  // mean of their along-row errors of the estimate (the estimate's along-row error changes
+  // little over the <= 0.1 s between scan and fix).
+  void alongResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix) {
+    if (tree_bearings.empty() || fix.t - row_features_t > 0.1) return;
+    if (!(rowState(semantic) && rows_trusted)) return;
+    const Eigen::Vector3d x = ekf.pose();
+    const Eigen::Vector2d base = fix.p - leverInMap(x.z());
+    double info = 0.0, weighted = 0.0;
+    for (const TreeBearing& b : tree_bearings) {
+      const auto& row = map->rows()[b.row];
+      const Eigen::Vector2d u = (row.end - row.start).normalized();
+      const double gps_err = (base - x.head<2>()).dot(u);  // GPS along-row minus the estimate
+      const double w = 1.0 / treeAlongVariance(b);
+      weighted += w * (gps_err + b.along_error);
+      info += w;
+    }
+    if (!(info > 0.0)) return;
+    const double res = weighted / info;
+    const double sd0 = r.normalisation.stddev(0.0, 0.0, fix.sigma);
+    const double sd = std::sqrt(sd0 * sd0 + 1.0 / info);
+    sample(j, res, res / sd);
+  }
+
   void onScan(const Input& in) {
     InputCounters& c = counters["laser"];
     const LaserScan2D& scan = *in.scan;
     scan_t = in.t;
+    // The features of this scan only: none when it is not processed (headland, untrusted rows).
+    row_features.clear();
+    tree_bearings.clear();
     std::size_t valid = 0;
     for (double rr : scan.ranges)
       if (std::isfinite(rr) && rr >= scan.range_min && rr < scan.range_max) ++valid;
@@ -1022,7 +1074,9 @@ struct Localiser::Impl : FilterState {
     if (!initialised || !(rowState(semantic) && rows_trusted)) return;
     RowFeatures rf;
     try {
-      rf = extractRowFeatures(scan, cfg.laser_mount, Pose2D{x.x(), x.y(), x.z()}, *map, cfg.rows);
+      RowFeatureParams params = cfg.rows;
+      params.scan_height = cfg.laser_height;
+      rf = extractRowFeatures(scan, cfg.laser_mount, Pose2D{x.x(), x.y(), x.z()}, *map, params);
     } catch (const std::invalid_argument&) {
       ++c.non_finite;
       return;
@@ -1039,6 +1093,22 @@ struct Localiser::Impl : FilterState {
         if (ahead >= cfg.row_end_margin) kept.push_back(f);
       }
       rf.rows = std::move(kept);
+      // Trees of the kept rows, where the estimate knows its along-row position well enough
+      // to tell the planting positions apart (3 sigma within a quarter of the spacing: with
+      // the trunk's own quarter, no neighbour can be taken for it).
+      std::vector<TreeBearing> seen;
+      const Eigen::Matrix2d Pxy = ekf.poseCovariance().topLeftCorner<2, 2>();
+      if (cfg.tree_bearings)
+        for (const TreeBearing& b : rf.trees) {
+          if (std::none_of(rf.rows.begin(), rf.rows.end(),
+                           [&b](const RowFeature& f) { return f.row == b.row; }))
+            continue;
+          const auto& row = map->rows()[b.row];
+          const Eigen::Vector2d u = (row.end - row.start).normalized();
+          if (3.0 * std::sqrt(u.dot(Pxy * u)) > 0.25 * row.tree_spacing) continue;
+          seen.push_back(b);
+        }
+      rf.trees = std::move(seen);
     }
     adaptCanopyDepth(rf.rows, in.t);
     for (RowFeature& f : rf.rows) {
@@ -1053,6 +1123,7 @@ struct Localiser::Impl : FilterState {
       }
     }
     row_features = rf.rows;
+    tree_bearings = rf.trees;
     row_features_t = in.t;
     if (rf.rows.empty()) return;
     // Row innovation of the best-supported row (dry run), then the tests and the decision.
@@ -1091,10 +1162,17 @@ struct Localiser::Impl : FilterState {
     const double gate = cfg.variant == FusionVariant::kGated ? cfg.gate_nis : kInf;
     for (const Prepared& p : prep) {
       const EkfUpdateResult u = ekf.updateRowLine(p.p0, p.d, p.off, p.head, p.voff, p.vhead, gate);
+      gps_free.updateRowLine(p.p0, p.d, p.off, p.head, p.voff, p.vhead, gate);
       if (u.fused())
         ++c.fused;
       else if (u.status == EkfStatus::Gated)
         ++c.gated;
+    }
+    const Eigen::Vector3d mount(cfg.laser_mount.x, cfg.laser_mount.y, cfg.laser_mount.yaw);
+    for (const TreeBearing& b : rf.trees) {
+      const double var = b.bearing_variance + std::pow(cfg.tree_position_sigma / b.range, 2);
+      ekf.updateBearing(b.position, mount, b.bearing, var, gate);
+      gps_free.updateBearing(b.position, mount, b.bearing, var, gate);
     }
   }
 
@@ -1204,6 +1282,7 @@ struct Localiser::Impl : FilterState {
 
   void initialiseAt(double t, const Eigen::Vector3d& pose, const Eigen::Matrix3d& P) {
     ekf.reset(pose, P, cfg.gyro_bias, 0.002);
+    gps_free = ekf;
     initialised = true;
     t_pred = t;
     for (auto& g : gens)
@@ -1345,6 +1424,7 @@ double Localiser::gpsWhiteSigma(int quality) const {
 const Supervisor& Localiser::supervisor() const { return *impl_->sup; }
 const Diagnosis& Localiser::lastDiagnosis() const { return impl_->diagnosis; }
 std::vector<RowFeature> Localiser::lastRowFeatures() const { return impl_->row_features; }
+std::vector<TreeBearing> Localiser::lastTreeBearings() const { return impl_->tree_bearings; }
 
 InputCounters Localiser::counters(const std::string& input) const {
   const auto it = impl_->counters.find(input);

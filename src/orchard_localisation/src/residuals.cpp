@@ -24,6 +24,7 @@ constexpr KindName kKinds[] = {
     {ResidualKind::kGpsInnovation, "gps_innovation"},
     {ResidualKind::kLateralGpsLaser, "lateral_gps_laser"},
     {ResidualKind::kRowInnovation, "row_innovation"},
+    {ResidualKind::kAlongGpsLaser, "along_gps_laser"},
 };
 
 using names::contains;

@@ -106,18 +106,136 @@ TreeScatter treeScatter(const std::vector<Point2>& group, const Point2& R, const
   return out;
 }
 
-}  // namespace
+// The valid returns of a scan in base_link, with their beams and ranges.
+struct Return {
+  Point2 p;
+  std::size_t beam = 0;
+  double range = 0.0;
+};
 
-std::vector<Point2> scanToBase(const LaserScan2D& scan, const Pose2D& mount) {
-  std::vector<Point2> out;
+bool validRange(const LaserScan2D& scan, double r) {
+  return std::isfinite(r) && r >= scan.range_min && r < scan.range_max;
+}
+
+std::vector<Return> scanReturns(const LaserScan2D& scan, const Pose2D& mount) {
+  std::vector<Return> out;
   out.reserve(scan.ranges.size());
   const Point2 t(mount.x, mount.y);
   for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
     const double r = scan.ranges[i];
-    if (!std::isfinite(r) || r < scan.range_min || r >= scan.range_max) continue;
+    if (!validRange(scan, r)) continue;
     const double a = scan.angle_min + static_cast<double>(i) * scan.angle_increment;
-    out.push_back(t + rotate(mount.yaw, Point2(r * std::cos(a), r * std::sin(a))));
+    out.push_back({t + rotate(mount.yaw, Point2(r * std::cos(a), r * std::sin(a))), i, r});
   }
+  return out;
+}
+
+// The trees of fitted row j seen whole (TreeBearing): the row's returns `group` (indices
+// into `returns`) by nearest planting position, each position's extent along the row
+// clear of the row's other returns by tree_clearance, and its outermost beams' neighbours
+// empty or farther than them.
+void treeBearings(const LaserScan2D& scan, const Pose2D& mount, const Pose2D& estimate,
+                  const orchard_map::Row& row, std::size_t j, const std::vector<Return>& returns,
+                  const std::vector<std::size_t>& group, const Point2& R,
+                  const RowFeatureParams& params, std::vector<TreeBearing>& out) {
+  struct Silhouette {
+    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
+    std::vector<std::size_t> beams;
+    double along_min = std::numeric_limits<double>::infinity(), along_max = -along_min;
+    double range = std::numeric_limits<double>::infinity();
+  };
+  // Crowns at the scan height: their fringes thin out at random (the edge beams of a leafy
+  // crown miss it by one to three beams) and porous neighbours hide part of each other seen
+  // obliquely, so neither the edges nor the hits' mean bearing give the centre to a known
+  // accuracy (measured on simulated crowns: errors of 5-10 x the edge quantisation). Trunks
+  // only.
+  if (!(params.scan_height < row.canopy_bottom) && !(params.scan_height > row.canopy_top)) return;
+  const Point2 u = row.direction();
+  std::map<long, Silhouette> trees;
+  std::vector<double> along(group.size());
+  for (std::size_t g = 0; g < group.size(); ++g) {
+    const Return& ret = returns[group[g]];
+    along[g] = (R + rotate(estimate.yaw, ret.p) - row.start).dot(u);
+    Silhouette& t = trees[std::lround(along[g] / row.tree_spacing)];
+    t.first = std::min(t.first, ret.beam);
+    t.last = std::max(t.last, ret.beam);
+    t.beams.push_back(ret.beam);
+    t.along_min = std::min(t.along_min, along[g]);
+    t.along_max = std::max(t.along_max, along[g]);
+    t.range = std::min(t.range, ret.range);
+  }
+  std::vector<double> sorted = along;
+  std::sort(sorted.begin(), sorted.end());
+  // Returns of the row in (a, b) (open interval).
+  auto anyWithin = [&sorted](double a, double b) {
+    const auto it = std::upper_bound(sorted.begin(), sorted.end(), a);
+    return it != sorted.end() && *it < b;
+  };
+  const double inc = scan.angle_increment;
+  const Point2 laser = R + rotate(estimate.yaw, Point2(mount.x, mount.y));
+  const int positions = row.plantingPositions();
+  for (const auto& [k, t] : trees) {
+    const std::size_t n = t.beams.size();
+    if (k < 0 || k >= positions || n < params.tree_min_returns) continue;
+    if (std::binary_search(row.missing_trees.begin(), row.missing_trees.end(), static_cast<int>(k)))
+      continue;  // returns where the map has no tree: not a tree of the map
+    if (t.first == 0 || t.last + 1 >= scan.ranges.size()) continue;  // cut by the fan's edge
+    if (anyWithin(t.along_min - params.tree_clearance, t.along_min) ||
+        anyWithin(t.along_max, t.along_max + params.tree_clearance))
+      continue;
+    // An edge is the tree's own when the beam just outside it passes the tree: no return,
+    // or a return behind the edge's.
+    auto passes = [&scan](std::size_t outside, std::size_t edge) {
+      const double r = scan.ranges[outside];
+      return !validRange(scan, r) || r > scan.ranges[edge];
+    };
+    if (!passes(t.first - 1, t.first) || !passes(t.last + 1, t.last)) continue;
+    // A solid silhouette: every beam between the edges hits the trunk, and its centre lies
+    // midway between the edges, each known to within a beam.
+    if (t.last - t.first + 1 != n) continue;
+    // ... as wide as the mapped trunk at that range (to within tree_width_tolerance and an
+    // edge beam each side): where the plane rises into the crowns (a pitched tractor, a
+    // slope) a crown's fringe or a branch is no trunk.
+    const double width = static_cast<double>(t.last - t.first) * inc;
+    const double centre = t.range + row.trunk_radius;
+    const auto angular = [centre](double radius) {
+      return 2.0 * std::asin(std::min(1.0, radius / centre));
+    };
+    if (width > angular((1.0 + params.tree_width_tolerance) * row.trunk_radius) + 2.0 * inc ||
+        width < angular((1.0 - params.tree_width_tolerance) * row.trunk_radius) - 2.0 * inc)
+      continue;
+    const double bearing = scan.angle_min + 0.5 * static_cast<double>(t.first + t.last) * inc;
+    const double variance = inc * inc / 24.0;
+    const double theta = estimate.yaw + mount.yaw + bearing;
+    const Point2 ray(std::cos(theta), std::sin(theta));
+    const double sin_row = cross(u, ray);
+    if (std::abs(sin_row) < std::sin(params.tree_min_row_angle)) continue;
+    const double reach = -cross(u, laser - row.start) / sin_row;  // laser -> row line
+    if (!(reach > 0.0)) continue;
+    TreeBearing b;
+    b.row = j;
+    b.index = static_cast<int>(k);
+    b.position = row.start + (static_cast<double>(k) * row.tree_spacing) * u;
+    b.returns = n;
+    b.bearing = bearing;
+    b.range = t.range;
+    b.bearing_variance = variance;
+    b.reach = reach;
+    b.sin_row = std::abs(sin_row);
+    b.along_error =
+        (laser + reach * ray - row.start).dot(u) - static_cast<double>(k) * row.tree_spacing;
+    // Which planting position the trunk is: the nearest one to where the estimate puts it,
+    // unambiguous only well inside half a spacing.
+    if (std::abs(b.along_error) > params.tree_max_along_error * row.tree_spacing) continue;
+    out.push_back(b);
+  }
+}
+
+}  // namespace
+
+std::vector<Point2> scanToBase(const LaserScan2D& scan, const Pose2D& mount) {
+  std::vector<Point2> out;
+  for (const Return& r : scanReturns(scan, mount)) out.push_back(r.p);
   return out;
 }
 
@@ -132,20 +250,32 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
   check(params.min_extent >= 0.0, "min_extent", params.min_extent);
   check(params.min_trees >= 1, "min_trees", static_cast<double>(params.min_trees));
   check(params.max_angle > 0.0 && params.max_angle <= M_PI / 2.0, "max_angle", params.max_angle);
+  check(params.tree_min_returns >= 1, "tree_min_returns",
+        static_cast<double>(params.tree_min_returns));
+  check(params.tree_clearance >= 0.0 && std::isfinite(params.tree_clearance), "tree_clearance",
+        params.tree_clearance);
+  check(params.tree_min_row_angle >= 0.0 && params.tree_min_row_angle < M_PI / 2.0,
+        "tree_min_row_angle", params.tree_min_row_angle);
+  check(params.tree_width_tolerance >= 0.0 && params.tree_width_tolerance < 1.0,
+        "tree_width_tolerance", params.tree_width_tolerance);
+  check(params.tree_max_along_error > 0.0 && params.tree_max_along_error <= 0.5,
+        "tree_max_along_error", params.tree_max_along_error);
   check(params.surface_offset_factor >= 0.0 && params.surface_offset_factor <= 1.0,
         "surface_offset_factor", params.surface_offset_factor);
 
   RowFeatures result;
   const Point2 R(estimate.x, estimate.y);
   // q_i = A_gb p_i + R.
-  for (const Point2& p : scanToBase(scan, mount))
-    result.points_map.push_back(R + rotate(estimate.yaw, p));
+  const std::vector<Return> returns = scanReturns(scan, mount);
+  for (const Return& r : returns) result.points_map.push_back(R + rotate(estimate.yaw, r.p));
   result.valid_returns = result.points_map.size();
 
   const auto& rows = map.rows();
   // Q_j: each return goes to the nearest row segment, if closer than D.
   std::vector<std::vector<Point2>> groups(rows.size());
-  for (const Point2& q : result.points_map) {
+  std::vector<std::vector<std::size_t>> group_returns(rows.size());
+  for (std::size_t i = 0; i < result.points_map.size(); ++i) {
+    const Point2& q = result.points_map[i];
     double best = params.group_distance;
     std::size_t best_j = rows.size();
     for (std::size_t j = 0; j < rows.size(); ++j) {
@@ -155,7 +285,10 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
         best_j = j;
       }
     }
-    if (best_j < rows.size()) groups[best_j].push_back(q);
+    if (best_j < rows.size()) {
+      groups[best_j].push_back(q);
+      group_returns[best_j].push_back(i);
+    }
   }
 
   for (std::size_t j = 0; j < rows.size(); ++j) {
@@ -260,6 +393,7 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     }
     f.row_end_along = far;
     result.rows.push_back(f);
+    treeBearings(scan, mount, estimate, row, j, returns, group_returns[j], R, params, result.trees);
   }
   return result;
 }

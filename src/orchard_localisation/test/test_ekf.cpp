@@ -274,6 +274,44 @@ TEST(LocalisationEkf, RowLineReducesLateralNotAlongRowVariance) {
   }
 }
 
+// A bearing to a mapped tree (m6) from the laser mounted ahead of base_link: the innovation is
+// the measured minus the predicted bearing; it informs the position across the line of sight
+// only (var0 sigma^2 r^2 / (var0 + sigma^2 r^2) there, var0 along it), and the heading by the
+// derivative of h, checked against finite differences of the predicted bearing (dry runs).
+TEST(LocalisationEkf, TreeBearingInformsAcrossTheLineOfSight) {
+  const Eigen::Vector3d mount(1.9, 0.2, 0.1);
+  const Eigen::Vector3d pose(3.0, 4.0, 0.3);
+  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  const Eigen::Vector2d laser(pose.x() + c * mount.x() - s * mount.y(),
+                              pose.y() + s * mount.x() + c * mount.y());
+  const Eigen::Vector2d tree = laser + 3.0 * Eigen::Vector2d(std::cos(1.4), std::sin(1.4));
+  const double true_bearing = 1.4 - pose.z() - mount.z();
+  const double var0 = 0.04, var_b = 1e-5, r = 3.0;
+  {
+    LocalisationEkf ekf;
+    ekf.reset(pose, Eigen::Vector3d(var0, var0, 1e-14).asDiagonal().toDenseMatrix());
+    const auto u = ekf.updateBearing(tree, mount, true_bearing + 0.01, var_b);
+    ASSERT_EQ(u.status, EkfStatus::Ok);
+    EXPECT_NEAR(u.innovation[0], 0.01, 1e-9);
+    const Eigen::Vector2d los(std::cos(1.4), std::sin(1.4)), tangent(-los.y(), los.x());
+    const Eigen::Matrix2d Pxy = ekf.covariance().topLeftCorner<2, 2>();
+    EXPECT_NEAR(los.dot(Pxy * los), var0, 1e-9);
+    EXPECT_NEAR(tangent.dot(Pxy * tangent), var0 * var_b * r * r / (var0 + var_b * r * r), 1e-9);
+  }
+  // Heading only uncertain: P_psi+ = p sigma^2 / (p H^2 + sigma^2), H = dh/dpsi.
+  auto predicted = [&](double psi) {
+    LocalisationEkf e;
+    e.reset(Eigen::Vector3d(pose.x(), pose.y(), psi), Eigen::Matrix3d::Identity() * 1e-4);
+    return true_bearing - e.updateBearing(tree, mount, true_bearing, var_b, -1.0).innovation[0];
+  };
+  const double H = (predicted(pose.z() + 1e-6) - predicted(pose.z() - 1e-6)) / 2e-6;
+  LocalisationEkf ekf;
+  const double p = 1e-3;
+  ekf.reset(pose, Eigen::Vector3d(1e-14, 1e-14, p).asDiagonal().toDenseMatrix());
+  ASSERT_TRUE(ekf.updateBearing(tree, mount, true_bearing, var_b).fused());
+  EXPECT_NEAR(ekf.covariance()(2, 2), p * var_b / (p * H * H + var_b), 1e-9);
+}
+
 // (3) Constant speed and yaw rate: the exact-arc prediction stays on the analytic circle.
 TEST(LocalisationEkf, CircularDriveMatchesAnalyticArc) {
   const double v = 2.0, radius = 10.0, dt = 0.02;

@@ -89,7 +89,7 @@ TEST(ResidualModel, ShippedSetLoadsWithSignaturesFromTheConstraintSets) {
   EXPECT_EQ(std::set<std::string>(gi.signature.begin(), gi.signature.end()),
             (std::set<std::string>{"gps", "encoder", "steering", "gyro"}));
   const ResidualModel m = shipped();
-  ASSERT_EQ(m.residuals.size(), 6u);
+  ASSERT_EQ(m.residuals.size(), 7u);
   // Derived: the sensors whose design fault moves the tested quantity detectably.
   const auto sig = [&](const std::string& r) {
     return std::set<std::string>(m.residuals[*m.residualIndex(r)].signature.begin(),
@@ -100,6 +100,7 @@ TEST(ResidualModel, ShippedSetLoadsWithSignaturesFromTheConstraintSets) {
   EXPECT_EQ(sig("turn_gyro_wheels"), (std::set<std::string>{"gyro"}));
   EXPECT_EQ(sig("speed_encoder_gps"), (std::set<std::string>{"encoder", "gps"}));
   EXPECT_EQ(sig("lateral_gps_laser"), (std::set<std::string>{"gps", "laser_rows"}));
+  EXPECT_EQ(sig("along_gps_laser"), (std::set<std::string>{"gps", "laser_rows"}));
   // No generic plan (the laser's constraints have no equation): structural.
   EXPECT_EQ(sig("row_innovation"),
             (std::set<std::string>{"laser_rows", "encoder", "steering", "gyro"}));

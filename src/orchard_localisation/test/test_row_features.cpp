@@ -369,3 +369,139 @@ TEST(RowFeatures, OneTreeIsNoLine) {
   p.min_trees = 1;
   EXPECT_NE(find(extractRowFeatures(scan, kMount, truth, map, p), 0), nullptr);
 }
+
+// The scan plane below the two_rows map's crowns (canopy_height [0.5, 2.0]): trunks only.
+RowFeatureParams belowCrowns() {
+  RowFeatureParams p;
+  p.scan_height = 0.3;
+  return p;
+}
+
+// Trees seen whole (m6): on the analytic trunk scan every bearing points at its mapped
+// trunk centre to within the edge quantisation (each edge within one beam: the midpoint
+// within half a beam, 0.25 deg), whatever the estimate; an estimate shifted along the row
+// shows as along_error of that shift (to the projection of the bearing's quantisation on
+// the row, reach / sin * 0.25 deg).
+TEST(RowFeatures, TreeBearingsPointAtTheTrunksAndShowTheAlongRowError) {
+  const OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
+  const Pose2D truth = truthAt(8.0);
+  const LaserScan2D scan = simulate(map, truth);
+  for (const double shift : {0.0, 0.2, -0.3}) {
+    Pose2D est = truth;
+    est.x += shift;
+    const RowFeatures f = extractRowFeatures(scan, kMount, est, map, belowCrowns());
+    ASSERT_GE(f.trees.size(), 6u) << "shift " << shift;
+    const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
+    const Point2 laser(truth.x + c * kMount.x, truth.y + sn * kMount.x);
+    for (const auto& b : f.trees) {
+      const Point2 d = b.position - laser;
+      const double expected = std::atan2(d.y(), d.x()) - truth.yaw - kMount.yaw;
+      EXPECT_NEAR(b.bearing, expected, 0.25 * kDeg + 1e-9) << "tree " << b.index;
+      EXPECT_NEAR(b.along_error, shift, b.reach / b.sin_row * 0.25 * kDeg + 0.01)
+          << "tree " << b.index << " row " << b.row;
+      EXPECT_NEAR(b.bearing_variance, std::pow(0.5 * kDeg, 2) / 24.0, 1e-12);
+      // The tree is at least tree_min_row_angle off the row, ahead of the laser.
+      EXPECT_GE(b.sin_row, std::sin(RowFeatureParams().tree_min_row_angle) - 1e-12);
+      EXPECT_GT(b.reach, 0.0);
+    }
+  }
+}
+
+// An estimate more than a quarter of the spacing (1.5 m) off along the row cannot tell which
+// planting position a trunk is: no trees.
+TEST(RowFeatures, TreesAreNotAssociatedBeyondAQuarterSpacing) {
+  const OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
+  const Pose2D truth = truthAt(8.0);
+  const LaserScan2D scan = simulate(map, truth);
+  for (const double shift : {0.5, -0.6, 0.9}) {
+    Pose2D est = truth;
+    est.x += shift;
+    EXPECT_TRUE(extractRowFeatures(scan, kMount, est, map, belowCrowns()).trees.empty())
+        << "shift " << shift;
+  }
+}
+
+// Something at a planting position much wider than the mapped trunk (a crown's fringe where
+// the scan plane rises into the crowns, a post) is not that trunk.
+TEST(RowFeatures, ReturnsWiderThanTheMappedTrunkAreNoTrunk) {
+  const OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
+  const Pose2D truth = truthAt(8.0);
+  LaserScan2D scan = simulate(map, truth);
+  const RowFeatures clean = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
+  ASSERT_FALSE(clean.trees.empty());
+  const auto& t = clean.trees.back();
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(truth, scan, i, o, d);
+    double r_in = 0.0, r_out = 0.0;
+    if (rayCircle(o, d, t.position, 3.0 * kTrunk, r_in, r_out) && r_in > 0.0 &&
+        r_in < scan.ranges[i])
+      scan.ranges[i] = r_in;
+  }
+  const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
+  for (const auto& b : f.trees)
+    EXPECT_FALSE(b.row == t.row && b.index == t.index) << "a 3x trunk taken for tree " << t.index;
+}
+
+// A tree partly hidden behind a nearer one is not seen whole: its edge next to the nearer
+// trunk is the nearer trunk's, so the midpoint of its beams is not its centre.
+TEST(RowFeatures, OccludedTreesGiveNoBearing) {
+  const OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
+  const Pose2D truth = truthAt(8.0);
+  LaserScan2D scan = simulate(map, truth);
+  const RowFeatures clean = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
+  ASSERT_FALSE(clean.trees.empty());
+  const auto& t = clean.trees.front();
+  // A post just in front of the tree's right edge (seen from the laser).
+  const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
+  const Point2 laser(truth.x + c * kMount.x, truth.y + sn * kMount.x);
+  const double right_edge = t.bearing - std::asin(kTrunk / (t.position - laser).norm());
+  const Point2 post =
+      laser + 0.5 * (t.position - laser).norm() *
+                  Point2(std::cos(truth.yaw + right_edge), std::sin(truth.yaw + right_edge));
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(truth, scan, i, o, d);
+    double r_in = 0.0, r_out = 0.0;
+    if (rayCircle(o, d, post, 0.03, r_in, r_out) && r_in > 0.0 && r_in < scan.ranges[i])
+      scan.ranges[i] = r_in;
+  }
+  const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
+  for (const auto& b : f.trees)
+    EXPECT_FALSE(b.row == t.row && b.index == t.index) << "tree " << t.index << " still seen whole";
+  EXPECT_GE(f.trees.size() + 1, clean.trees.size());
+}
+
+// Crowns at the scan height give no trees, clear of each other or touching (their fringes
+// thin out at random: the edges are not the crown's); below the crowns the trunks do, in the
+// hedge's rows too.
+TEST(RowFeatures, CrownsAtScanHeightGiveNoTrees) {
+  const auto map = OrchardMap::loadString(kSparseMap, "sparse_rows.yaml");
+  std::string dense = kSparseMap;
+  dense.replace(dense.find("tree_spacing: 2.5"), 17, "tree_spacing: 1.5");
+  dense.replace(dense.find("tree_spacing: 2.5"), 17, "tree_spacing: 1.5");
+  const auto hedge = OrchardMap::loadString(dense, "hedge_rows.yaml");
+  std::mt19937 rng(5);
+  const Pose2D truth{10.0, 2.5, 1.0 * kDeg};
+  RowFeatureParams p;
+  p.scan_height = 1.0;  // within canopy_height [0.4, 3.0]
+  EXPECT_TRUE(extractRowFeatures(simulateCanopy(hedge, truth, 2.5, rng), kMount, truth, hedge, p)
+                  .trees.empty());
+  EXPECT_TRUE(extractRowFeatures(simulateCanopy(map, truth, 2.5, rng), kMount, truth, map, p)
+                  .trees.empty());
+  EXPECT_TRUE(extractRowFeatures(simulateCanopy(map, truth, 0.25, rng), kMount, truth, map, p)
+                  .trees.empty());
+  // Below the crowns: trunks only (the analytic trunk scan of the hedge's positions).
+  p.scan_height = 0.3;
+  LaserScan2D trunks = emptyScan();
+  for (std::size_t i = 0; i < trunks.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(truth, trunks, i, o, d);
+    for (const auto& t : hedge.trees()) {
+      double a = 0.0, b = 0.0;
+      if (rayCircle(o, d, t.position, t.trunk_radius, a, b) && a > 0.0 && a < trunks.ranges[i])
+        trunks.ranges[i] = a;
+    }
+  }
+  EXPECT_FALSE(extractRowFeatures(trunks, kMount, truth, hedge, p).trees.empty());
+}

@@ -160,6 +160,12 @@ class LocalisationEkf {
                                 const Eigen::Vector2d& line_direction, double lateral_offset,
                                 double relative_heading, double var_offset, double var_heading,
                                 double nis_gate = std::numeric_limits<double>::infinity());
+  /// Bearing of a mapped landmark (map frame) seen by a sensor mounted at `mount` = (x, y,
+  /// yaw) on base_link, measured in the sensor frame (rad), with its variance: h(x) =
+  /// atan2 of the landmark from the sensor's position minus psi and the mount's yaw.
+  EkfUpdateResult updateBearing(const Eigen::Vector2d& landmark, const Eigen::Vector3d& mount,
+                                double bearing, double variance,
+                                double nis_gate = std::numeric_limits<double>::infinity());
   /// Direct heading measurement.
   EkfUpdateResult updateHeading(double psi, double variance,
                                 double nis_gate = std::numeric_limits<double>::infinity());

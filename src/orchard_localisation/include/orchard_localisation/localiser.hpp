@@ -158,6 +158,13 @@ struct LocaliserConfig {
   /// A row whose mapped end lies less than this ahead of the laser (in the driving
   /// direction) is seen only in part: its line fit is neither fused nor tested.
   double row_end_margin = 3.0;  ///< m
+  /// Trees seen whole (row_features.hpp, TreeBearing; constraint m6) are fused as bearings
+  /// to their mapped positions: the along-row position the row lines cannot give. Their
+  /// variance adds (tree_position_sigma / range)^2 to the edge quantisation: the trees stand
+  /// where the map puts them to within this (planting with RTK guidance: a few cm; trunks
+  /// lean and canopies grow unevenly). false = neither fused nor tested.
+  bool tree_bearings = true;
+  double tree_position_sigma = 0.05;  ///< m
 
   // Data files (validated at load; errors name file, field and value).
   std::string constraint_model_file;  ///< config/tractor_model.yaml
@@ -248,6 +255,7 @@ class Localiser {
   const Supervisor& supervisor() const;    ///< sensors, validity, mode, history
   const Diagnosis& lastDiagnosis() const;  ///< isolation of the current alarm pattern
   std::vector<RowFeature> lastRowFeatures() const;
+  std::vector<TreeBearing> lastTreeBearings() const;       ///< of the last scan's fitted rows
   InputCounters counters(const std::string& input) const;  ///< encoder, steering, gyro, gps, laser
   /// How often the state was restored from the history for a late input.
   long refilterings() const;

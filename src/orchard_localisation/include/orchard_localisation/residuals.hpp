@@ -44,6 +44,7 @@ enum class ResidualKind {
   kGpsInnovation,    ///< GPS vs dead reckoning: the EKF's GPS innovation (NIS, 2 dof)
   kLateralGpsLaser,  ///< GPS cross-row offset vs laser row offset (same mapped row)
   kRowInnovation,    ///< laser row-line innovation vs map prediction (NIS, 2 dof)
+  kAlongGpsLaser,    ///< GPS along-row position vs the trees seen whole (TreeBearing)
 };
 
 /// The scalar a vector residual of a sequential generator is tested on.

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "orchard_common/geometry.hpp"
@@ -51,6 +52,30 @@ struct RowFeatureParams {
   /// trunk radius, away from the tractor: pi/4 is the mean depth of a hit on a circle for
   /// beams spread evenly across it (E[sqrt(1 - b^2)], b uniform in [-1, 1]). 0 = none.
   double surface_offset_factor = M_PI / 4.0;
+  /// Trees seen whole (TreeBearing, m6): the returns of one of the fitted row's planting
+  /// positions must number at least this many, ...
+  std::size_t tree_min_returns = 2;
+  /// ... have no other return of the row within this distance along the row of either end
+  /// (m; returns grouped to a planting position that continue into the next one are not one
+  /// trunk: the grouping would be the estimate's own, not a measurement) ...
+  double tree_clearance = 0.2;
+  /// ... and lie at least this angle (rad) off the row line, seen from the laser: the
+  /// along-row position from a bearing at angle b to the row amplifies the bearing's error
+  /// by range / sin(b), and associating a tree far ahead along the row with its planting
+  /// position is ambiguous there.
+  double tree_min_row_angle = 0.35;
+  /// ... and span the angle of the mapped trunk at its range, its radius within this
+  /// fraction (trunks grow unevenly; the map gives one radius per row), plus a beam at each
+  /// edge: a crown's fringe where the scan plane rises into the crowns is wider.
+  double tree_width_tolerance = 0.5;
+  /// A trunk is taken for the planting position nearest to where the estimate puts it only
+  /// if it lies within this fraction of the spacing of it (a quarter: a trunk halfway
+  /// between two positions could be either).
+  double tree_max_along_error = 0.25;
+  /// Height of the scan plane above the ground (m; NaN: unknown, taken as cutting every
+  /// crown). Trees are seen whole only by their trunks: in rows whose crowns the plane cuts
+  /// (within canopy_height) there are none.
+  double scan_height = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One fitted row. Conventions as orchard_map::LineQuery: offsets are signed distances of
@@ -88,10 +113,33 @@ struct RowFeature {
   double row_end_along = 0;
 };
 
+/// A mapped tree seen whole (constraint m6, the along-row position) by its trunk: the beams
+/// between its edges all hit it, the beam just outside each edge has no return or one
+/// farther than the edge's (nothing nearer cuts it off), and no other return of the row lies
+/// next to it along the row. The bearing midway between its edge beams then points at the
+/// centre of a round trunk, whatever its radius and wherever the beams hit it. Only trees of
+/// fitted rows whose crowns the scan plane does not cut (RowFeatureParams::scan_height).
+struct TreeBearing {
+  std::size_t row = 0;              ///< index into OrchardMap::rows()
+  int index = 0;                    ///< planting position k along the row
+  orchard_common::Point2 position;  ///< the mapped tree (start + k spacing, map frame)
+  std::size_t returns = 0;          ///< returns of the tree
+  double bearing = 0.0;             ///< rad, laser frame, at the tree's centre
+  double range = 0.0;               ///< m, the tree's nearest return
+  double bearing_variance = 0.0;    ///< rad^2, each edge uniform within one beam: inc^2 / 24
+  double reach = 0.0;               ///< m, from the laser along the bearing to the mapped row line
+  double sin_row = 0.0;             ///< |sine| of the angle between that ray and the row
+  /// m: the along-row error of the estimate this bearing implies: where the ray from the
+  /// estimated laser pose meets the mapped row line, minus the tree's mapped along-row
+  /// position (+ = the estimate lies ahead along start->end of where the tree puts it).
+  double along_error = 0.0;
+};
+
 struct RowFeatures {
   std::size_t valid_returns = 0;
   std::vector<orchard_common::Point2> points_map;  ///< the valid returns in the map frame
   std::vector<RowFeature> rows;                    ///< fitted rows, by row index
+  std::vector<TreeBearing> trees;                  ///< trees seen whole, of fitted rows
 };
 
 /// Valid returns of the scan in base_link (mount applied).
