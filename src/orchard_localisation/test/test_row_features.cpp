@@ -377,6 +377,17 @@ RowFeatureParams belowCrowns() {
   return p;
 }
 
+// An object of `radius` at `centre` added to the scan (the nearer return wins).
+void addCircle(LaserScan2D& scan, const Pose2D& truth, const Point2& centre, double radius) {
+  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
+    Point2 o, d;
+    beam(truth, scan, i, o, d);
+    double r_in = 0.0, r_out = 0.0;
+    if (rayCircle(o, d, centre, radius, r_in, r_out) && r_in > 0.0 && r_in < scan.ranges[i])
+      scan.ranges[i] = r_in;
+  }
+}
+
 // Trees seen whole (m6): on the analytic trunk scan every bearing points at its mapped
 // trunk centre to within the edge quantisation (each edge within one beam: the midpoint
 // within half a beam, 0.25 deg), whatever the estimate; an estimate shifted along the row
@@ -430,14 +441,7 @@ TEST(RowFeatures, ReturnsWiderThanTheMappedTrunkAreNoTrunk) {
   const RowFeatures clean = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
   ASSERT_FALSE(clean.trees.empty());
   const auto& t = clean.trees.back();
-  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
-    Point2 o, d;
-    beam(truth, scan, i, o, d);
-    double r_in = 0.0, r_out = 0.0;
-    if (rayCircle(o, d, t.position, 3.0 * kTrunk, r_in, r_out) && r_in > 0.0 &&
-        r_in < scan.ranges[i])
-      scan.ranges[i] = r_in;
-  }
+  addCircle(scan, truth, t.position, 3.0 * kTrunk);
   const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
   for (const auto& b : f.trees)
     EXPECT_FALSE(b.row == t.row && b.index == t.index) << "a 3x trunk taken for tree " << t.index;
@@ -459,13 +463,7 @@ TEST(RowFeatures, OccludedTreesGiveNoBearing) {
   const Point2 post =
       laser + 0.5 * (t.position - laser).norm() *
                   Point2(std::cos(truth.yaw + right_edge), std::sin(truth.yaw + right_edge));
-  for (std::size_t i = 0; i < scan.ranges.size(); ++i) {
-    Point2 o, d;
-    beam(truth, scan, i, o, d);
-    double r_in = 0.0, r_out = 0.0;
-    if (rayCircle(o, d, post, 0.03, r_in, r_out) && r_in > 0.0 && r_in < scan.ranges[i])
-      scan.ranges[i] = r_in;
-  }
+  addCircle(scan, truth, post, 0.03);
   const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
   for (const auto& b : f.trees)
     EXPECT_FALSE(b.row == t.row && b.index == t.index) << "tree " << t.index << " still seen whole";
