@@ -303,7 +303,7 @@ RunResult runJob(const Job& job, const Options& opt) {
         const Eigen::Vector2d d = b.position - laser;
         const double err =
             orchard_common::wrapAngle(b.bearing - (std::atan2(d.y(), d.x()) - truth.yaw - m.yaw));
-        const double var = b.bearing_variance + std::pow(cfg0.tree_position_sigma / b.range, 2);
+        const double var = ol::treeBearingVariance(b, cfg0.tree_position_sigma);
         auto& st = g_tree_stats[map->rows()[b.row].canopy_radius];
         st[0] += 1;
         st[1] += err;

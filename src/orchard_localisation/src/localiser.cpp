@@ -1028,8 +1028,7 @@ struct Localiser::Impl : FilterState {
   // The variance of the along-row error a tree's bearing implies: the bearing's (edge
   // quantisation, and the tree's position across the line of sight) projected on the row.
   double treeAlongVariance(const TreeBearing& b) const {
-    const double var_b = b.bearing_variance + std::pow(cfg.tree_position_sigma / b.range, 2);
-    return b.reach * b.reach * var_b / (b.sin_row * b.sin_row);
+    return std::pow(b.reach / b.sin_row, 2) * treeBearingVariance(b, cfg.tree_position_sigma);
   }
 
   // GPS along-row position of base_link (lever arm removed) vs the trees seen whole, same
@@ -1170,7 +1169,7 @@ struct Localiser::Impl : FilterState {
     }
     const Eigen::Vector3d mount(cfg.laser_mount.x, cfg.laser_mount.y, cfg.laser_mount.yaw);
     for (const TreeBearing& b : rf.trees) {
-      const double var = b.bearing_variance + std::pow(cfg.tree_position_sigma / b.range, 2);
+      const double var = treeBearingVariance(b, cfg.tree_position_sigma);
       ekf.updateBearing(b.position, mount, b.bearing, var, gate);
       gps_free.updateBearing(b.position, mount, b.bearing, var, gate);
     }

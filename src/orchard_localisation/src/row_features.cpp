@@ -131,16 +131,16 @@ std::vector<Return> scanReturns(const LaserScan2D& scan, const Pose2D& mount) {
 }
 
 // The trees of fitted row j seen whole (TreeBearing): the row's returns `group` (indices
-// into `returns`) by nearest planting position, each position's extent along the row
+// into `returns` and `points_map`, the same returns in the map frame) by nearest planting
+// position, each position's extent along the row
 // clear of the row's other returns by tree_clearance, and its outermost beams' neighbours
 // empty or farther than them.
 void treeBearings(const LaserScan2D& scan, const Pose2D& mount, const Pose2D& estimate,
                   const orchard_map::Row& row, std::size_t j, const std::vector<Return>& returns,
-                  const std::vector<std::size_t>& group, const Point2& R,
-                  const RowFeatureParams& params, std::vector<TreeBearing>& out) {
+                  const std::vector<Point2>& points_map, const std::vector<std::size_t>& group,
+                  const Point2& R, const RowFeatureParams& params, std::vector<TreeBearing>& out) {
   struct Silhouette {
-    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
-    std::vector<std::size_t> beams;
+    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0, n = 0;
     double along_min = std::numeric_limits<double>::infinity(), along_max = -along_min;
     double range = std::numeric_limits<double>::infinity();
   };
@@ -155,11 +155,11 @@ void treeBearings(const LaserScan2D& scan, const Pose2D& mount, const Pose2D& es
   std::vector<double> along(group.size());
   for (std::size_t g = 0; g < group.size(); ++g) {
     const Return& ret = returns[group[g]];
-    along[g] = (R + rotate(estimate.yaw, ret.p) - row.start).dot(u);
+    along[g] = (points_map[group[g]] - row.start).dot(u);
     Silhouette& t = trees[std::lround(along[g] / row.tree_spacing)];
     t.first = std::min(t.first, ret.beam);
     t.last = std::max(t.last, ret.beam);
-    t.beams.push_back(ret.beam);
+    ++t.n;
     t.along_min = std::min(t.along_min, along[g]);
     t.along_max = std::max(t.along_max, along[g]);
     t.range = std::min(t.range, ret.range);
@@ -175,7 +175,7 @@ void treeBearings(const LaserScan2D& scan, const Pose2D& mount, const Pose2D& es
   const Point2 laser = R + rotate(estimate.yaw, Point2(mount.x, mount.y));
   const int positions = row.plantingPositions();
   for (const auto& [k, t] : trees) {
-    const std::size_t n = t.beams.size();
+    const std::size_t n = t.n;
     if (k < 0 || k >= positions || n < params.tree_min_returns) continue;
     if (std::binary_search(row.missing_trees.begin(), row.missing_trees.end(), static_cast<int>(k)))
       continue;  // returns where the map has no tree: not a tree of the map
@@ -393,7 +393,8 @@ RowFeatures extractRowFeatures(const LaserScan2D& scan, const Pose2D& mount, con
     }
     f.row_end_along = far;
     result.rows.push_back(f);
-    treeBearings(scan, mount, estimate, row, j, returns, group_returns[j], R, params, result.trees);
+    treeBearings(scan, mount, estimate, row, j, returns, result.points_map, group_returns[j], R,
+                 params, result.trees);
   }
   return result;
 }

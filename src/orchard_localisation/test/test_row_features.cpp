@@ -45,9 +45,14 @@ LaserScan2D emptyScan() {
 }
 
 // Sensor origin and beam direction in the map frame for base_link pose `truth`.
-void beam(const Pose2D& truth, const LaserScan2D& s, std::size_t i, Point2& o, Point2& d) {
+// The laser in the map frame for base_link pose `truth`.
+Point2 laserAt(const Pose2D& truth) {
   const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
-  o = Point2(truth.x + c * kMount.x - sn * kMount.y, truth.y + sn * kMount.x + c * kMount.y);
+  return {truth.x + c * kMount.x - sn * kMount.y, truth.y + sn * kMount.x + c * kMount.y};
+}
+
+void beam(const Pose2D& truth, const LaserScan2D& s, std::size_t i, Point2& o, Point2& d) {
+  o = laserAt(truth);
   const double a =
       truth.yaw + kMount.yaw + s.angle_min + static_cast<double>(i) * s.angle_increment;
   d = Point2(std::cos(a), std::sin(a));
@@ -402,8 +407,7 @@ TEST(RowFeatures, TreeBearingsPointAtTheTrunksAndShowTheAlongRowError) {
     est.x += shift;
     const RowFeatures f = extractRowFeatures(scan, kMount, est, map, belowCrowns());
     ASSERT_GE(f.trees.size(), 6u) << "shift " << shift;
-    const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
-    const Point2 laser(truth.x + c * kMount.x, truth.y + sn * kMount.x);
+    const Point2 laser = laserAt(truth);
     for (const auto& b : f.trees) {
       const Point2 d = b.position - laser;
       const double expected = std::atan2(d.y(), d.x()) - truth.yaw - kMount.yaw;
@@ -432,42 +436,46 @@ TEST(RowFeatures, TreesAreNotAssociatedBeyondAQuarterSpacing) {
   }
 }
 
+// The analytic trunk scan at x = 8 m and its trees seen whole, to which a test adds an object.
+struct TrunkScene {
+  OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
+  Pose2D truth = truthAt(8.0);
+  LaserScan2D scan = simulate(map, truth);
+  RowFeatures clean = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
+  // Whether tree `t` is still seen whole in the scan as changed.
+  bool stillSeen(const orchard_localisation::TreeBearing& t) const {
+    const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
+    for (const auto& b : f.trees)
+      if (b.row == t.row && b.index == t.index) return true;
+    return false;
+  }
+};
+
 // Something at a planting position much wider than the mapped trunk (a crown's fringe where
 // the scan plane rises into the crowns, a post) is not that trunk.
 TEST(RowFeatures, ReturnsWiderThanTheMappedTrunkAreNoTrunk) {
-  const OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
-  const Pose2D truth = truthAt(8.0);
-  LaserScan2D scan = simulate(map, truth);
-  const RowFeatures clean = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
-  ASSERT_FALSE(clean.trees.empty());
-  const auto& t = clean.trees.back();
-  addCircle(scan, truth, t.position, 3.0 * kTrunk);
-  const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
-  for (const auto& b : f.trees)
-    EXPECT_FALSE(b.row == t.row && b.index == t.index) << "a 3x trunk taken for tree " << t.index;
+  TrunkScene sc;
+  ASSERT_FALSE(sc.clean.trees.empty());
+  const auto t = sc.clean.trees.back();
+  addCircle(sc.scan, sc.truth, t.position, 3.0 * kTrunk);
+  EXPECT_FALSE(sc.stillSeen(t)) << "a 3x trunk taken for tree " << t.index;
 }
 
 // A tree partly hidden behind a nearer one is not seen whole: its edge next to the nearer
 // trunk is the nearer trunk's, so the midpoint of its beams is not its centre.
 TEST(RowFeatures, OccludedTreesGiveNoBearing) {
-  const OrchardMap map = OrchardMap::loadString(kMap, "two_rows");
-  const Pose2D truth = truthAt(8.0);
-  LaserScan2D scan = simulate(map, truth);
-  const RowFeatures clean = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
-  ASSERT_FALSE(clean.trees.empty());
-  const auto& t = clean.trees.front();
+  TrunkScene sc;
+  ASSERT_FALSE(sc.clean.trees.empty());
+  const auto t = sc.clean.trees.front();
   // A post just in front of the tree's right edge (seen from the laser).
-  const double c = std::cos(truth.yaw), sn = std::sin(truth.yaw);
-  const Point2 laser(truth.x + c * kMount.x, truth.y + sn * kMount.x);
+  const Point2 laser = laserAt(sc.truth);
   const double right_edge = t.bearing - std::asin(kTrunk / (t.position - laser).norm());
-  const Point2 post =
-      laser + 0.5 * (t.position - laser).norm() *
-                  Point2(std::cos(truth.yaw + right_edge), std::sin(truth.yaw + right_edge));
-  addCircle(scan, truth, post, 0.03);
-  const RowFeatures f = extractRowFeatures(scan, kMount, truth, map, belowCrowns());
-  for (const auto& b : f.trees)
-    EXPECT_FALSE(b.row == t.row && b.index == t.index) << "tree " << t.index << " still seen whole";
-  EXPECT_GE(f.trees.size() + 1, clean.trees.size());
+  const double yaw = sc.truth.yaw + right_edge;
+  addCircle(sc.scan, sc.truth,
+            laser + 0.5 * (t.position - laser).norm() * Point2(std::cos(yaw), std::sin(yaw)), 0.03);
+  EXPECT_FALSE(sc.stillSeen(t)) << "tree " << t.index << " still seen whole";
+  EXPECT_GE(extractRowFeatures(sc.scan, kMount, sc.truth, sc.map, belowCrowns()).trees.size() + 1,
+            sc.clean.trees.size());
 }
 
 // Crowns at the scan height give no trees, clear of each other or touching (their fringes

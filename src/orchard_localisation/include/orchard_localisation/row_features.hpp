@@ -135,6 +135,13 @@ struct TreeBearing {
   double along_error = 0.0;
 };
 
+/// The variance of a tree's bearing as a measurement (rad^2): the edge quantisation and
+/// the tree's position across the line of sight, within tree_position_sigma (m) of its
+/// mapped one, at the tree's range.
+inline double treeBearingVariance(const TreeBearing& b, double tree_position_sigma) {
+  return b.bearing_variance + std::pow(tree_position_sigma / b.range, 2);
+}
+
 struct RowFeatures {
   std::size_t valid_returns = 0;
   std::vector<orchard_common::Point2> points_map;  ///< the valid returns in the map frame
