@@ -5,7 +5,7 @@ Orchards from scripts/lib/make_orchard.py (rows at other angles, spacings, canop
 the development seeds 101-103, on which the localiser's generalisation was worked on (the
 benchmark reports the held-out seeds 201-206 besides). Fault-free, in-process
 (evaluate_localisation): no false alarm, lateral error within the 3 cm of the chapter's
-figures. The scenario check: a scenario's own map and mission are what the stack gets, --map
+figures. A GPS ramp of the randomised suite isolated to the GPS. The scenario check: a scenario's own map and mission are what the stack gets, --map
 replaces the map, and bad input names file, field and value.
 """
 import json
@@ -52,6 +52,26 @@ def test_no_false_alarm_and_centimetre_lateral_error_on_other_orchards(tmp_path,
     assert run['false_alarms'] == 0, proc.stdout[-3000:]
     assert run['lateral_rmse'] < 0.03
     assert run['heading_rmse_deg'] < 0.5
+
+
+def test_a_gps_ramp_across_a_dense_lane_excludes_the_gps_and_keeps_the_laser(tmp_path):
+    """Run r09 of the randomised suite (seed 1000, winter): a GPS ramp across a dense lane
+    alarms only the lateral GPS-laser comparison. The GPS's ramp mode explains that with
+    fewer silent residuals than the laser's, so the GPS is excluded, the rows keep the
+    estimate, and the error stays below that of the EKFs that follow the ramp."""
+    out = tmp_path / 'ramp.json'
+    proc = subprocess.run([EVALUATE, '--suite', 'random', '--only', 'r09_gps_ramp_w', '--json',
+                           str(out)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    runs = json.loads(out.read_text())['runs']
+    assert len(runs) == 1
+    variants = runs[0]['variants']
+    fault = variants['supervised']['faults'][0]
+    assert fault['type'] == 'ramp' and fault['detected'], proc.stdout[-3000:]
+    assert fault['excluded'] == ['gps'], proc.stdout[-3000:]
+    assert variants['supervised']['false_exclusions'] == 0
+    for other in ('unsupervised', 'gated'):
+        assert fault['worst_lateral'] < variants[other]['faults'][0]['worst_lateral'], other
 
 
 def test_the_stack_gets_the_scenarios_own_map_and_mission(tmp_path):

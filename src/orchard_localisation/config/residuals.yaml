@@ -22,9 +22,10 @@
 #   lateral_gps_laser     1    .      .        .         1      (rows only)
 #   along_gps_laser       1    .      .        .         1      (rows only)
 #   row_innovation        .    1      1        1         1      (rows only, structural)
-# (scripts/structural_analysis --residuals prints the responses.) Isolation: the single
-# fault whose signature covers the alarms and leaves the fewest of its active residuals
-# silent; an ambiguous pattern is held `confirm_time` before it is acted on.
+# (scripts/structural_analysis --residuals prints the responses and the fault modes.)
+# Isolation: the single sensor one of whose fault modes (below) covers the alarms and leaves
+# the fewest of its active residuals silent, then the earlier mode; an ambiguous pattern is
+# held `confirm_time` before it is acted on.
 #
 # Noise normalisation: z = r / sqrt(sigma^2 + (sigma_rel m)^2 + (sigma_steer |theta| m)^2 +
 # (gps_factor sigma_gps)^2), m = magnitude of the compared signal. Figures from the
@@ -42,15 +43,21 @@ isolation: {confirm_time: 1.2}
 # sensor; laser_rows: no valid return at all in a row state while the map puts trees in
 # the laser's fan (blackout).
 data_timeouts: {gps: 0.5, gyro: 0.2, encoder: 0.2, steering: 0.2, laser_rows: 0.25}
-# What the signatures are derived for: the smallest fault per sensor the diagnosis is
-# required to find (the fault suite's lower bounds: a 0.3 m GPS step, a 2 % encoder scale
-# error, 0.005 rad/s (0.3 deg/s) of gyro bias, a 0.02 rad (1.1 deg) steering offset) and the
-# drives it must find them in (a row at working speed, a headland turn). gps_sigma: the
-# fixes' sigma at design, RTK fixed (receiver specification 1-2 cm).
+# What the signatures are derived for: the smallest faults per sensor the diagnosis is
+# required to find (the fault suite's lower bounds: a 0.3 m GPS step, a 1 cm/s GPS ramp, a
+# 2 % encoder scale error, 0.005 rad/s (0.3 deg/s) of gyro bias, a 0.02 rad (1.1 deg)
+# steering offset) and the drives it must find them in (a row at working speed, a headland
+# turn). gps_sigma: the fixes' sigma at design, RTK fixed (receiver specification 1-2 cm).
+# A sensor may fail in several modes (a list, in the order of preference): each mode, and
+# for a position each direction (along and across the motion), moves its own residuals --
+# a ramp grows too slowly for the innovation and the 5 s displacement to see it across the
+# motion, a step does not. The isolation scores a sensor by its best-explaining mode; on
+# equal evidence the earlier mode is preferred (an encoder scale error before a GPS ramp
+# along the motion, which the structure cannot tell apart at constant speed).
 signature_design:
   gps_sigma: 0.02
   faults:
-    gps: {offset: 0.3}
+    gps: [{offset: 0.3}, {ramp: 0.01}]
     gyro: {offset: 0.005}
     encoder: {scale: 0.02}
     steering: {offset: 0.02}

@@ -714,7 +714,8 @@ struct Localiser::Impl : FilterState {
       excluded[i] = (si && !validity[*si]) || data_fault[i];
     }
     const CoverDiagnosis cd =
-        isolateByCover(rmodel.signatures, alarms, active, excluded, &rmodel.reads);
+        isolateByCover(rmodel.signatures, alarms, active, excluded, &rmodel.reads,
+                       rmodel.modes.empty() ? nullptr : &rmodel.modes);
     diagnosis = cd.diagnosis;
     bool any_alarm = false;
     for (bool a : cd.effective_alarms) any_alarm = any_alarm || a;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <stdexcept>
 
 #include "names.hpp"
@@ -375,16 +376,36 @@ ResidualModel residualModelFromNode(const DataNode& root, const std::string& sou
     d.allowOnly({"gps_sigma", "faults", "drives"});
     m.design.gps_sigma = d["gps_sigma"].asDouble(1e-4, 100.0);
     const DataNode f = d["faults"];
+    using Shape = SignatureDesign::Fault::Shape;
+    const std::vector<std::pair<std::string, Shape>> shapes = {
+        {"offset", Shape::kOffset}, {"scale", Shape::kScale}, {"ramp", Shape::kRamp}};
     for (const auto& k : f.keys()) {
       if (!contains(m.sensors, k)) f[k].fail("not one of sensors [" + joined(m.sensors) + "]");
-      f[k].allowOnly({"offset", "scale"});
-      SignatureDesign::Fault fault;
-      fault.sensor = k;
-      if (f[k].has("offset") == f[k].has("scale"))
-        f[k].fail("give exactly one of offset (+ size) or scale (x (1 + size))");
-      fault.scale = f[k].has("scale");
-      fault.size = f[k][fault.scale ? "scale" : "offset"].asDouble(1e-9, 1e3);
-      m.design.faults.push_back(fault);
+      // One mode ({offset: x}) or a list of them, in the order of preference.
+      std::vector<DataNode> entries;
+      if (f[k].isSequence())
+        for (std::size_t i = 0; i < f[k].size(1); ++i) entries.push_back(f[k].at(i));
+      else
+        entries.push_back(f[k]);
+      std::set<std::string> seen;
+      for (const auto& e : entries) {
+        e.allowOnly({"offset", "scale", "ramp"});
+        SignatureDesign::Fault fault;
+        fault.sensor = k;
+        std::size_t given = 0;
+        for (const auto& [key, shape] : shapes)
+          if (e.has(key)) {
+            ++given;
+            fault.name = key;
+            fault.shape = shape;
+          }
+        if (given != 1)
+          e.fail("give exactly one of offset (+ size), scale (x (1 + size)) or ramp (+ size x t)");
+        if (!seen.insert(fault.name).second)
+          e.fail("a second " + fault.name + " mode of " + k + ": one design fault per mode");
+        fault.size = e[fault.name].asDouble(1e-9, 1e3);
+        m.design.faults.push_back(fault);
+      }
     }
     const DataNode dr = d["drives"];
     for (std::size_t i = 0; i < dr.size(1); ++i) {
@@ -524,7 +545,8 @@ VariantIsolability isolabilityOf(const ResidualModel& rm, const ConstraintModel&
 
 CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
                               const std::vector<bool>& active, const std::vector<bool>& excluded,
-                              const FaultSignatureMatrix* reads) {
+                              const FaultSignatureMatrix* reads,
+                              const std::vector<FaultMode>* modes) {
   m.validate();
   if (reads && (reads->incidence.size() != m.incidence.size() || reads->faults != m.faults))
     throw std::invalid_argument("isolateByCover: `reads` does not match the signature matrix");
@@ -534,6 +556,24 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
                                 ", active " + std::to_string(active.size()) + ", excluded " +
                                 std::to_string(excluded.size()) + ") do not match the matrix (" +
                                 std::to_string(nr) + " x " + std::to_string(nf) + ")");
+  // The modes as (sensor column, rank, residuals); without modes, the columns.
+  struct Mode {
+    std::size_t fault, rank;
+    std::vector<bool> residuals;
+  };
+  std::vector<Mode> ms;
+  if (modes) {
+    for (const auto& md : *modes) {
+      std::size_t f = 0;
+      while (f < nf && m.faults[f] != md.sensor) ++f;
+      if (f == nf || md.residuals.size() != nr)
+        throw std::invalid_argument("isolateByCover: mode '" + md.name + "' of '" + md.sensor +
+                                    "' does not match the signature matrix");
+      ms.push_back({f, md.rank, md.residuals});
+    }
+  } else {
+    for (std::size_t f = 0; f < nf; ++f) ms.push_back({f, 0, m.column(f)});
+  }
   CoverDiagnosis out;
   out.effective_alarms.assign(nr, false);
   for (std::size_t j = 0; j < nr; ++j) {
@@ -548,20 +588,25 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
   for (bool a : out.effective_alarms) any = any || a;
   out.diagnosis.detected = any;
   if (!any) return out;
-  // Covering single faults and how many of their active residuals are not in alarm.
-  std::vector<std::pair<std::size_t, std::size_t>> scored;  // (unexplained, fault)
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (excluded[f]) continue;
+  // Per sensor, its best covering mode: (active residuals of the mode not in alarm, rank).
+  using Score = std::pair<std::size_t, std::size_t>;
+  std::vector<std::optional<Score>> best(nf);
+  for (const auto& md : ms) {
+    if (excluded[md.fault]) continue;
     bool covers = true;
     std::size_t silent = 0;
     for (std::size_t j = 0; j < nr; ++j) {
-      if (out.effective_alarms[j] && !m.incidence[j][f]) covers = false;
-      if (active[j] && m.incidence[j][f] && !out.effective_alarms[j]) ++silent;
+      if (out.effective_alarms[j] && !md.residuals[j]) covers = false;
+      if (active[j] && md.residuals[j] && !out.effective_alarms[j]) ++silent;
     }
-    if (covers) scored.emplace_back(silent, f);
+    const Score sc{silent, md.rank};
+    if (covers && (!best[md.fault] || sc < *best[md.fault])) best[md.fault] = sc;
   }
+  std::vector<std::pair<Score, std::size_t>> scored;
+  for (std::size_t f = 0; f < nf; ++f)
+    if (best[f]) scored.emplace_back(*best[f], f);
   std::sort(scored.begin(), scored.end());
-  for (const auto& [silent, f] : scored) out.diagnosis.candidates.push_back({f});
+  for (const auto& sf : scored) out.diagnosis.candidates.push_back({sf.second});
   out.diagnosis.consistent = !scored.empty();
   out.diagnosis.single_fault = !scored.empty();
   if (scored.size() == 1 || (scored.size() > 1 && scored[0].first < scored[1].first))

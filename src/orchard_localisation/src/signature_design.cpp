@@ -5,6 +5,7 @@
 // the tested quantity, in units of the residual's noise, decides whether the sensor is in
 // the signature. The drive is the vehicle's kinematics (steering model, rear wheels at
 // +-track/2, the antenna on its lever arm), exact for a constant turn.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -46,23 +47,28 @@ Values knownsAt(const Drive& d, double t, double dt, const EquationContext& veh)
   return k;
 }
 
+using Shape = SignatureDesign::Fault::Shape;
+
+// The fault at time t of the window (a ramp starts at the window's start: what one window
+// sees of a ramp is its growth over the window).
 void applyFault(Values& k, const std::string& known, const SignatureDesign::Fault& f,
-                const Eigen::Vector2d& direction) {
+                const Eigen::Vector2d& direction, double t) {
   if (!k.has(known)) return;
   Eigen::VectorXd v = k(known);
-  if (f.scale) {
-    v *= 1.0 + f.size;
+  const double size = f.shape == Shape::kRamp ? f.size * t : f.size;
+  if (f.shape == Shape::kScale) {
+    v *= 1.0 + size;
   } else if (v.size() == 2) {
-    v += f.size * Eigen::VectorXd(direction);
+    v += size * Eigen::VectorXd(direction);
   } else {
-    v.array() += f.size;
+    v.array() += size;
   }
   k.set(known, v);
 }
 
 // The tested quantity of one window of the drive; `fault_known` "" = fault-free. An offset
-// of a dynamic plan's residual measurement (R_gps) appears at the window's end (a step);
-// every other fault is present throughout.
+// of a dynamic plan's residual measurement (R_gps) appears at the window's end (a step); a
+// ramp grows from the window's start; every other fault is present throughout.
 std::optional<std::pair<Value, double>> runWindow(const ResidualSpec& r, const Drive& d,
                                                   const EquationContext& veh, double window,
                                                   const std::string& fault_known,
@@ -77,24 +83,24 @@ std::optional<std::pair<Value, double>> runWindow(const ResidualSpec& r, const D
   ctx.steering = d.theta;
   ctx.sigma_gps = gps_sigma;
   const bool dynamic = r.designPlan()->dynamic;
-  auto faulty = [&](Values k, bool end) {
+  auto faulty = [&](Values k, double t, bool end) {
     if (fault && !fault_known.empty() &&
-        (!dynamic || !g.evaluatedOn(fault_known) || fault->scale || end))
-      applyFault(k, fault_known, *fault, direction);
+        (!dynamic || !g.evaluatedOn(fault_known) || fault->shape != Shape::kOffset || end))
+      applyFault(k, fault_known, *fault, direction, t);
     return k;
   };
   if (dynamic) {
     ctx.heading = d.psi(0.0);
-    g.measurement(0.0, faulty(knownsAt(d, 0.0, dt, veh), false), ctx);
+    g.measurement(0.0, faulty(knownsAt(d, 0.0, dt, veh), 0.0, false), ctx);
   }
   std::optional<GeneratorSample> s;
   for (int i = 1; i <= n && !s; ++i) {
     const double t = i * dt;
     ctx.dt = dt;
     ctx.heading = d.psi(t);
-    s = g.step(faulty(knownsAt(d, t, dt, veh), false), ctx);
+    s = g.step(faulty(knownsAt(d, t, dt, veh), t, false), ctx);
   }
-  if (dynamic) s = g.measurement(window, faulty(knownsAt(d, window, dt, veh), true), ctx);
+  if (dynamic) s = g.measurement(window, faulty(knownsAt(d, window, dt, veh), window, true), ctx);
   if (!s) return std::nullopt;
   const bool nis = r.test == TestKind::kChiSquare;
   if (nis) return std::make_pair(s->residual, 0.0);
@@ -126,40 +132,60 @@ void ResidualModel::deriveSignatures(const EquationContext& vehicle) {
   };
   if (!(vehicle.wheelbase > 0.0) || !(vehicle.track > 0.0) || !(vehicle.metres_per_count > 0.0))
     throw std::invalid_argument("deriveSignatures: the vehicle needs wheelbase, track, counts");
-  for (auto& r : residuals) {
+  // Per sensor: its design faults (its modes, in the file's order).
+  std::vector<std::vector<const SignatureDesign::Fault*>> sensor_faults(sensors.size());
+  for (std::size_t f = 0; f < sensors.size(); ++f)
+    for (const auto& fault : design.faults)
+      if (fault.sensor == sensors[f]) sensor_faults[f].push_back(&fault);
+  // in_mode[residual][sensor][mode * 2 + direction]: the mode moves the residual detectably.
+  std::vector<std::vector<std::vector<bool>>> in_mode(residuals.size());
+  for (std::size_t j = 0; j < residuals.size(); ++j) {
+    auto& r = residuals[j];
     r.detectable_response = detectableResponse(r);
     r.response.clear();
+    in_mode[j].resize(sensors.size());
     std::vector<std::string> signature;
     const bool nis = r.test == TestKind::kChiSquare;
     for (const auto& sensor : r.sensors) {
+      const auto col = sensorIndex(sensor);
       std::string known;
       for (const auto& [s, k] : sensor_knowns)
         if (s == sensor) known = k;
-      const SignatureDesign::Fault* fault = nullptr;
-      for (const auto& f : design.faults)
-        if (f.sensor == sensor) fault = &f;
-      if (!r.designPlan() || known.empty() || !fault || (nis && !(r.normalisation.sigma > 0.0))) {
-        r.response.emplace_back(sensor, kNaN);  // not computable: structural
+      static const std::vector<const SignatureDesign::Fault*> kNone;
+      const auto& faults = col ? sensor_faults[*col] : kNone;
+      std::vector<bool> unused;
+      auto& moved = col ? in_mode[j][*col] : unused;
+      if (!r.designPlan() || known.empty() || faults.empty() ||
+          (nis && !(r.normalisation.sigma > 0.0))) {
+        r.response.emplace_back(sensor, kNaN);  // not computable: structural, every mode
         signature.push_back(sensor);
+        moved.assign(std::max<std::size_t>(2 * faults.size(), 2), true);
         continue;
       }
       const double window = nis ? 1.0 / r.rate : r.window;
       double worst = 0.0;
-      for (const auto& p : design.points) {
-        const double rho = p.speed * std::tan(p.steering) / vehicle.wheelbase;
-        const Drive d{p.speed, p.steering, rho, vehicle.gps_lever_arm};
-        const auto nominal = runWindow(r, d, vehicle, window, "", nullptr, Eigen::Vector2d::Zero(),
-                                       design.gps_sigma);
-        if (!nominal) continue;
-        // Offsets of a position: along and across the motion at the window's end.
-        const double pe = d.psi(window);
-        for (const Eigen::Vector2d& dir : {Eigen::Vector2d(std::cos(pe), std::sin(pe)),
-                                           Eigen::Vector2d(-std::sin(pe), std::cos(pe))}) {
-          const auto faulty = runWindow(r, d, vehicle, window, known, fault, dir, design.gps_sigma);
-          if (!faulty) continue;
-          const double change = (faulty->first - nominal->first).norm();
-          const double sd = nis ? r.normalisation.sigma : nominal->second;
-          if (sd > 0.0) worst = std::max(worst, change / sd);
+      moved.assign(2 * faults.size(), false);
+      for (std::size_t m = 0; m < faults.size(); ++m) {
+        for (const auto& p : design.points) {
+          const double rho = p.speed * std::tan(p.steering) / vehicle.wheelbase;
+          const Drive d{p.speed, p.steering, rho, vehicle.gps_lever_arm};
+          const auto nominal = runWindow(r, d, vehicle, window, "", nullptr,
+                                         Eigen::Vector2d::Zero(), design.gps_sigma);
+          if (!nominal) continue;
+          // Offsets of a position: along and across the motion at the window's end.
+          const double pe = d.psi(window);
+          const Eigen::Vector2d dirs[2] = {Eigen::Vector2d(std::cos(pe), std::sin(pe)),
+                                           Eigen::Vector2d(-std::sin(pe), std::cos(pe))};
+          for (int k = 0; k < 2; ++k) {
+            const auto faulty =
+                runWindow(r, d, vehicle, window, known, faults[m], dirs[k], design.gps_sigma);
+            if (!faulty) continue;
+            const double change = (faulty->first - nominal->first).norm();
+            const double sd = nis ? r.normalisation.sigma : nominal->second;
+            if (!(sd > 0.0)) continue;
+            worst = std::max(worst, change / sd);
+            if (change / sd >= r.detectable_response) moved[2 * m + k] = true;
+          }
         }
       }
       r.response.emplace_back(sensor, worst);
@@ -170,6 +196,31 @@ void ResidualModel::deriveSignatures(const EquationContext& vehicle) {
            "no design fault of its sensors moves the residual detectably at the design drives: "
            "it would detect nothing");
     r.signature = signature;
+  }
+  // The modes: per sensor and design fault, the residuals it moves -- along and across the
+  // motion separately where the direction matters (a position); a sensor without design
+  // faults has one structural mode.
+  modes.clear();
+  for (std::size_t f = 0; f < sensors.size(); ++f) {
+    const auto& faults = sensor_faults[f];
+    for (std::size_t m = 0; m < std::max<std::size_t>(faults.size(), 1); ++m) {
+      std::vector<bool> dir[2];
+      for (int k = 0; k < 2; ++k) {
+        dir[k].assign(residuals.size(), false);
+        for (std::size_t j = 0; j < residuals.size(); ++j) {
+          const auto& moved = in_mode[j][f];
+          const std::size_t at = 2 * m + static_cast<std::size_t>(k);
+          dir[k][j] = at < moved.size() && moved[at];
+        }
+      }
+      const std::string name = faults.empty() ? "structural" : faults[m]->name;
+      const bool directional = dir[0] != dir[1];
+      for (int k = 0; k < (directional ? 2 : 1); ++k) {
+        if (std::find(dir[k].begin(), dir[k].end(), true) == dir[k].end()) continue;
+        modes.push_back(
+            {sensors[f], directional ? name + (k == 0 ? " along" : " across") : name, m, dir[k]});
+      }
+    }
   }
   // The matrix; single sensor faults must stay distinguishable where all residuals exist.
   rebuildMatrices();

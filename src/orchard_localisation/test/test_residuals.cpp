@@ -203,6 +203,73 @@ TEST(Isolation, CoverPicksTheSingleFaultThatBestExplainsAPartialPattern) {
   EXPECT_FALSE(d.diagnosis.consistent);
 }
 
+// The GPS fails in two modes (signature_design: a 0.3 m step, a 1 cm/s ramp), each along
+// and across the motion. What each moves follows from the generators: the innovation sees a
+// step, not the 1 mm a ramp adds in one update interval; the 5 s displacement tests along
+// the motion only; the laser comparisons have no equation and stay structural.
+TEST(ResidualModel, FaultModesMoveTheResidualsTheirGeneratorsSay) {
+  const ResidualModel m = shipped();
+  const auto moved = [&](const std::string& sensor, const std::string& name) {
+    std::set<std::string> out;
+    for (const auto& md : m.modes)
+      if (md.sensor == sensor && md.name == name)
+        for (std::size_t j = 0; j < m.residuals.size(); ++j)
+          if (md.residuals[j]) out.insert(m.residuals[j].name);
+    return out;
+  };
+  using S = std::set<std::string>;
+  EXPECT_EQ(moved("gps", "offset along"),
+            (S{"gps_innovation", "speed_encoder_gps", "lateral_gps_laser", "along_gps_laser"}));
+  EXPECT_EQ(moved("gps", "offset across"),
+            (S{"gps_innovation", "lateral_gps_laser", "along_gps_laser"}));
+  EXPECT_EQ(moved("gps", "ramp along"),
+            (S{"speed_encoder_gps", "lateral_gps_laser", "along_gps_laser"}));
+  EXPECT_EQ(moved("gps", "ramp across"), (S{"lateral_gps_laser", "along_gps_laser"}));
+  EXPECT_EQ(moved("encoder", "scale"), (S{"speed_encoder_gps", "row_innovation"}));
+  EXPECT_EQ(moved("laser_rows", "structural"),
+            (S{"lateral_gps_laser", "along_gps_laser", "row_innovation"}));
+  // Every column is the union of its sensor's modes.
+  for (std::size_t f = 0; f < m.sensors.size(); ++f) {
+    std::vector<bool> u(m.residuals.size(), false);
+    for (const auto& md : m.modes)
+      if (md.sensor == m.sensors[f])
+        for (std::size_t j = 0; j < u.size(); ++j) u[j] = u[j] || md.residuals[j];
+    EXPECT_EQ(u, m.signatures.column(f)) << m.sensors[f];
+  }
+}
+
+// A GPS ramp across a dense lane alarms the lateral comparison alone. By the columns the
+// laser explains that better (the GPS's innovation and displacement are silent); by the
+// modes the ramp explains it with fewer silent residuals than the laser. An encoder scale
+// error in open field and a GPS ramp along the motion give the same single alarm: the
+// encoder, the GPS's later mode, is preferred.
+TEST(Isolation, FaultModesIsolateAGpsRampAcrossTheRows) {
+  const ResidualModel m = shipped();
+  const std::vector<bool> none(m.sensors.size(), false);
+  auto active = activeIn(m, "dense_trees");
+  std::vector<bool> alarms(m.residuals.size(), false);
+  alarms[*m.residualIndex("lateral_gps_laser")] = true;
+  const auto by_columns = isolateByCover(m.signatures, alarms, active, none, &m.reads);
+  ASSERT_TRUE(by_columns.best);
+  EXPECT_EQ(m.sensors[*by_columns.best], "laser_rows");
+  const auto by_modes = isolateByCover(m.signatures, alarms, active, none, &m.reads, &m.modes);
+  ASSERT_TRUE(by_modes.best);
+  EXPECT_EQ(m.sensors[*by_modes.best], "gps");
+  // The laser's own pattern (a row line off: lateral and row innovation) stays the laser's.
+  alarms[*m.residualIndex("row_innovation")] = true;
+  const auto laser = isolateByCover(m.signatures, alarms, active, none, &m.reads, &m.modes);
+  ASSERT_TRUE(laser.best);
+  EXPECT_EQ(m.sensors[*laser.best], "laser_rows");
+  // Open field: the 5 s displacement alone.
+  active = activeIn(m, "open_field");
+  alarms.assign(m.residuals.size(), false);
+  alarms[*m.residualIndex("speed_encoder_gps")] = true;
+  const auto scale = isolateByCover(m.signatures, alarms, active, none, &m.reads, &m.modes);
+  ASSERT_TRUE(scale.best);
+  EXPECT_EQ(m.sensors[*scale.best], "encoder");
+  EXPECT_EQ(scale.diagnosis.candidates.size(), 2u);  // the GPS ramp is the other candidate
+}
+
 // turn_gyro_wheels reads the wheel encoders, but a 2 % encoder scale error does not move it
 // detectably (out of its derived signature): with the encoder excluded, its alarm (the excluded
 // encoder's garbage) is explained by the encoder it reads, not blamed on the gyro -- with the
@@ -278,6 +345,20 @@ TEST(ResidualModelValidation, ErrorsNameFileLineFieldAndValue) {
   e = loadError(fileWith(std::regex_replace(kGoodTurn, std::regex("false_alarm_interval: 3.6e5"),
                                             "false_alarm_interval: 0")));
   EXPECT_EQ(e.field(), "residuals[0].test.false_alarm_interval");
+  // Design fault modes: two shapes in one mode, a mode given twice, an unknown shape.
+  const auto withFaults = [](const std::string& faults) {
+    return std::regex_replace(fileWith(kGoodTurn), std::regex("\\{gyro: \\{offset: 0.005\\}\\}"),
+                              faults);
+  };
+  EXPECT_NO_THROW(ResidualModel::loadString(withFaults("{gps: [{offset: 0.3}, {ramp: 0.01}]}"),
+                                            "ok.yaml", model(), supervisorSensors()));
+  e = loadError(withFaults("{gps: {offset: 0.3, ramp: 0.01}}"));
+  EXPECT_EQ(e.field(), "signature_design.faults.gps");
+  EXPECT_NE(std::string(e.what()).find("exactly one of"), std::string::npos) << e.what();
+  e = loadError(withFaults("{gps: [{offset: 0.3}, {offset: 0.5}]}"));
+  EXPECT_EQ(e.field(), "signature_design.faults.gps[1]");
+  e = loadError(withFaults("{gps: [{offset: 0.3}, {drift: 0.5}]}"));
+  EXPECT_EQ(e.field(), "signature_design.faults.gps[1].drift");
   // Signatures are derived: a hand override is refused.
   e = loadError(
       fileWith(std::regex_replace(kGoodTurn, std::regex("rate: 10"), "rate: 10, weak: [encoder]")));

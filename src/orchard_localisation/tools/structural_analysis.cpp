@@ -96,6 +96,15 @@ void reportResiduals(const orchard_localisation::ConstraintModel& model, const s
     }
     std::cout << " (detectable from " << r.detectable_response << ")\n";
   }
+  std::cout << "fault modes (the residuals each design fault moves; isolation scores a sensor "
+               "by its best mode):\n";
+  for (const auto& md : rm.modes) {
+    std::vector<std::string> moved;
+    for (std::size_t j = 0; j < rm.residuals.size(); ++j)
+      if (md.residuals[j]) moved.push_back(rm.residuals[j].name);
+    std::cout << "  " << md.sensor << " " << md.name << " (rank " << md.rank << "): {"
+              << joined(moved) << "}\n";
+  }
   // Every sensor set (of the residual file's sensors) in every semantic state.
   std::size_t total = 0, complete = 0;
   std::vector<std::string> incomplete;

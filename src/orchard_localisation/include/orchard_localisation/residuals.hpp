@@ -7,18 +7,18 @@
 //    every semantic state the residual is declared for (no constraint dropped there);
 //  - the sensors it needs (derived: the sensors of its measurement constraints, mapped to the
 //    supervisor's sensor names, e.g. the model's `laser` -> `laser_rows`);
-//  - `weak`: sensors of the set whose faults move the residual only slightly (documented,
-//    with the reason); they are left out of the fault signature;
 //  - its noise normalisation z = r / sqrt(sigma^2 + (sigma_rel m)^2 + (sigma_steer |theta| m)^2
 //    + (gps_factor sigma_gps)^2), m the magnitude of the compared signal (turn rate,
 //    distance), theta the steering angle, sigma_gps the GPS sigma of the fix used;
 //  - its test (cusum | glr | chi_square) with the designed change (mu1 in sigma, or the
 //    covariance inflation lambda) and the target mean time between false alarms (s), from
 //    which the threshold is computed (hypothesis_tests.hpp).
-// The fault signature matrix (residuals x sensors) follows from the constraint sets: a
-// residual is sensitive to the sensors of its m-constraints minus the weak ones. Isolation:
-// the single sensor fault whose signature covers the alarms and best explains them (fewest
-// active residuals of its signature not in alarm); ties are ambiguous. ROS-free.
+// The fault signature matrix (residuals x sensors) is derived from the generators
+// (ResidualModel::deriveSignatures): per fault mode of a sensor (signature_design), the
+// residuals its design fault moves detectably; a sensor's column is the union of its modes.
+// Isolation: the single sensor fault one of whose modes covers the alarms and best explains
+// them (fewest active residuals of the mode not in alarm, then the mode's rank); ties are
+// ambiguous. ROS-free.
 #pragma once
 
 #include <Eigen/Core>
@@ -129,11 +129,16 @@ class ResidualTest {
 };
 
 /// What the signatures are derived for (config/residuals.yaml `signature_design`): the
-/// smallest fault per sensor the diagnosis must find, and the drives it must find it in.
+/// smallest faults per sensor the diagnosis must find -- one or more fault modes per sensor
+/// (a GPS step and a GPS ramp enter different residuals), in the order of preference -- and
+/// the drives it must find them in.
 struct SignatureDesign {
   struct Fault {
+    enum class Shape { kOffset, kScale, kRamp };
     std::string sensor;  ///< supervisor name
-    bool scale = false;  ///< scale error (x (1 + size)) or offset (+ size)
+    std::string name;    ///< the mode's name ("offset", "scale", "ramp")
+    /// offset: + size (a step); scale: x (1 + size); ramp: + size x t (size per second)
+    Shape shape = Shape::kOffset;
     double size = 0.0;
   };
   struct Point {
@@ -145,10 +150,23 @@ struct SignatureDesign {
   double gps_sigma = 0.0;  ///< m, the fixes' sigma at design (the noise model's sigma_gps)
 };
 
+/// One way a sensor fails, and the residuals it moves (derived): a design fault mode of
+/// the sensor, for a position in one direction (along or across the motion). A sensor's
+/// column of the signature matrix is the union of its modes.
+struct FaultMode {
+  std::string sensor;           ///< supervisor name
+  std::string name;             ///< e.g. "offset across", "ramp along", "scale"
+  std::size_t rank = 0;         ///< the design fault's place among the sensor's modes (0 = first)
+  std::vector<bool> residuals;  ///< per residual: moved detectably (or structurally)
+};
+
 struct ResidualModel {
   std::vector<std::string> sensors;  ///< fault columns (supervisor sensor names)
   std::vector<ResidualSpec> residuals;
   FaultSignatureMatrix signatures;  ///< residuals x sensors, from the constraint sets
+  /// The fault modes behind the columns (derived with the signatures; empty until then):
+  /// isolation scores a sensor by its best-explaining mode.
+  std::vector<FaultMode> modes;
   /// residuals x sensors: the sensors whose data a residual reads (its `sensors`, weak ones
   /// included). An alarm of a residual that reads an excluded sensor is explained by it.
   FaultSignatureMatrix reads;
@@ -219,9 +237,14 @@ struct CoverDiagnosis {
   std::optional<std::size_t> best;     ///< unique best-explaining sensor
   std::vector<bool> effective_alarms;  ///< the pattern after removing explained residuals
 };
+/// `modes` (optional): the sensors' fault modes. A sensor then covers the alarms if one of
+/// its modes does, and scores by its best covering mode: fewest silent active residuals of
+/// the mode, then the mode's rank (a sensor's first design fault is preferred to its later
+/// ones on equal evidence). Without modes every column is one mode of rank 0.
 CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
                               const std::vector<bool>& active, const std::vector<bool>& excluded,
-                              const FaultSignatureMatrix* reads = nullptr);
+                              const FaultSignatureMatrix* reads = nullptr,
+                              const std::vector<FaultMode>* modes = nullptr);
 
 /// The tested scalar of a sequential generator's sample and the magnitude of the compared
 /// signal (for the normalisation): kValue: r(0), |predicted(0)|; kAlongMotion: r . u with u
