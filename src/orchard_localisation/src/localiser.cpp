@@ -749,13 +749,27 @@ struct Localiser::Impl : FilterState {
     } else {
       pending.reset();
     }
-    // H0: every active residual of the sensor's signature in H0 and its data present.
+    // H0: every active residual of the sensor's signature in H0 and its data present. A
+    // residual that also reads another excluded sensor says nothing of this one -- its alarm
+    // is explained by that sensor, as in the isolation (a GPS excluded on the innovation a
+    // gyro bias made comes back once the gyro is out and the GPS's other residuals agree) --
+    // unless such residuals are all the evidence there is.
     for (std::size_t i = 0; i < rmodel.sensors.size(); ++i) {
       if (h1.count(i)) continue;
-      bool ok = true;
-      for (std::size_t j = 0; j < nres; ++j)
-        if (active[j] && rmodel.signatures.incidence[j][i] && reports[j].alarm) ok = false;
-      if (ok) events.push_back({rmodel.sensors[i], Hypothesis::kH0, true});
+      bool all_quiet = true, independent_quiet = true, any_independent = false;
+      for (std::size_t j = 0; j < nres; ++j) {
+        if (!active[j] || !rmodel.signatures.incidence[j][i]) continue;
+        bool explained = false;
+        for (std::size_t k = 0; k < excluded.size(); ++k)
+          explained = explained || (k != i && excluded[k] && rmodel.reads.incidence[j][k]);
+        const bool alarm = reports[j].alarm;
+        all_quiet = all_quiet && !alarm;
+        if (explained) continue;
+        any_independent = true;
+        independent_quiet = independent_quiet && !alarm;
+      }
+      if (any_independent ? independent_quiet : all_quiet)
+        events.push_back({rmodel.sensors[i], Hypothesis::kH0, true});
     }
     if (superviseOn())
       sup->update(now, semantic, events);

@@ -684,3 +684,40 @@ TEST(Localiser, AnExcludedSensorIsNeverAnInputOfThePrediction) {
     }
   }
 }
+
+// A gyro bias that starts in a tight turn: the turn-rate residuals allow for the steering
+// model's slip there and see it only once the wheels straighten, while the GPS innovation
+// sees the heading drift at once, so the GPS can be excluded first. Once the gyro is out, the
+// innovation's alarm is the gyro's (it reads the gyro) and the GPS's other residual agrees:
+// the GPS is re-included while the bias lasts, not after the filter has drifted away.
+TEST(Localiser, AGpsExcludedForAGyroFaultComesBackOnceTheGyroIsOut) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "headland");
+  Drive d;
+  d.v = 1.0;
+  d.gyro_fault = [](double t) { return t >= 20.0 && t < 70.0 ? 0.04 : 0.0; };
+  const auto& sup = loc.supervisor();
+  const std::size_t gps = *sup.model().sensorIndex("gps");
+  const std::size_t gyro = *sup.model().sensorIndex("gyro");
+  double gps_out = -1.0, gyro_out = -1.0, gps_back = -1.0;
+  const auto watch = [&] {
+    if (!sup.validity()[gps] && gps_out < 0) gps_out = d.t;
+    if (!sup.validity()[gyro] && gyro_out < 0) gyro_out = d.t;
+    if (gps_out >= 0 && gps_back < 0 && sup.validity()[gps]) gps_back = d.t;
+  };
+  d.w = 0.0;
+  d.run(loc, 18.0, watch);
+  d.w = 0.3;
+  d.run(loc, 24.0, watch);
+  d.w = 0.0;
+  d.run(loc, 70.0, watch);
+  // (Measured: GPS out at 22.1 s, gyro at 24.7 s, GPS back at 29.7 s -- the 5 s hold; with
+  // the innovation counted against the GPS it stayed out and the estimate ended 7.7 m off.)
+  ASSERT_GE(gps_out, 20.0);
+  ASSERT_GE(gyro_out, 20.0);
+  EXPECT_GT(gps_back, gyro_out);
+  EXPECT_LT(gps_back, gyro_out + 10.0) << "GPS back within the hold time after the gyro is out";
+  EXPECT_FALSE(sup.validity()[gyro]) << "the biased gyro stays out";
+  EXPECT_TRUE(sup.validity()[gps]);
+  EXPECT_LT(d.posError(loc), 0.1);
+}
