@@ -759,12 +759,9 @@ struct Localiser::Impl : FilterState {
       bool all_quiet = true, independent_quiet = true, any_independent = false;
       for (std::size_t j = 0; j < nres; ++j) {
         if (!active[j] || !rmodel.signatures.incidence[j][i]) continue;
-        bool explained = false;
-        for (std::size_t k = 0; k < excluded.size(); ++k)
-          explained = explained || (k != i && excluded[k] && rmodel.reads.incidence[j][k]);
         const bool alarm = reports[j].alarm;
         all_quiet = all_quiet && !alarm;
-        if (explained) continue;
+        if (readsAnExcludedSensor(rmodel.reads, j, excluded, i)) continue;
         any_independent = true;
         independent_quiet = independent_quiet && !alarm;
       }

@@ -543,6 +543,13 @@ VariantIsolability isolabilityOf(const ResidualModel& rm, const ConstraintModel&
   return v;
 }
 
+bool readsAnExcludedSensor(const FaultSignatureMatrix& reads, std::size_t residual,
+                           const std::vector<bool>& excluded, std::optional<std::size_t> except) {
+  for (std::size_t f = 0; f < excluded.size() && f < reads.faults.size(); ++f)
+    if (excluded[f] && f != except && reads.incidence.at(residual)[f]) return true;
+  return false;
+}
+
 CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<bool>& alarms,
                               const std::vector<bool>& active, const std::vector<bool>& excluded,
                               const FaultSignatureMatrix* reads,
@@ -559,8 +566,9 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
   // The modes as (sensor column, rank, residuals); without modes, the columns.
   struct Mode {
     std::size_t fault, rank;
-    std::vector<bool> residuals;
+    const std::vector<bool>* residuals;
   };
+  std::vector<std::vector<bool>> columns;  // without modes: the columns are the modes
   std::vector<Mode> ms;
   if (modes) {
     for (const auto& md : *modes) {
@@ -569,21 +577,20 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
       if (f == nf || md.residuals.size() != nr)
         throw std::invalid_argument("isolateByCover: mode '" + md.name + "' of '" + md.sensor +
                                     "' does not match the signature matrix");
-      ms.push_back({f, md.rank, md.residuals});
+      ms.push_back({f, md.rank, &md.residuals});
     }
   } else {
-    for (std::size_t f = 0; f < nf; ++f) ms.push_back({f, 0, m.column(f)});
+    columns.reserve(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      columns.push_back(m.column(f));
+      ms.push_back({f, 0, &columns.back()});
+    }
   }
   CoverDiagnosis out;
   out.effective_alarms.assign(nr, false);
-  for (std::size_t j = 0; j < nr; ++j) {
-    if (!alarms[j] || !active[j]) continue;
-    bool explained = false;
-    for (std::size_t f = 0; f < nf; ++f)
-      explained =
-          explained || (excluded[f] && (reads ? reads->incidence[j][f] : m.incidence[j][f]));
-    out.effective_alarms[j] = !explained;
-  }
+  for (std::size_t j = 0; j < nr; ++j)
+    out.effective_alarms[j] =
+        alarms[j] && active[j] && !readsAnExcludedSensor(reads ? *reads : m, j, excluded);
   bool any = false;
   for (bool a : out.effective_alarms) any = any || a;
   out.diagnosis.detected = any;
@@ -596,8 +603,8 @@ CoverDiagnosis isolateByCover(const FaultSignatureMatrix& m, const std::vector<b
     bool covers = true;
     std::size_t silent = 0;
     for (std::size_t j = 0; j < nr; ++j) {
-      if (out.effective_alarms[j] && !md.residuals[j]) covers = false;
-      if (active[j] && md.residuals[j] && !out.effective_alarms[j]) ++silent;
+      if (out.effective_alarms[j] && !(*md.residuals)[j]) covers = false;
+      if (active[j] && (*md.residuals)[j] && !out.effective_alarms[j]) ++silent;
     }
     const Score sc{silent, md.rank};
     if (covers && (!best[md.fault] || sc < *best[md.fault])) best[md.fault] = sc;

@@ -165,17 +165,17 @@ void ResidualModel::deriveSignatures(const EquationContext& vehicle) {
       const double window = nis ? 1.0 / r.rate : r.window;
       double worst = 0.0;
       moved.assign(2 * faults.size(), false);
-      for (std::size_t m = 0; m < faults.size(); ++m) {
-        for (const auto& p : design.points) {
-          const double rho = p.speed * std::tan(p.steering) / vehicle.wheelbase;
-          const Drive d{p.speed, p.steering, rho, vehicle.gps_lever_arm};
-          const auto nominal = runWindow(r, d, vehicle, window, "", nullptr,
-                                         Eigen::Vector2d::Zero(), design.gps_sigma);
-          if (!nominal) continue;
-          // Offsets of a position: along and across the motion at the window's end.
-          const double pe = d.psi(window);
-          const Eigen::Vector2d dirs[2] = {Eigen::Vector2d(std::cos(pe), std::sin(pe)),
-                                           Eigen::Vector2d(-std::sin(pe), std::cos(pe))};
+      for (const auto& p : design.points) {
+        const double rho = p.speed * std::tan(p.steering) / vehicle.wheelbase;
+        const Drive d{p.speed, p.steering, rho, vehicle.gps_lever_arm};
+        const auto nominal = runWindow(r, d, vehicle, window, "", nullptr, Eigen::Vector2d::Zero(),
+                                       design.gps_sigma);
+        if (!nominal) continue;
+        // Offsets of a position: along and across the motion at the window's end.
+        const double pe = d.psi(window);
+        const Eigen::Vector2d dirs[2] = {Eigen::Vector2d(std::cos(pe), std::sin(pe)),
+                                         Eigen::Vector2d(-std::sin(pe), std::cos(pe))};
+        for (std::size_t m = 0; m < faults.size(); ++m) {
           for (int k = 0; k < 2; ++k) {
             const auto faulty =
                 runWindow(r, d, vehicle, window, known, faults[m], dirs[k], design.gps_sigma);

@@ -237,6 +237,12 @@ struct CoverDiagnosis {
   std::optional<std::size_t> best;     ///< unique best-explaining sensor
   std::vector<bool> effective_alarms;  ///< the pattern after removing explained residuals
 };
+/// True if the residual (a row of `reads`) reads a sensor that is `excluded` (per column),
+/// `except` that one: its alarm is then explained by that sensor and says nothing of the
+/// others (the isolation, and the re-inclusion of another sensor).
+bool readsAnExcludedSensor(const FaultSignatureMatrix& reads, std::size_t residual,
+                           const std::vector<bool>& excluded,
+                           std::optional<std::size_t> except = std::nullopt);
 /// `modes` (optional): the sensors' fault modes. A sensor then covers the alarms if one of
 /// its modes does, and scores by its best covering mode: fewest silent active residuals of
 /// the mode, then the mode's rank (a sensor's first design fault is preferred to its later
