@@ -347,87 +347,114 @@ def bench_localisation_orchards(root, quick, label, all_seeds, duration=600.0):
     print('  (%d runs in %.0f s wall)' % (len(runs), wall))
 
 
+SEMANTIC_HELD_OUT_FAMILY = (601, 602, 603, 604, 605, 606)  # make_orchard --family; odd: summer
+
+
 def bench_semantic(root, quick):
-    """Issue 6: the shipped semantic model on HELD-OUT simulated runs (scenarios/default.yaml
-    and winter.yaml: other actors and faults than scenarios/training/, seeds that training
-    does not use), against the per-frame classifier on the same quantised features and naive
-    Bayes on the continuous features. Targets: frame accuracy >= 98 %, state changes detected
-    within 1 s, ahead of both baselines."""
+    """Issues 6 and 14: the shipped semantic model (map-free observer) on HELD-OUT simulated
+    runs, against the per-frame classifier on the same quantised features and naive Bayes on
+    the continuous features, in two groups: the default orchard (scenarios/default.yaml and
+    winter.yaml: other actors and faults than scenarios/training/, seeds that training does
+    not use) and a held-out FAMILY of generated orchards (make_orchard.py --family, seeds
+    601-606, summer and winter; training uses 401-408). Targets: frame accuracy >= 98 %, state
+    changes detected within 1 s, ahead of both baselines; model load <= 0.2 s, file <= 300 kB."""
     import filecmp
     import json
     print('semantic observer (held-out runs, automaton vs per-frame baselines):', flush=True)
     ws = os.path.join(root, 'catkin_ws')
     shipped = os.path.join(root, 'src', 'orchard_semantic', 'config', 'semantic_model.yaml')
     data = os.path.join(ws, 'build', 'semantic_training')
-    runs = [('default', 101), ('winter', 101)] if quick else \
+    default_runs = [('default', 101), ('winter', 101)] if quick else \
         [('default', 101), ('winter', 101), ('default', 102), ('winter', 102)]
+    family = SEMANTIC_HELD_OUT_FAMILY[:2] if quick else SEMANTIC_HELD_OUT_FAMILY
+    tool = os.path.join(ws, 'devel', 'lib', 'orchard_evaluation', 'semantic_dataset')
     with tempfile.TemporaryDirectory() as tmp:
         # The training CSVs (cached in catkin_ws/build/semantic_training) for the baselines, and a
         # retrained model: the shipped one must come out again (reproducibility).
         model = os.path.join(tmp, 'model.yaml')
         out = subprocess.run([os.path.join(root, 'scripts', 'train_semantic'), '--data', data,
-                              '--out', model], capture_output=True, text=True)
+                              '--jobs', '2', '--out', model], capture_output=True, text=True)
         if out.returncode != 0:
             print('  train_semantic failed: ' + out.stderr.strip()[-500:])
             return
         train = sorted(os.path.join(data, f) for f in os.listdir(data) if f.endswith('.csv'))
-        held = []
-        frame_ms = []
-        for name, seed in runs:
-            csv = os.path.join(tmp, '%s_seed%d.csv' % (name, seed))
-            tool = os.path.join(ws, 'devel', 'lib', 'orchard_evaluation', 'semantic_dataset')
-            r = subprocess.run([tool, '--scenario', os.path.join(root, 'scenarios', name + '.yaml'),
-                                '--seed', str(seed), '--repo-root', root, '--out', csv, '--quiet'],
-                               capture_output=True, text=True)
+        jobs = []  # (group, scenario, seed, csv)
+        for name, seed in default_runs:
+            jobs.append(('default orchard', os.path.join(root, 'scenarios', name + '.yaml'), seed,
+                         os.path.join(tmp, '%s_seed%d.csv' % (name, seed))))
+        for seed in family:
+            scen = os.path.join(tmp, 'family_%d.yaml' % seed)
+            subprocess.run(['/usr/bin/python3', os.path.join(root, 'scripts', 'lib',
+                                                             'make_orchard.py'),
+                            '--seed', str(seed), '--family', '--duration', '1500',
+                            '--season', 'summer' if seed % 2 else 'winter',
+                            '--out', os.path.join(tmp, 'family_%d_map.yaml' % seed),
+                            '--scenario', scen], check=True, capture_output=True)
+            jobs.append(('held-out family', scen, seed,
+                         os.path.join(tmp, 'family_%d.csv' % seed)))
+        procs, frame_ms = [], []
+        for group, scen, seed, csv in jobs:  # two at a time (a 2-core machine)
+            procs.append(subprocess.Popen([tool, '--scenario', scen, '--seed', str(seed),
+                                           '--repo-root', root, '--out', csv, '--quiet'],
+                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                          text=True))
+            if len(procs) == 2 or (group, scen, seed, csv) == jobs[-1]:
+                for p in procs:
+                    so, se = p.communicate()
+                    if p.returncode != 0:
+                        print('  semantic_dataset failed: ' + se.strip()[-500:])
+                        return
+                    m = re.search(r'indicators ([\d.]+) ms per frame mean, ([\d.]+) ms max', so)
+                    if m:
+                        frame_ms.append((float(m.group(1)), float(m.group(2))))
+                procs = []
+        groups = {}
+        for group in ('default orchard', 'held-out family'):
+            held = [csv for g, _, _, csv in jobs if g == group]
+            if not held:
+                continue
+            js = os.path.join(tmp, 'eval.json')
+            cmd = [os.path.join(ws, 'devel', 'lib', 'orchard_semantic', 'evaluate_semantic'),
+                   '--model', shipped, '--json', js]
+            for t in train:
+                cmd += ['--train', t]
+            for h in held:
+                cmd += ['--samples', h]
+            r = subprocess.run(cmd, capture_output=True, text=True)
             if r.returncode != 0:
-                print('  semantic_dataset failed: ' + r.stderr.strip()[-500:])
+                print('  evaluate_semantic failed: ' + r.stderr.strip()[-500:])
                 return
-            m = re.search(r'indicators ([\d.]+) ms per frame mean, ([\d.]+) ms max', r.stdout)
-            if m:
-                frame_ms.append((float(m.group(1)), float(m.group(2))))
-            held.append(csv)
-        js = os.path.join(tmp, 'eval.json')
-        cmd = [os.path.join(ws, 'devel', 'lib', 'orchard_semantic', 'evaluate_semantic'),
-               '--model', shipped, '--json', js]
-        for t in train:
-            cmd += ['--train', t]
-        for h in held:
-            cmd += ['--samples', h]
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        if r.returncode != 0:
-            print('  evaluate_semantic failed: ' + r.stderr.strip()[-500:])
-            return
-        with open(js) as f:
-            ev = json.load(f)
+            with open(js) as f:
+                groups[group] = json.load(f)
         reproduced = filecmp.cmp(model, shipped, shallow=False)
-    a, fc, kd = ev['automaton'], ev['frame_classifier'], ev['kde_naive_bayes']
-    row('automaton: frame accuracy', 100.0 * a['accuracy'], '%', 98.0, 'target')
-    row('automaton / per-frame (quantised) accuracy', a['accuracy'], '', fc['accuracy'],
-        'baseline')
-    row('automaton / KDE naive Bayes accuracy', a['accuracy'], '', kd['accuracy'], 'baseline')
-    # Where the misses are: end_of_row is a 5 m band around the row ends at base_link, partly
-    # outside what the forward-looking laser (1.9 m ahead, 180 deg) and camera can see.
-    c = a['confusion']
-    outside = sum(c[i][i] for i in range(4)) / max(1, sum(sum(c[i]) for i in range(4)))
-    row('automaton: frame accuracy outside end_of_row', 100.0 * outside, '%', 98.0, 'target')
-    for name, s in (('automaton', a), ('per-frame (quantised)', fc), ('KDE naive Bayes', kd)):
-        if s['delay_mean'] is not None:
-            row('%s: mean change detection delay' % name, s['delay_mean'], 's', 1.0, 'target',
-                higher_is_better=False)
-        if s['delay_max'] is not None:
-            row('%s: max change detection delay' % name, s['delay_max'], 's', 1.0, 'target',
-                higher_is_better=False)
-        row('%s: changes detected within 1 s' % name,
-            s['detected_within_1s'] / max(1, s['changes']), '', 1.0, 'all')
+    for group, ev in groups.items():
+        a, fc, kd = ev['automaton'], ev['frame_classifier'], ev['kde_naive_bayes']
+        row('%s: automaton frame accuracy' % group, 100.0 * a['accuracy'], '%', 98.0, 'target')
+        row('%s: automaton / per-frame (quantised) accuracy' % group, a['accuracy'], '',
+            fc['accuracy'], 'baseline')
+        row('%s: automaton / KDE naive Bayes accuracy' % group, a['accuracy'], '',
+            kd['accuracy'], 'baseline')
+        for name, sc in (('automaton', a), ('per-frame (quantised)', fc)):
+            if sc['delay_mean'] is not None:
+                row('%s: %s mean change detection delay' % (group, name), sc['delay_mean'], 's',
+                    1.0, 'target', higher_is_better=False)
+            row('%s: %s changes detected within 1 s' % (group, name),
+                sc['detected_within_1s'] / max(1, sc['changes']), '', 1.0, 'all')
+        print('  (%s: %d held-out frames, %d true state changes; recall automaton %s)' % (
+            group, a['frames'], a['changes'],
+            ', '.join('%s %.3f' % (k, v) for k, v in a['recall'].items() if v is not None)))
+    if groups:
+        ev = next(iter(groups.values()))
+        row('model: load and validation time', ev['model_load_s'], 's', 0.2, 'target',
+            higher_is_better=False)
+    row('model: file size', os.path.getsize(shipped) / 1000.0, 'kB', 300.0, 'target',
+        higher_is_better=False)
     if frame_ms:
         mean = sum(m for m, _ in frame_ms) / len(frame_ms)
-        row('indicators: time per frame (mean)', mean, 'ms', 1000.0 / 37.5, 'laser period',
+        row('indicators: time per frame (mean)', mean, 'ms', 2.0, 'target',
             higher_is_better=False)
         row('indicators: time per frame (max)', max(x for _, x in frame_ms), 'ms',
             1000.0 / 37.5, 'laser period', higher_is_better=False)
-    print('  (%d held-out frames, %d true state changes; recall automaton %s)' % (
-        a['frames'], a['changes'],
-        ', '.join('%s %.3f' % (k, v) for k, v in a['recall'].items() if v is not None)))
     print('  (training CSVs: %d; retrained model identical to the shipped one: %s)' % (
         len(train), 'yes' if reproduced else 'NO'))
 

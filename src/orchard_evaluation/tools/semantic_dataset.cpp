@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
     orchard_semantic::DatasetOptions options;
     const auto& lm = params.laser.mount;
     options.indicators.laser_mount = {lm.xyz.x(), lm.xyz.y(), lm.xyz.z(), lm.yaw};
-    orchard_semantic::DatasetBuilder builder(map.get(), options);
+    orchard_semantic::DatasetBuilder builder(options);
     const Eigen::Isometry3f stereo_to_base = mountTransform(params.stereo.mount);
 
     const bool tty = ::isatty(STDERR_FILENO) != 0;

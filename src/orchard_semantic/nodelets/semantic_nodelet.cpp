@@ -144,9 +144,8 @@ class SemanticNodelet : public nodelet::Nodelet {
                              std::abs((m->header.stamp - cloud_stamp_).toSec()) <= cloud_max_age_;
     if (!cloud_fresh) ++frames_without_cloud_;
     const auto t0 = std::chrono::steady_clock::now();
-    const IndicatorFrame f =
-        computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_, map_.get(), params_,
-                          memory_.get(), m->header.stamp.toSec());
+    const IndicatorFrame f = computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_,
+                                               params_, memory_.get(), m->header.stamp.toSec());
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::vector<double> all = f.values();
     std::vector<double> frame;

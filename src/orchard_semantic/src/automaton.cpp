@@ -368,14 +368,132 @@ void writeList(std::ostream& os, const std::vector<double>& v) {
 }  // namespace
 
 namespace {
+// Version 1: the entries of L as listed, each row (z, v) summing to 1.
+std::vector<BehaviourEntry> behaviourEntries(const DataNode& beh, long nv, long nw) {
+  const std::size_t ne = beh.size(1);
+  std::vector<BehaviourEntry> entries;
+  entries.reserve(ne);
+  const std::size_t nrows = static_cast<std::size_t>(kNumStates * nv);
+  std::vector<double> sums(nrows, 0.0);
+  std::vector<long> first(nrows, -1);
+  std::set<std::tuple<int, int, int, int>> seen;
+  for (std::size_t i = 0; i < ne; ++i) {
+    const DataNode e = beh.at(i);
+    e.size(5, 5);
+    BehaviourEntry b;
+    b.z = static_cast<int>(e.at(0).asInt(1, kNumStates));
+    b.v = static_cast<int>(e.at(1).asInt(0, nv - 1));
+    b.z_next = static_cast<int>(e.at(2).asInt(1, kNumStates));
+    b.w = static_cast<int>(e.at(3).asInt(0, nw - 1));
+    b.p = e.at(4).asDouble(0.0, 1.0);
+    if (!seen.insert({b.z, b.v, b.z_next, b.w}).second) {
+      e.fail("duplicate entry for (z, v, z', w)");
+    }
+    const std::size_t r = static_cast<std::size_t>((b.z - 1) * nv + b.v);
+    sums[r] += b.p;
+    if (first[r] < 0) first[r] = static_cast<long>(i);
+    entries.push_back(b);
+  }
+  for (int z = 1; z <= kNumStates; ++z) {
+    for (long v = 0; v < nv; ++v) {
+      const std::size_t r = static_cast<std::size_t>((z - 1) * nv + v);
+      if (std::abs(sums[r] - 1.0) > kSumTolerance) {
+        std::ostringstream os;
+        os << std::setprecision(10) << "sum over (z', w) of L(. | z = " << stateText(z)
+           << ", v = " << v << ") is " << sums[r] << ", must be 1 (within 1e-6)";
+        if (first[r] < 0) beh.fail(os.str() + "; there is no entry for it");
+        beh.at(static_cast<std::size_t>(first[r])).fail(os.str());
+      }
+    }
+  }
+  return entries;
+}
+
+// Version 2: L(z', w | z, v) = T(z' | z, v) O(w | z), T listed per (z, v) and O per output
+// symbol (the symbols absent have O = 0); every T row and every O column sums to 1.
+std::vector<BehaviourEntry> factorisedEntries(const DataNode& tn, const DataNode& on, long nv,
+                                              long nw) {
+  const std::size_t nrows = static_cast<std::size_t>(kNumStates * nv);
+  std::vector<std::vector<double>> T(nrows);
+  const std::size_t nt = tn.size(nrows, nrows);
+  for (std::size_t i = 0; i < nt; ++i) {
+    const DataNode e = tn.at(i);
+    e.size(3, 3);
+    const int z = static_cast<int>(e.at(0).asInt(1, kNumStates));
+    const long v = e.at(1).asInt(0, nv - 1);
+    const std::size_t r = static_cast<std::size_t>((z - 1) * nv + v);
+    if (!T[r].empty()) e.fail("duplicate transition row for (z, v)");
+    const DataNode pn = e.at(2);
+    T[r] = pn.asDoubles(kNumStates, kNumStates);
+    double sum = 0.0;
+    for (std::size_t k = 0; k < T[r].size(); ++k) {
+      if (!(T[r][k] >= 0.0 && T[r][k] <= 1.0)) pn.at(k).fail("must be in [0, 1]");
+      sum += T[r][k];
+    }
+    if (std::abs(sum - 1.0) > kSumTolerance) {
+      std::ostringstream os;
+      os << std::setprecision(10) << "T(. | z = " << stateText(z) << ", v = " << v << ") sums to "
+         << sum << ", must be 1 (within 1e-6)";
+      e.fail(os.str());
+    }
+  }
+  const std::size_t no = on.size(1, static_cast<std::size_t>(nw));
+  std::vector<std::pair<int, std::vector<double>>> O;
+  O.reserve(no);
+  std::vector<double> osum(kNumStates, 0.0);
+  std::set<long> ws;
+  for (std::size_t i = 0; i < no; ++i) {
+    const DataNode e = on.at(i);
+    e.size(2, 2);
+    const long w = e.at(0).asInt(0, nw - 1);
+    if (!ws.insert(w).second) e.at(0).fail("duplicate output symbol");
+    const DataNode pn = e.at(1);
+    std::vector<double> p = pn.asDoubles(kNumStates, kNumStates);
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      if (!(p[k] >= 0.0 && p[k] <= 1.0)) pn.at(k).fail("must be in [0, 1]");
+      osum[k] += p[k];
+    }
+    O.emplace_back(static_cast<int>(w), std::move(p));
+  }
+  for (int z = 1; z <= kNumStates; ++z) {
+    if (std::abs(osum[static_cast<std::size_t>(z - 1)] - 1.0) > kSumTolerance) {
+      std::ostringstream os;
+      os << std::setprecision(10) << "O(. | z = " << stateText(z) << ") sums to "
+         << osum[static_cast<std::size_t>(z - 1)] << " over the symbols, must be 1 (within 1e-6)";
+      on.fail(os.str());
+    }
+  }
+  std::vector<BehaviourEntry> entries;
+  entries.reserve(O.size() * nrows * kNumStates);
+  for (int z = 1; z <= kNumStates; ++z) {
+    for (long v = 0; v < nv; ++v) {
+      const auto& t = T[static_cast<std::size_t>((z - 1) * nv + v)];
+      for (const auto& [w, p] : O) {
+        const double o = p[static_cast<std::size_t>(z - 1)];
+        if (o == 0.0) continue;
+        for (int zn = 1; zn <= kNumStates; ++zn) {
+          const double l = t[static_cast<std::size_t>(zn - 1)] * o;
+          if (l > 0.0) entries.push_back({z, static_cast<int>(v), zn, w, l});
+        }
+      }
+    }
+  }
+  return entries;
+}
+
 SemanticModel modelFromNode(const DataNode& root) {
-  root.allowOnly({"format", "version", "states", "provenance", "features", "motion", "inputs",
-                  "outputs", "initial", "behaviour"});
   const DataNode format = root["format"];
   if (format.asString() != "orchard_semantic_model") {
     format.fail("must be orchard_semantic_model");
   }
-  root["version"].asInt(1, 1);
+  const long version = root["version"].asInt(1, 2);
+  if (version == 1) {
+    root.allowOnly({"format", "version", "states", "provenance", "features", "motion", "inputs",
+                    "outputs", "initial", "behaviour"});
+  } else {
+    root.allowOnly({"format", "version", "states", "provenance", "features", "motion", "inputs",
+                    "outputs", "initial", "transition", "output"});
+  }
   const DataNode states = root["states"];
   const std::size_t ns = states.size(kNumStates, kNumStates);
   for (std::size_t i = 0; i < ns; ++i) {
@@ -449,43 +567,9 @@ SemanticModel modelFromNode(const DataNode& root) {
     os << std::setprecision(10) << "P(z0) must sum to 1 (within 1e-6), sums to " << s0;
     init.fail(os.str());
   }
-  const DataNode beh = root["behaviour"];
-  const std::size_t ne = beh.size(1);
-  std::vector<BehaviourEntry> entries;
-  entries.reserve(ne);
-  const std::size_t nrows = static_cast<std::size_t>(kNumStates * nv);
-  std::vector<double> sums(nrows, 0.0);
-  std::vector<long> first(nrows, -1);
-  std::set<std::tuple<int, int, int, int>> seen;
-  for (std::size_t i = 0; i < ne; ++i) {
-    const DataNode e = beh.at(i);
-    e.size(5, 5);
-    BehaviourEntry b;
-    b.z = static_cast<int>(e.at(0).asInt(1, kNumStates));
-    b.v = static_cast<int>(e.at(1).asInt(0, nv - 1));
-    b.z_next = static_cast<int>(e.at(2).asInt(1, kNumStates));
-    b.w = static_cast<int>(e.at(3).asInt(0, nw - 1));
-    b.p = e.at(4).asDouble(0.0, 1.0);
-    if (!seen.insert({b.z, b.v, b.z_next, b.w}).second) {
-      e.fail("duplicate entry for (z, v, z', w)");
-    }
-    const std::size_t r = static_cast<std::size_t>((b.z - 1) * nv + b.v);
-    sums[r] += b.p;
-    if (first[r] < 0) first[r] = static_cast<long>(i);
-    entries.push_back(b);
-  }
-  for (int z = 1; z <= kNumStates; ++z) {
-    for (long v = 0; v < nv; ++v) {
-      const std::size_t r = static_cast<std::size_t>((z - 1) * nv + v);
-      if (std::abs(sums[r] - 1.0) > kSumTolerance) {
-        std::ostringstream os;
-        os << std::setprecision(10) << "sum over (z', w) of L(. | z = " << stateText(z)
-           << ", v = " << v << ") is " << sums[r] << ", must be 1 (within 1e-6)";
-        if (first[r] < 0) beh.fail(os.str() + "; there is no entry for it");
-        beh.at(static_cast<std::size_t>(first[r])).fail(os.str());
-      }
-    }
-  }
+  std::vector<BehaviourEntry> entries =
+      version == 1 ? behaviourEntries(root["behaviour"], nv, nw)
+                   : factorisedEntries(root["transition"], root["output"], nv, nw);
   Automaton a(static_cast<int>(nv), static_cast<int>(nw), entries, initial);
   return SemanticModel(features, motion, a, provenance);
 }
@@ -499,13 +583,67 @@ SemanticModel SemanticModel::loadString(const std::string& text, const std::stri
   return modelFromNode(DataNode::loadString(text, source));
 }
 
+namespace {
+// T(z' | z, v) and O(w | z) of an automaton whose L factorises as T O (the trainer's
+// factorised estimator), within a relative 1e-9; false if it does not.
+bool factorise(const Automaton& a, std::vector<std::vector<double>>& T,
+               std::map<int, std::vector<double>>& O) {
+  const int nv = a.inputs();
+  T.assign(static_cast<std::size_t>(kNumStates * nv), {});
+  O.clear();
+  for (int z = 1; z <= kNumStates; ++z)
+    for (int v = 0; v < nv; ++v) T[static_cast<std::size_t>((z - 1) * nv + v)] = a.transition(z, v);
+  // O(w | z, v) = sum_z' L(z', w | z, v); it must not depend on v
+  std::map<std::tuple<int, int, int>, double> ow;  // (z, v, w) -> O
+  const auto entries = a.entries();
+  for (const auto& e : entries) ow[{e.z, e.v, e.w}] += e.p;
+  auto close = [](double x, double y) {
+    return std::abs(x - y) <= 1e-9 * std::max(std::abs(x), std::abs(y)) + 1e-300;
+  };
+  for (const auto& [k, o] : ow) {
+    const auto [z, v, w] = k;
+    auto& col = O[w];
+    if (col.empty()) col.assign(kNumStates, -1.0);
+    double& slot = col[static_cast<std::size_t>(z - 1)];
+    if (slot < 0.0) {
+      if (v != 0) return false;  // absent for v = 0 but present for another v
+      slot = o;
+    } else if (!close(slot, o)) {
+      return false;
+    }
+  }
+  for (auto& [w, col] : O) {
+    for (double& c : col) c = std::max(c, 0.0);
+  }
+  // every (z, v) has the same symbols, and L = T O entry by entry
+  std::size_t expected = 0;
+  for (int z = 1; z <= kNumStates; ++z) {
+    for (int v = 0; v < nv; ++v) {
+      const auto& t = T[static_cast<std::size_t>((z - 1) * nv + v)];
+      for (const auto& [w, col] : O) {
+        const double o = col[static_cast<std::size_t>(z - 1)];
+        for (int zn = 1; zn <= kNumStates; ++zn) {
+          const double l = t[static_cast<std::size_t>(zn - 1)] * o;
+          if (l > 0.0) ++expected;
+          if (!close(a.L(zn, w, z, v), l)) return false;
+        }
+      }
+    }
+  }
+  return expected == entries.size();
+}
+}  // namespace
+
 std::string SemanticModel::toYaml(const std::vector<std::string>& header) const {
+  std::vector<std::vector<double>> T;
+  std::map<int, std::vector<double>> O;
+  const bool factorised = factorise(automaton_, T, O);
   std::ostringstream os;
   for (const auto& h : header) os << "# " << h << "\n";
   os << "# Semantic model (orchard_semantic, README \"Semantic model file\"): quantisers of the\n"
      << "# indicators and of the motion, and the stochastic automaton\n"
      << "# L(z', w | z, v) = P(z_{k+1} = z', w_k = w | z_k = z, v_k = v).\n";
-  os << "format: orchard_semantic_model\nversion: 1\n";
+  os << "format: orchard_semantic_model\nversion: " << (factorised ? 2 : 1) << "\n";
   os << "states: [open_field, headland, dense_trees, sparse_trees, end_of_row]  # ids 1..5\n";
   os << "provenance:\n";
   for (const auto& kv : provenance_) {
@@ -533,6 +671,26 @@ std::string SemanticModel::toYaml(const std::vector<std::string>& header) const 
   os << "initial: ";
   writeList(os, automaton_.initial());
   os << "  # P(z0), index = state id - 1\n";
+  if (factorised) {
+    os << "# L(z', w | z, v) = T(z' | z, v) O(w | z)\n"
+       << "# [z, v, [T(z' | z, v) for z' = 1..5]]\n";
+    os << "transition:\n";
+    for (int z = 1; z <= kNumStates; ++z) {
+      for (int v = 0; v < automaton_.inputs(); ++v) {
+        os << "  - [" << z << ", " << v << ", ";
+        writeList(os, T[static_cast<std::size_t>((z - 1) * automaton_.inputs() + v)]);
+        os << "]\n";
+      }
+    }
+    os << "# [w, [O(w | z) for z = 1..5]]; symbols absent here have O = 0\n";
+    os << "output:\n";
+    for (const auto& [w, col] : O) {
+      os << "  - [" << w << ", ";
+      writeList(os, col);
+      os << "]\n";
+    }
+    return os.str();
+  }
   os << "# [z, v, z_next, w, L(z_next, w | z, v)]; absent entries are 0\n";
   os << "behaviour:\n";
   for (const auto& e : automaton_.entries()) {

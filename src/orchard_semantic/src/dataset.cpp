@@ -35,8 +35,8 @@ void DatasetOptions::validate() const {
   requirePositive("label_max_age", label_max_age);
 }
 
-DatasetBuilder::DatasetBuilder(const orchard_map::OrchardMap* map, DatasetOptions options)
-    : map_(map), o_(std::move(options)), memory_(o_.indicators) {
+DatasetBuilder::DatasetBuilder(DatasetOptions options)
+    : o_(std::move(options)), memory_(o_.indicators) {
   o_.validate();
   set_.features = IndicatorFrame::names();
 }
@@ -80,8 +80,8 @@ std::optional<Sample> DatasetBuilder::addScan(double stamp, const PlanarScan& sc
   const bool cloud_fresh = cloud_stamp_ && std::abs(stamp - *cloud_stamp_) <= o_.cloud_max_age;
   if (!cloud_fresh) ++stats_.without_cloud;
   const auto t0 = std::chrono::steady_clock::now();
-  last_ = computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_, map_, o_.indicators,
-                            &memory_, stamp);
+  last_ = computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_, o_.indicators, &memory_,
+                            stamp);
   const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats_.compute_seconds += dt;
   stats_.compute_max_seconds = std::max(stats_.compute_max_seconds, dt);

@@ -12,8 +12,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "orchard_map/orchard_map.hpp"
-
 namespace orchard_semantic {
 
 namespace {
@@ -81,8 +79,19 @@ void IndicatorParams::validate() const {
   require(finitePositive(line_threshold_cells), "line_threshold_cells", line_threshold_cells,
           "must be finite and > 0");
   require(finitePositive(slice_length), "slice_length", slice_length, "must be finite and > 0");
-  require(std::isfinite(row_band_margin) && row_band_margin >= 0.0, "row_band_margin",
-          row_band_margin, "must be finite and >= 0");
+  require(finitePositive(row_line_threshold), "row_line_threshold", row_line_threshold,
+          "must be finite and > 0");
+  require(row_line_iterations > 0, "row_line_iterations", row_line_iterations, "must be > 0");
+  require(row_line_min_inliers >= 2, "row_line_min_inliers",
+          static_cast<double>(row_line_min_inliers), "must be >= 2");
+  require(std::isfinite(row_line_min_length) && row_line_min_length >= 0.0, "row_line_min_length",
+          row_line_min_length, "must be finite and >= 0");
+  require(std::isfinite(row_line_max_angle) && row_line_max_angle > 0.0 &&
+              row_line_max_angle < M_PI / 2.0,
+          "row_line_max_angle", row_line_max_angle, "must be in (0, pi/2)");
+  require(std::isfinite(lane_parallel) && lane_parallel > 0.0 && lane_parallel < M_PI / 2.0,
+          "lane_parallel", lane_parallel, "must be in (0, pi/2)");
+  require(finitePositive(row_band), "row_band", row_band, "must be finite and > 0");
   require(std::isfinite(row_mu_min) && row_mu_min > 0.0 && row_mu_min < 0.5, "row_mu_min",
           row_mu_min, "must be in (0, 0.5)");
   require(std::isfinite(glr_reference_fraction) && glr_reference_fraction > 0.0 &&
@@ -109,20 +118,22 @@ void IndicatorParams::validate() const {
           "must be finite and > 0");
   require(finitePositive(wall_cell) && wall_cell <= wall_bin, "wall_cell", wall_cell,
           "must be finite, > 0 and <= wall_bin");
+  require(finitePositive(lane_travel_max), "lane_travel_max", lane_travel_max,
+          "must be finite and > 0");
 }
 
 const std::vector<std::string>& IndicatorFrame::names() {
   static const std::vector<std::string> kNames{
-      "y_gp",         "y_fs",       "y_o",          "y_ls",       "y_re_dist",
-      "y_re_glr",     "y_gap",      "y_sides",      "y_re_near",  "y_re_mu",
-      "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"};
+      "y_gp",         "y_fs",       "y_o",         "y_ls",         "y_re_dist",    "y_re_glr",
+      "y_gap",        "y_sides",    "y_re_near",   "y_re_mu",      "y_side_start", "y_side_end",
+      "y_wall_start", "y_wall_end", "y_wall_edge", "y_lane_travel"};
   return kNames;
 }
 
 std::vector<double> IndicatorFrame::values() const {
-  return {y_gp,         y_fs,       y_o,          y_ls,       y_re_dist,
-          y_re_glr,     y_gap,      y_sides,      y_re_near,  y_re_mu,
-          y_side_start, y_side_end, y_wall_start, y_wall_end, y_wall_edge};
+  return {y_gp,         y_fs,       y_o,         y_ls,         y_re_dist,    y_re_glr,
+          y_gap,        y_sides,    y_re_near,   y_re_mu,      y_side_start, y_side_end,
+          y_wall_start, y_wall_end, y_wall_edge, y_lane_travel};
 }
 
 // ------------------------------------------------------------------------------ y_fs
@@ -362,15 +373,77 @@ Line2 fitLineStructure(const std::vector<ObstacleColumn>& columns, const Indicat
 // the detected end is (k + 1) slices ahead of the laser; statistic = g_k - g_{N-1} >= 0, the
 // log-likelihood ratio of "the row ends at k" against "the row runs through the window".
 
-RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map::OrchardMap& map,
-                    const IndicatorParams& p) {
-  RowEnd out;
-  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw)) {
-    std::ostringstream os;
-    os << "detectRowEnd: pose (" << pose.x << ", " << pose.y << ", " << pose.yaw
-       << ") is not finite";
-    throw std::invalid_argument(os.str());
+const Line2* RowLines::best() const {
+  if (left.valid && (!right.valid || left_inliers >= right_inliers)) return &left;
+  return right.valid ? &right : nullptr;
+}
+
+namespace {
+
+// One side's row line (see detectRowLines); `inliers` = its inlier count (0 if none).
+Line2 sideRowLine(const std::vector<Eigen::Vector3f>& laser_base, bool left,
+                  const IndicatorParams& p, std::size_t& inliers) {
+  inliers = 0;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr pc(new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& q : laser_base) {
+    const double ay = std::abs(q.y());
+    if ((q.y() >= 0.0) != left || ay < p.side_lateral_min || ay > p.wall_lateral_max) continue;
+    if (!(q.x() >= 0.0)) continue;
+    pc->push_back(pcl::PointXYZ(q.x(), q.y(), 0.0f));
   }
+  Line2 none;
+  if (pc->size() < p.row_line_min_inliers) return none;
+  // PCL's line model under RANSAC (fixed seed: random = false), then its least-squares
+  // refinement on the inliers.
+  pcl::SampleConsensusModelLine<pcl::PointXYZ>::Ptr model(
+      new pcl::SampleConsensusModelLine<pcl::PointXYZ>(pc, false));
+  pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, p.row_line_threshold);
+  ransac.setMaxIterations(p.row_line_iterations);
+  if (!ransac.computeModel()) return none;
+  pcl::Indices idx;
+  ransac.getInliers(idx);
+  Eigen::VectorXf coeff, refined;
+  ransac.getModelCoefficients(coeff);
+  if (idx.size() < p.row_line_min_inliers || coeff.size() != 6) return none;
+  model->optimizeModelCoefficients(idx, coeff, refined);
+  if (refined.size() == 6 && refined.allFinite()) coeff = refined;
+  model->selectWithinDistance(coeff, p.row_line_threshold, idx);
+  if (idx.size() < p.row_line_min_inliers) return none;
+  Eigen::Vector2f dir(coeff[3], coeff[4]);
+  if (!(dir.norm() > 0.0f)) return none;
+  dir.normalize();
+  if (dir.x() < 0.0f) dir = -dir;
+  if (std::atan2(std::abs(dir.y()), dir.x()) > p.row_line_max_angle) return none;
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (const auto i : idx) {
+    const float a = dir.dot(Eigen::Vector2f((*pc)[i].x, (*pc)[i].y));
+    lo = std::min(lo, a);
+    hi = std::max(hi, a);
+  }
+  if (hi - lo < p.row_line_min_length) return none;
+  inliers = idx.size();
+  return makeLine(Eigen::Vector2f(coeff[0], coeff[1]), dir);
+}
+
+}  // namespace
+
+RowLines detectRowLines(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p) {
+  RowLines r;
+  r.left = sideRowLine(laser_base, true, p, r.left_inliers);
+  r.right = sideRowLine(laser_base, false, p, r.right_inliers);
+  if (r.left.valid && r.right.valid) {
+    const double al = std::atan2(r.left.direction.y(), r.left.direction.x());
+    const double ar = std::atan2(r.right.direction.y(), r.right.direction.x());
+    if (std::abs(al - ar) <= p.lane_parallel) {
+      r.lane = true;
+      r.lane_angle = 0.5 * (al + ar);
+    }
+  }
+  return r;
+}
+
+RowEnd detectRowEnd(const PlanarScan& scan, const Line2& row, const IndicatorParams& p) {
+  RowEnd out;
   if (!std::isfinite(scan.range_max) || scan.range_max <= 0.0 ||
       scan.range_max / p.slice_length > 1e5 || !std::isfinite(scan.angle_min) ||
       !std::isfinite(scan.angle_increment)) {
@@ -380,26 +453,27 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
        << ", angle_increment = " << scan.angle_increment << " must be finite";
     throw std::invalid_argument(os.str());
   }
-  const auto query = map.nearestRow(orchard_common::Point2(pose.x, pose.y), pose.yaw);
-  if (!query) return out;
-  out.row = query->index;
-  const orchard_map::Row& row = map.rows()[query->index];
-  const Eigen::Vector2d u = row.direction();
-  const Eigen::Vector2d S = row.start;
-  const double sigma = query->forward ? 1.0 : -1.0;
-  const double band = std::max(row.canopy_radius, row.trunk_radius) + p.row_band_margin;
-  const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
-  const Eigen::Vector2d L(pose.x + cy * p.laser_mount.x - sy * p.laser_mount.y,
-                          pose.y + sy * p.laser_mount.x + cy * p.laser_mount.y);
+  const std::size_t n = static_cast<std::size_t>(std::ceil(scan.range_max / p.slice_length - 1e-9));
+  const double laser_ahead = p.laser_mount.x;  // base_link to the laser along the axis
+  out.nearest = laser_ahead + static_cast<double>(n) * p.slice_length;
+  out.distance = laser_ahead;
+  if (!row.valid || !row.point.allFinite() || !row.direction.allFinite() ||
+      !(row.direction.norm() > 0.5f)) {
+    return out;  // no row line: nothing ahead to follow
+  }
+  // In base_link: u is the row direction oriented forward, S a point on the row line.
+  Eigen::Vector2d u = row.direction.cast<double>().normalized();
+  if (u.x() < 0.0) u = -u;
+  const Eigen::Vector2d S = row.point.cast<double>();
+  const Eigen::Vector2d L(p.laser_mount.x, p.laser_mount.y);
   auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() * b.y() - a.y() * b.x();
   };
   const double hL = cross(u, L - S);
   const double sL = u.dot(L - S);  // along-row position of the laser
-  const std::size_t n = static_cast<std::size_t>(std::ceil(scan.range_max / p.slice_length - 1e-9));
   std::vector<std::size_t> hits(n, 0), looks(n, 0);
   auto sliceOf = [&](const Eigen::Vector2d& X, std::size_t& idx) {
-    const double q = sigma * (u.dot(X - S) - sL);
+    const double q = u.dot(X - S) - sL;
     if (!(q >= 0.0)) return false;
     const double f = std::floor(q / p.slice_length);
     if (f >= static_cast<double>(n)) return false;
@@ -410,13 +484,13 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
     const double r = scan.ranges[j];
     if (std::isnan(r)) continue;  // invalid measurement: observes nothing
     const bool ret = std::isfinite(r) && r >= scan.range_min && r < scan.range_max;
-    const double a = pose.yaw + p.laser_mount.yaw + scan.angle_min +
-                     static_cast<double>(j) * scan.angle_increment;
+    const double a =
+        p.laser_mount.yaw + scan.angle_min + static_cast<double>(j) * scan.angle_increment;
     const Eigen::Vector2d d(std::cos(a), std::sin(a));
     std::size_t idx = 0;
     if (ret) {
       const Eigen::Vector2d P = L + r * d;
-      if (std::abs(cross(u, P - S)) <= band) {
+      if (std::abs(cross(u, P - S)) <= p.row_band) {
         if (sliceOf(P, idx)) {
           ++looks[idx];
           ++hits[idx];
@@ -433,7 +507,7 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
   }
   out.density.assign(n, std::numeric_limits<double>::quiet_NaN());
   out.looks = looks;
-  const double base_to_laser = sigma * (sL - query->along);
+  const double base_to_laser = u.dot(L);  // base_link (the origin) to the laser along the row
   std::size_t first_hit = n;
   for (std::size_t i = 0; i < n && first_hit == n; ++i)
     if (hits[i] > 0) first_hit = i;
@@ -446,7 +520,10 @@ RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map
     sum += out.density[i];
     ++observed;
   }
-  if (observed == 0) return out;
+  if (observed == 0) {
+    out.distance = base_to_laser;
+    return out;
+  }
   const double mu =
       std::clamp(sum / static_cast<double>(observed), p.row_mu_min, 1.0 - p.row_mu_min);
   out.mu_row = mu;
@@ -522,11 +599,13 @@ void WallMemory::reset() {
   cells_.clear();
   has_last_ = false;
   odometer_ = 0.0;
+  has_axis_ = false;
+  seen_axis_ = false;
 }
 
 WallExtent WallMemory::update(double stamp, const Pose2& pose,
                               const std::vector<Eigen::Vector3f>& laser_base, double axis_yaw) {
-  const WallExtent none{p_.wall_window, -p_.wall_window, p_.wall_window};
+  WallExtent none{p_.wall_window, -p_.wall_window, p_.wall_window, p_.lane_travel_max};
   if (!std::isfinite(stamp) || !std::isfinite(pose.x) || !std::isfinite(pose.y) ||
       !std::isfinite(pose.yaw)) {
     reset();
@@ -552,8 +631,19 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
                                      static_cast<std::int64_t>(std::floor(my * inv)), 0);
     cells_[key] = Cell{static_cast<float>(mx), static_cast<float>(my), odometer_, stamp};
   }
-  // the profile's axis
-  const double ayaw = std::isfinite(axis_yaw) ? axis_yaw : pose.yaw;
+  // the profile's axis: the one seen now, else the last one seen within the memory distance,
+  // else the heading; oriented with the heading
+  if (std::isfinite(axis_yaw)) {
+    has_axis_ = seen_axis_ = true;
+    axis_yaw_ = axis_yaw;
+    axis_odo_ = odometer_;
+  } else if (has_axis_ && odometer_ - axis_odo_ > p_.wall_memory_distance) {
+    has_axis_ = false;
+  }
+  none.lane_travel =
+      seen_axis_ ? std::min(odometer_ - axis_odo_, p_.lane_travel_max) : p_.lane_travel_max;
+  double ayaw = has_axis_ ? axis_yaw_ : pose.yaw;
+  if (std::cos(ayaw - pose.yaw) < 0.0) ayaw += M_PI;
   const double ca = std::cos(ayaw), sa = std::sin(ayaw);
   // The profile reaches wall_gap_fill beyond the reported window on both ends, so that the holes
   // between trunks near the window's ends are closed like any other.
@@ -615,7 +705,7 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
   const double start = -reach + best_first * p_.wall_bin;
   const double stop = -reach + (best_last + 1) * p_.wall_bin;
   if (stop < -w || start > w) return none;  // the corridor is outside the window
-  WallExtent out{std::max(start, -w), std::min(stop, w), 0.0};
+  WallExtent out{std::max(start, -w), std::min(stop, w), 0.0, none.lane_travel};
   // A run touching the profile's reach goes on beyond it: its edge there is farther than the
   // window and the clamp reports it as -w / +w.
   if (start <= 0.0 && stop >= 0.0) {
@@ -631,8 +721,7 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
 
 IndicatorFrame computeIndicators(const PlanarScan& scan,
                                  const std::vector<Eigen::Vector3f>& cloud_base, const Pose2& pose,
-                                 const orchard_map::OrchardMap* map, const IndicatorParams& p,
-                                 WallMemory* memory, double stamp) {
+                                 const IndicatorParams& p, WallMemory* memory, double stamp) {
   p.validate();
   IndicatorFrame f;
   f.y_fs = laserFreeSpace(scan);
@@ -648,30 +737,23 @@ IndicatorFrame computeIndicators(const PlanarScan& scan,
   for (const auto& c : cols) occupied += c.count;
   f.y_o = occupied;
   f.line = fitLineStructure(cols, p, f.y_ls);
-  if (map != nullptr) {
-    f.row_end = detectRowEnd(scan, pose, *map, p);
-    if (f.row_end.valid) {
-      f.y_re_dist = f.row_end.distance;
-      f.y_re_glr = f.row_end.statistic;
-      f.y_re_near = f.row_end.nearest;
-      f.y_re_mu = f.row_end.mu_row;
-    }
-  }
+  f.rows = detectRowLines(laser, p);
+  const Line2* row = f.rows.best();
+  f.row_end = detectRowEnd(scan, row != nullptr ? *row : Line2{}, p);
+  f.y_re_dist = f.row_end.distance;
+  f.y_re_glr = f.row_end.statistic;
+  f.y_re_near = f.row_end.nearest;
+  f.y_re_mu = f.row_end.mu_row;
   corridorIndicators(laser, p, f.y_gap, f.y_sides);
   sideExtent(laser, p, f.y_side_start, f.y_side_end);
   if (memory != nullptr) {
-    double axis = std::numeric_limits<double>::quiet_NaN();
-    if (map != nullptr && std::isfinite(pose.x) && std::isfinite(pose.y) &&
-        std::isfinite(pose.yaw)) {
-      if (const auto q = map->nearestRow(orchard_common::Point2(pose.x, pose.y), pose.yaw)) {
-        const Eigen::Vector2d u = map->rows()[q->index].direction() * (q->forward ? 1.0 : -1.0);
-        axis = std::atan2(u.y(), u.x());
-      }
-    }
+    const double axis =
+        f.rows.lane ? pose.yaw + f.rows.lane_angle : std::numeric_limits<double>::quiet_NaN();
     const WallExtent e = memory->update(stamp, pose, laser, axis);
     f.y_wall_start = e.start;
     f.y_wall_end = e.end;
     f.y_wall_edge = e.edge;
+    f.y_lane_travel = e.lane_travel;
   }
   return f;
 }

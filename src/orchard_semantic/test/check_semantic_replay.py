@@ -8,11 +8,14 @@ observer + obstacle grid as launch/stack.launch starts them. Asserted:
   - /semantic/state carries every field of INTERFACES.md: five probabilities summing to 1,
     the state among possible_states, map_state equal to the map's label at the TRUE pose in
     >= 95 % of frames (the estimate is within centimetres; zone borders cost a few frames);
-  - frame accuracy against /sim/semantic_label >= 0.80: the held-out benchmark measures
-    0.90 with end_of_row recall 0.25 (README); end-of-row frames are ~10 % of this run, so
-    0.80 leaves room for the replay's message timing, not for a broken observer (the
-    per-frame baseline is below 0.89 and a constant guess of dense_trees scores ~0.55);
-  - dense trees and headland are each recognised (recall >= 0.8: benchmark 0.98 / 0.87);
+  - frame accuracy against /sim/semantic_label > 0.94, derived from the measured figure: the
+    held-out benchmark on the default orchard measures 0.974 with state changes found at most
+    0.7 s late; this run has 6 true changes in 150 s, so lags of that size cost at most
+    6 x 0.7 / 150 = 0.028 more (0.974 - 0.028 = 0.946); a constant guess of dense_trees
+    scores ~0.55 and the per-frame baseline 0.957;
+  - dense trees recognised (recall > 0.95: benchmark 0.988, less 4 changes x 0.7 s over the
+    ~100 s in lanes) and headland (recall > 0.8: benchmark 0.955, less 2 changes x 0.7 s of
+    the ~20 s turn: 0.885, and the turn's first metres look like the lane's end);
   - the obstacle grid publishes occupied cells in the map frame, and both nodes report on
     /diagnostics.
 """
@@ -98,8 +101,8 @@ class SemanticReplay(unittest.TestCase):
             if sel:
                 recall[k] = sum(m.state == lab for m, lab in sel) / len(sel)
         print('semantic replay: frame accuracy %.3f, recall %s (%d frames)' % (acc, recall, len(p)))
-        self.assertGreater(acc, 0.80)
-        self.assertGreater(recall.get(3, 0.0), 0.8)
+        self.assertGreater(acc, 0.94)
+        self.assertGreater(recall.get(3, 0.0), 0.95)
         self.assertGreater(recall.get(2, 0.0), 0.8)
 
     def test_obstacle_grid_and_diagnostics(self):

@@ -292,5 +292,58 @@ TEST(ModelFile, RoundTripThroughAFile) {
   EXPECT_THROW(m.saveFile("/nonexistent/dir/model.yaml"), std::runtime_error);
 }
 
+// The trainer's factorised L = T(z' | z, v) O(w | z) is written as version 2: T per (z, v) and
+// O per symbol, 5 (N_v + N_w) numbers instead of 25 N_v N_w; it reads back to the same L.
+TEST(ModelFile, AFactorisedAutomatonIsWrittenCompactlyAndReadsBackTheSame) {
+  const int nv = 2, nw = 9;
+  std::vector<std::vector<double>> T(5 * nv, std::vector<double>(5));
+  std::vector<std::vector<double>> O(5, std::vector<double>(nw, 0.0));
+  for (int z = 1; z <= 5; ++z) {
+    for (int v = 0; v < nv; ++v) {
+      double s = 0.0;
+      for (int zn = 1; zn <= 5; ++zn) s += T[(z - 1) * nv + v][zn - 1] = 1.0 / (z + zn + 3 * v);
+      for (double& t : T[(z - 1) * nv + v]) t /= s;
+    }
+    double s = 0.0;
+    for (int w = 0; w < nw; ++w) {
+      if ((w + z) % 4 == 0) continue;  // some symbols never seen in a state
+      s += O[z - 1][w] = 1.0 / (1.0 + w * z);
+    }
+    for (double& o : O[z - 1]) o /= s;
+  }
+  std::vector<BehaviourEntry> e;
+  for (int z = 1; z <= 5; ++z)
+    for (int v = 0; v < nv; ++v)
+      for (int w = 0; w < nw; ++w)
+        for (int zn = 1; zn <= 5; ++zn) {
+          const double l = T[(z - 1) * nv + v][zn - 1] * O[z - 1][w];
+          if (l > 0.0) e.push_back({z, v, zn, w, l});
+        }
+  const Automaton a(nv, nw, e, {0.2, 0.2, 0.2, 0.2, 0.2});
+  MotionQuantiser mq;
+  mq.speed_boundaries = {};
+  mq.yaw_rate_boundaries = {0.15};
+  const SemanticModel m({{"y_gp", Quantiser({1.0, 2.0})}, {"y_fs", Quantiser({3.0, 4.0})}}, mq, a,
+                        {});
+  const std::string text = m.toYaml();
+  EXPECT_NE(text.find("version: 2"), std::string::npos);
+  EXPECT_EQ(text.find("behaviour:"), std::string::npos);
+  const SemanticModel r = SemanticModel::loadString(text, "compact.yaml");
+  ASSERT_EQ(r.automaton().entryCount(), a.entryCount());
+  for (const auto& x : e) EXPECT_NEAR(r.automaton().L(x.z_next, x.w, x.z, x.v), x.p, 1e-15);
+  // Its errors name the field too.
+  expectError(replaced(text, "transition:\n  - [1, 0, [", "transition:\n  - [1, 0, [0.5, "),
+              "transition[0][2]", "", "");
+  const std::size_t o = text.find("output:\n  - [");
+  ASSERT_NE(o, std::string::npos);
+  const std::size_t c = text.find(", [", o);
+  expectError(text.substr(0, c + 3) + "0.9, " + text.substr(c + 3), "output[0][1]", "", "");
+  std::string sums = text;
+  const std::size_t t0 = sums.find("transition:\n  - [1, 0, [") + 24;
+  // the first decimal of T(1 | 1, 0) = 0.305: the row no longer sums to 1
+  sums.replace(t0 + 2, 1, "9");
+  expectError(sums, "transition[0]", "", "sums to");
+}
+
 }  // namespace
 }  // namespace orchard_semantic

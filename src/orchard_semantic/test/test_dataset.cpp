@@ -39,7 +39,7 @@ std::string tmpPath(const std::string& name) {
 }  // namespace
 
 TEST(DatasetBuilder, UsesTheLatestCloudOnlyWhileFresh) {
-  DatasetBuilder b(nullptr);
+  DatasetBuilder b;
   const PlanarScan scan = wallScan();
   b.addPose(0.0, {0.0, 0.0, 0.0}, 1.5, 0.0);
   b.addCloud(0.0, groundCloud());
@@ -48,7 +48,7 @@ TEST(DatasetBuilder, UsesTheLatestCloudOnlyWhileFresh) {
   ASSERT_TRUE(a.has_value());
   // bit-identical: same inputs, same code (and a wall memory of its own, as the builder has)
   orchard_semantic::WallMemory memory(b.options().indicators);
-  const IndicatorFrame direct = computeIndicators(scan, groundCloud(), {0.0, 0.0, 0.0}, nullptr,
+  const IndicatorFrame direct = computeIndicators(scan, groundCloud(), {0.0, 0.0, 0.0},
                                                   b.options().indicators, &memory, 0.25);
   EXPECT_EQ(a->features, direct.values());
   EXPECT_GT(a->features[0], 100.0);  // y_gp: 4 x 4 m at 0.25 m cells = 256 cells
@@ -57,16 +57,16 @@ TEST(DatasetBuilder, UsesTheLatestCloudOnlyWhileFresh) {
   const auto c = b.addScan(0.35, scan);
   ASSERT_TRUE(c.has_value());
   EXPECT_EQ(c->features[0], 0.0);
-  EXPECT_EQ(c->features, computeIndicators(scan, {}, {0.0, 0.0, 0.0}, nullptr,
-                                           b.options().indicators, &memory, 0.35)
-                             .values());
+  EXPECT_EQ(
+      c->features,
+      computeIndicators(scan, {}, {0.0, 0.0, 0.0}, b.options().indicators, &memory, 0.35).values());
   EXPECT_EQ(b.stats().without_cloud, 1u);
   EXPECT_EQ(b.samples().samples.size(), 2u);
   EXPECT_EQ(b.samples().features, IndicatorFrame::names());
 }
 
 TEST(DatasetBuilder, SkipsScansWithoutOrWithAStalePoseAndLabelsWithTheLatest) {
-  DatasetBuilder b(nullptr);
+  DatasetBuilder b;
   const PlanarScan scan = wallScan();
   EXPECT_FALSE(b.addScan(0.0, scan).has_value());  // no pose yet
   b.addPose(0.02, {1.0, 2.0, 0.5}, 1.2, -0.1);
@@ -88,11 +88,11 @@ TEST(DatasetBuilder, SkipsScansWithoutOrWithAStalePoseAndLabelsWithTheLatest) {
   EXPECT_THROW(b.addLabel(1.0, 6), std::invalid_argument);
   DatasetOptions bad;
   bad.cloud_max_age = 0.0;
-  EXPECT_THROW(DatasetBuilder(nullptr, bad), std::invalid_argument);
+  EXPECT_THROW(DatasetBuilder{bad}, std::invalid_argument);
 }
 
 TEST(DatasetCsv, RoundTripsThroughTheTrainerReader) {
-  DatasetBuilder b(nullptr);
+  DatasetBuilder b;
   b.addPose(0.0, {0.0, 0.0, 0.0}, 1.5, 0.01);
   b.addCloud(0.0, groundCloud());
   b.addLabel(0.0, 3);

@@ -17,21 +17,23 @@
 #include "orchard_common/geometry.hpp"
 #include "orchard_map/orchard_map.hpp"
 
-using orchard_map::OrchardMap;
 using orchard_semantic::computeIndicators;
 using orchard_semantic::detectRowEnd;
+using orchard_semantic::detectRowLines;
 using orchard_semantic::fitGroundPlane;
 using orchard_semantic::fitLineStructure;
 using orchard_semantic::groundPlaneCells;
 using orchard_semantic::IndicatorFrame;
 using orchard_semantic::IndicatorParams;
 using orchard_semantic::laserFreeSpace;
+using orchard_semantic::Line2;
 using orchard_semantic::ObstacleColumn;
 using orchard_semantic::obstacleColumns;
 using orchard_semantic::PlanarScan;
 using orchard_semantic::Plane;
 using orchard_semantic::Pose2;
 using orchard_semantic::RowEnd;
+using orchard_semantic::RowLines;
 using V3 = Eigen::Vector3f;
 
 namespace {
@@ -97,15 +99,16 @@ PlanarScan castScan(const Pose2& pose, const IndicatorParams& p,
   return s;
 }
 
-// One row along +x at y = 0 from x = 0 to `end`, trees every 1.5 m.
-OrchardMap rowMap(double end) {
-  std::ostringstream os;
-  os << "name: one_row\n"
-     << "datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}\n"
-     << "rows:\n"
-     << "  - {id: a, start: [0.0, 0.0], end: [" << end << ", 0.0], tree_spacing: 1.5,\n"
-     << "     trunk_radius: 0.08, canopy_radius: 0.5, canopy_height: [0.5, 2.0]}\n";
-  return OrchardMap::loadString(os.str(), "one_row.yaml");
+// The world line y = y0 (along +x) in base_link at `pose`: what a row line detected there is.
+Line2 rowInBase(const Pose2& pose, double y0) {
+  const double c = std::cos(pose.yaw), sn = std::sin(pose.yaw);
+  const Eigen::Vector2d d(0.0 - pose.x, y0 - pose.y);
+  Line2 l;
+  l.point = Eigen::Vector2f(static_cast<float>(c * d.x() + sn * d.y()),
+                            static_cast<float>(-sn * d.x() + c * d.y()));
+  l.direction = Eigen::Vector2f(static_cast<float>(c), static_cast<float>(-sn));
+  l.valid = true;
+  return l;
 }
 
 std::vector<Eigen::Vector2d> trunksUpTo(double end) {
@@ -153,6 +156,7 @@ TEST(IndicatorFrame, NamesMatchValues) {
   f.y_wall_start = 13;
   f.y_wall_end = 14;
   f.y_wall_edge = 15;
+  f.y_lane_travel = 16;
   const auto v = f.values();
   ASSERT_EQ(v.size(), IndicatorFrame::names().size());
   for (std::size_t i = 0; i < v.size(); ++i) EXPECT_EQ(v[i], static_cast<double>(i + 1));
@@ -267,7 +271,7 @@ TEST(GroundPlane, EmptyCloudFallsBackToTheFlatGround) {
   const Plane pl = fitGroundPlane({}, p);
   EXPECT_FALSE(pl.fitted);
   EXPECT_FLOAT_EQ(pl.height(V3(3.0f, 1.0f, 0.0f)), 0.05f);
-  const IndicatorFrame f = computeIndicators(lmsScan(), {}, Pose2(), nullptr, p);
+  const IndicatorFrame f = computeIndicators(lmsScan(), {}, Pose2(), p);
   EXPECT_EQ(f.y_gp, 0.0);
   EXPECT_EQ(f.y_o, 0.0);
   EXPECT_EQ(f.y_ls, 0.0);
@@ -290,7 +294,7 @@ TEST(Obstacles, ABoxCountsItsExactCellsAndTheGroundDoesNot) {
       for (float z = 0.425f; z < 1.0f; z += 0.05f) cloud.emplace_back(x, y, z);
     }
   }
-  const IndicatorFrame f = computeIndicators(lmsScan(), cloud, Pose2(), nullptr, p);
+  const IndicatorFrame f = computeIndicators(lmsScan(), cloud, Pose2(), p);
   ASSERT_TRUE(f.ground.fitted);
   EXPECT_EQ(f.y_o, 36.0);
   const auto cols = obstacleColumns(cloud, f.ground, p);
@@ -304,10 +308,10 @@ TEST(Obstacles, LaserReturnsAreObstaclesAtTheMountHeight) {
   IndicatorParams p;
   PlanarScan s = lmsScan();
   s.ranges[180] = 3.05f;  // straight ahead: x = 1.9 + 3.05 = 4.95, z = 0.55
-  const IndicatorFrame f = computeIndicators(s, {}, Pose2(), nullptr, p);
+  const IndicatorFrame f = computeIndicators(s, {}, Pose2(), p);
   EXPECT_EQ(f.y_o, 1.0);
   p.laser_mount.z = 0.1;  // below D_max: the return would be ground
-  EXPECT_EQ(computeIndicators(s, {}, Pose2(), nullptr, p).y_o, 0.0);
+  EXPECT_EQ(computeIndicators(s, {}, Pose2(), p).y_o, 0.0);
 }
 
 // ----------------------------------------------------------------------- y_ls
@@ -369,13 +373,11 @@ TEST(LineStructure, ScoreSumsColumnHeightsNotColumns) {
 
 TEST(RowEnd, HedgeEndingAtAKnownDistanceIsFoundWithinOneSlice) {
   IndicatorParams p;
-  const OrchardMap map = rowMap(15.0);
   // Tractor in the lane 2 m left of the row, at x = 10, driving +x: the end is 5 m ahead.
   const Pose2 pose{10.0, 2.0, 0.0};
   const PlanarScan s = castScan(pose, p, {}, 0.0, {{0.0, 0.0, 15.0}});
-  const RowEnd re = detectRowEnd(s, pose, map, p);
+  const RowEnd re = detectRowEnd(s, rowInBase(pose, 0.0), p);
   ASSERT_TRUE(re.valid);
-  EXPECT_EQ(re.row, 0u);
   // The last slice with detections contains x = 15: the detected end lies in (5, 5 + slice].
   EXPECT_GT(re.distance, 5.0 - 1e-9);
   EXPECT_LE(re.distance, 5.0 + p.slice_length + 1e-9);
@@ -397,7 +399,7 @@ TEST(RowEnd, HedgeEndingAtAKnownDistanceIsFoundWithinOneSlice) {
   // The same hedge running on to x = 40: no end inside the window, which reaches
   // 1.9 + sqrt(8^2 - 2^2) = 9.65 m ahead of base_link; the last observed slice ends there.
   const PlanarScan s2 = castScan(pose, p, {}, 0.0, {{0.0, 0.0, 40.0}});
-  const RowEnd through = detectRowEnd(s2, pose, rowMap(40.0), p);
+  const RowEnd through = detectRowEnd(s2, rowInBase(pose, 0.0), p);
   ASSERT_TRUE(through.valid);
   EXPECT_GT(through.distance, 9.65 - p.slice_length - 1e-9);
   EXPECT_LT(through.statistic, 1e-9);  // rho = 1 in every observed slice: g never drops
@@ -405,10 +407,9 @@ TEST(RowEnd, HedgeEndingAtAKnownDistanceIsFoundWithinOneSlice) {
 
 TEST(RowEnd, TrunkRowEndsAtTheLastTreeAndReverseDrivingLooksTheOtherWay) {
   IndicatorParams p;
-  const OrchardMap map = rowMap(15.0);
   const auto trunks = trunksUpTo(15.0);  // last tree at x = 15
   const Pose2 pose{10.0, 2.0, 0.0};
-  const RowEnd re = detectRowEnd(castScan(pose, p, trunks, 0.08, {}), pose, map, p);
+  const RowEnd re = detectRowEnd(castScan(pose, p, trunks, 0.08, {}), rowInBase(pose, 0.0), p);
   ASSERT_TRUE(re.valid);
   // Returns lie on the last trunk's facing surface, x in [15 - r, 15 + r]: within one slice
   // plus the trunk radius of the last tree.
@@ -416,48 +417,48 @@ TEST(RowEnd, TrunkRowEndsAtTheLastTreeAndReverseDrivingLooksTheOtherWay) {
 
   // Driving -x at x = 6: the row's start (x = 0) is the end ahead, 6 m from base_link.
   const Pose2 back{6.0, 2.0, M_PI};
-  const RowEnd rb = detectRowEnd(castScan(back, p, trunks, 0.08, {}), back, map, p);
+  const RowEnd rb = detectRowEnd(castScan(back, p, trunks, 0.08, {}), rowInBase(back, 0.0), p);
   ASSERT_TRUE(rb.valid);
   EXPECT_NEAR(rb.distance, 6.0, p.slice_length + 0.08);
 
   // Past the end (x = 25, the headland): nothing ahead of the laser, the end is at the laser.
   const Pose2 past{25.0, 2.0, 0.0};
-  const RowEnd rp = detectRowEnd(castScan(past, p, trunks, 0.08, {}), past, map, p);
+  const RowEnd rp = detectRowEnd(castScan(past, p, trunks, 0.08, {}), rowInBase(past, 0.0), p);
   ASSERT_TRUE(rp.valid);
   EXPECT_NEAR(rp.distance, p.laser_mount.x, 1e-9);
   EXPECT_GT(rp.statistic, 0.0);
   EXPECT_NEAR(rp.mu_row, p.row_mu_min, 1e-12);
 
-  // Bad input is an error naming the value, not a crash or a giant allocation.
-  EXPECT_THROW(detectRowEnd(lmsScan(), Pose2{std::nan(""), 0.0, 0.0}, map, p),
-               std::invalid_argument);
+  // Without a row line nothing is followed: the end is at the laser, the start beyond the
+  // window. Bad input is an error naming the value, not a crash or a giant allocation.
+  const RowEnd nr = detectRowEnd(castScan(pose, p, trunks, 0.08, {}), Line2{}, p);
+  EXPECT_FALSE(nr.valid);
+  EXPECT_DOUBLE_EQ(nr.distance, p.laser_mount.x);
+  EXPECT_NEAR(nr.nearest, p.laser_mount.x + 50 * p.slice_length, 1e-9);
   PlanarScan huge = lmsScan();
   huge.range_max = 1e12;
-  EXPECT_THROW(detectRowEnd(huge, pose, map, p), std::invalid_argument);
+  EXPECT_THROW(detectRowEnd(huge, rowInBase(pose, 0.0), p), std::invalid_argument);
 }
 
 TEST(RowEnd, NearestDetectionIsTheRowStartAheadOrTheLaserInsideTheRow) {
   IndicatorParams p;
-  const OrchardMap map = rowMap(15.0);
   const auto trunks = trunksUpTo(15.0);  // first tree at x = 0
   // In the headland 5 m before the row start, driving in along the lane 2 m beside it: the
   // first returns lie on the first trunk's facing surface, x in [-r, r] = [-0.08, 0.08], and
   // y_re_near is the near edge of their slice: within one slice plus the trunk radius of 5 m.
   const Pose2 in{-5.0, 2.0, 0.0};
-  const IndicatorFrame f = computeIndicators(castScan(in, p, trunks, 0.08, {}), {}, in, &map, p);
-  ASSERT_TRUE(f.row_end.valid);
-  EXPECT_NEAR(f.y_re_near, 5.0, p.slice_length + 0.08);
-  EXPECT_DOUBLE_EQ(f.y_re_near, f.row_end.nearest);
-  EXPECT_DOUBLE_EQ(f.y_re_mu, f.row_end.mu_row);
+  const RowEnd ri = detectRowEnd(castScan(in, p, trunks, 0.08, {}), rowInBase(in, 0.0), p);
+  ASSERT_TRUE(ri.valid);
+  EXPECT_NEAR(ri.nearest, 5.0, p.slice_length + 0.08);
   // Inside the row at x = 10 (laser at 11.9): the next trunk is at x = 12, 0.1 m ahead of the
   // laser, so the nearest detection is 1.9 + 0.1 m ahead of base_link, again within one slice
   // plus the trunk radius.
   const Pose2 mid{10.0, 2.0, 0.0};
-  const RowEnd rm = detectRowEnd(castScan(mid, p, trunks, 0.08, {}), mid, map, p);
+  const RowEnd rm = detectRowEnd(castScan(mid, p, trunks, 0.08, {}), rowInBase(mid, 0.0), p);
   EXPECT_NEAR(rm.nearest, p.laser_mount.x + 0.1, p.slice_length + 0.08);
   // Past the end: no detection, the window's far end: laser offset + 50 slices of 0.16 m.
   const Pose2 past{25.0, 2.0, 0.0};
-  const RowEnd rp = detectRowEnd(castScan(past, p, trunks, 0.08, {}), past, map, p);
+  const RowEnd rp = detectRowEnd(castScan(past, p, trunks, 0.08, {}), rowInBase(past, 0.0), p);
   EXPECT_NEAR(rp.nearest, p.laser_mount.x + 50 * p.slice_length, 1e-9);
 }
 
@@ -469,9 +470,82 @@ TEST(RowEnd, SpecLiteralReferenceStillFindsAnEndButNotAContinuingRow) {
   p.glr_reference_fraction = 1.0;
   const Pose2 pose{10.0, 2.0, 0.0};
   const RowEnd re =
-      detectRowEnd(castScan(pose, p, {}, 0.0, {{0.0, 0.0, 15.0}}), pose, rowMap(15.0), p);
+      detectRowEnd(castScan(pose, p, {}, 0.0, {{0.0, 0.0, 15.0}}), rowInBase(pose, 0.0), p);
   EXPECT_GT(re.distance, 5.0 - 1e-9);
   EXPECT_LE(re.distance, 5.0 + p.slice_length + 1e-9);
+}
+
+TEST(RowLines, BothRowsOfALaneAtAnAngleAreFoundWithoutAMap) {
+  // Two trunk rows at y = 0 and y = 4.5 (trees every 1.5 m, radius 0.08), the tractor in the
+  // lane at y = 2.0, yawed 0.2 rad to the rows: in base_link both lines run at -0.2 rad, the
+  // right one 2.0 m and the left one 2.5 m from base_link, less the trunk radius (the returns
+  // lie on the trunks' facing surfaces) within the inlier threshold.
+  IndicatorParams p;
+  std::vector<Eigen::Vector2d> trunks;
+  for (int k = -10; k <= 30; ++k) {
+    trunks.emplace_back(1.5 * k, 0.0);
+    trunks.emplace_back(1.5 * k, 4.5);
+  }
+  const Pose2 pose{10.0, 2.0, 0.2};
+  const auto pts =
+      orchard_semantic::laserPoints(castScan(pose, p, trunks, 0.08, {}), p.laser_mount);
+  const RowLines r = detectRowLines(pts, p);
+  ASSERT_TRUE(r.left.valid);
+  ASSERT_TRUE(r.right.valid);
+  ASSERT_TRUE(r.lane);
+  EXPECT_NEAR(r.lane_angle, -0.2, 0.03);
+  EXPECT_GT(r.left.direction.x(), 0.9f);  // oriented forward
+  const Line2 left = rowInBase(pose, 4.5), right = rowInBase(pose, 0.0);
+  // the detected lines are the true rows (shifted by the trunk radius): both ends of the part
+  // the fan sees (2 to 8 m ahead) lie on them within the inlier threshold
+  for (float x : {2.0f, 8.0f}) {
+    auto on = [x](const Line2& l) {  // the point of l at base_link x
+      const float t = (x - l.point.x()) / l.direction.x();
+      return Eigen::Vector2f(l.point + t * l.direction);
+    };
+    EXPECT_LT(left.distance(on(r.left)), p.row_line_threshold + 0.08) << x;
+    EXPECT_LT(right.distance(on(r.right)), p.row_line_threshold + 0.08) << x;
+  }
+  // The row end along the detected line equals the one along the true line within a slice.
+  const PlanarScan s = castScan(pose, p, trunks, 0.08, {});
+  const RowEnd along_true = detectRowEnd(s, right, p);
+  const RowEnd along_seen = detectRowEnd(s, *r.best(), p);
+  EXPECT_NEAR(along_seen.distance, along_true.distance, p.slice_length + 1e-9);
+}
+
+TEST(RowLines, APersonOrTheRowEndsOfAHeadlandAreNoRowLine) {
+  IndicatorParams p;
+  // A person (a 0.25 m circle) 1.5 m beside the tractor and 4 m ahead: too short a line.
+  const Pose2 pose{0.0, 0.0, 0.0};
+  const auto person =
+      orchard_semantic::laserPoints(castScan(pose, p, {{4.0, 1.5}}, 0.25, {}), p.laser_mount);
+  ASSERT_GT(person.size(), p.row_line_min_inliers);
+  const RowLines a = detectRowLines(person, p);
+  EXPECT_FALSE(a.left.valid);
+  EXPECT_FALSE(a.right.valid);
+  EXPECT_EQ(a.best(), nullptr);
+  // Driving along a headland past row ends every 4.5 m (rows along y, their last trees at
+  // x = 3 + 4.5 k, y = 2.5 .. 20 on the left): the row lines run across the tractor's axis,
+  // the row ends line up beside it at y = 2.5 (one side only): no lane.
+  std::vector<Eigen::Vector2d> ends;
+  for (int k = 0; k < 6; ++k)
+    for (int j = 0; j < 12; ++j) ends.emplace_back(3.0 + 4.5 * k, 2.5 + 1.5 * j);
+  const auto hp = orchard_semantic::laserPoints(castScan(pose, p, ends, 0.08, {}), p.laser_mount);
+  const RowLines h = detectRowLines(hp, p);
+  EXPECT_FALSE(h.lane);
+  EXPECT_FALSE(h.right.valid);
+  if (h.left.valid) EXPECT_LT(std::abs(h.left.direction.y()), std::sin(p.row_line_max_angle));
+}
+
+TEST(RowLines, TheFrameDoesNotDependOnAnythingButTheSensors) {
+  // The same scan and cloud at two different poses give the same indicators without a wall
+  // memory (the pose only places the returns in the memory): nothing reads a map.
+  IndicatorParams p;
+  const auto trunks = trunksUpTo(15.0);
+  const PlanarScan s = castScan({10.0, 2.0, 0.0}, p, trunks, 0.08, {});
+  const IndicatorFrame a = computeIndicators(s, {}, Pose2{10.0, 2.0, 0.0}, p);
+  const IndicatorFrame b = computeIndicators(s, {}, Pose2{-300.0, 55.0, 1.0}, p);
+  EXPECT_EQ(a.values(), b.values());
 }
 
 // ----------------------------------------------------------------------- corridor
@@ -481,13 +555,13 @@ TEST(Corridor, GapAndSidesInALaneAndAtAHeadland) {
   // Lane: hedges 1.5 m right and 2.5 m left over x 0..20.
   const Pose2 pose{0.0, 0.0, 0.0};
   const PlanarScan lane = castScan(pose, p, {}, 0.0, {{-1.5, -5.0, 20.0}, {2.5, -5.0, 20.0}});
-  const IndicatorFrame f = computeIndicators(lane, {}, pose, nullptr, p);
+  const IndicatorFrame f = computeIndicators(lane, {}, pose, p);
   // The nearest return left is the beam at 90 deg: 2.5 m (0.5 deg beams hit it within mm).
   EXPECT_NEAR(f.y_gap, 4.0, 1e-3);
   EXPECT_DOUBLE_EQ(f.y_sides, 1.0);  // every 2 m bin of the 6 m window sees both hedges
   // Headland: structure on the right only.
   const PlanarScan one = castScan(pose, p, {}, 0.0, {{-1.5, -5.0, 20.0}});
-  const IndicatorFrame h = computeIndicators(one, {}, pose, nullptr, p);
+  const IndicatorFrame h = computeIndicators(one, {}, pose, p);
   EXPECT_NEAR(h.y_gap, 1.5 + p.side_lateral_max, 1e-3);
   EXPECT_DOUBLE_EQ(h.y_sides, 0.0);
 }
@@ -521,7 +595,7 @@ TEST(SideExtent, WallsEndingAndStartingAtKnownDistancesAheadOfTheLaser) {
   EXPECT_LT(end, p.side_window);
   // One wall only (a headland along a fence): start = side_window, end = 0.
   const PlanarScan one = castScan(pose, p, {}, 0.0, {{-2.25, -5.0, 30.0}});
-  const IndicatorFrame f = computeIndicators(one, {}, pose, nullptr, p);
+  const IndicatorFrame f = computeIndicators(one, {}, pose, p);
   EXPECT_DOUBLE_EQ(f.y_side_start, p.side_window);
   EXPECT_DOUBLE_EQ(f.y_side_end, 0.0);
   p.side_lateral_min = p.side_lateral_max;
@@ -561,15 +635,6 @@ void orchardFrame(const IndicatorParams& p, PlanarScan& scan, std::vector<V3>& c
 
 TEST(Frame, OrchardFrameIsPlausibleAndFastEnough) {
   IndicatorParams p;
-  const OrchardMap map = OrchardMap::loadString(
-      "name: lane\n"
-      "datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}\n"
-      "rows:\n"
-      "  - {id: a, start: [-15.0, 2.25], end: [58.5, 2.25], tree_spacing: 1.5,\n"
-      "     trunk_radius: 0.09, canopy_radius: 0.5, canopy_height: [0.6, 3.0]}\n"
-      "  - {id: b, start: [-15.0, -2.25], end: [58.5, -2.25], tree_spacing: 1.5,\n"
-      "     trunk_radius: 0.09, canopy_radius: 0.5, canopy_height: [0.6, 3.0]}\n",
-      "lane.yaml");
   const Pose2 pose{0.3, 0.2, 0.0};
   PlanarScan scan;
   std::vector<V3> cloud;
@@ -581,7 +646,7 @@ TEST(Frame, OrchardFrameIsPlausibleAndFastEnough) {
   IndicatorFrame f;
   for (int k = 0; k < 15; ++k) {
     const std::clock_t t0 = std::clock();
-    f = computeIndicators(scan, cloud, pose, &map, p);
+    f = computeIndicators(scan, cloud, pose, p);
     ms.push_back(1e3 * static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC);
   }
   std::sort(ms.begin(), ms.end());
@@ -597,7 +662,9 @@ TEST(Frame, OrchardFrameIsPlausibleAndFastEnough) {
   ASSERT_TRUE(f.line.valid);
   EXPECT_GT(std::abs(f.line.direction.x()), 0.99f);
   EXPECT_NEAR(std::abs(f.line.point.y()), 1.7f, 0.2f);
-  // Inside a row that runs on: the end is beyond the window.
+  // Inside a lane whose rows run on: both row lines are detected and the end is beyond the
+  // window.
+  EXPECT_TRUE(f.rows.lane);
   EXPECT_GT(f.y_re_dist, 8.0);
   EXPECT_GT(f.y_sides, 0.6);  // trunks every 1.5 m fill (nearly) every 2 m bin on both sides
   EXPECT_LT(f.y_gap, 4.5);
@@ -666,7 +733,7 @@ TEST(RealLaserLogs, FreeSpaceEqualsTheFanPolygonAreaAndLinesAreBounded) {
       ASSERT_GT(fs, 0.0);
       // Laser only: every column has one cell, so the line score is a cell count <= y_o, and
       // a line of 0.3 m width (2 x 0.75 cells) through a 16 m disc covers < 16 / 0.2 * 2 cells.
-      const IndicatorFrame f = computeIndicators(s, {}, Pose2(), nullptr, p);
+      const IndicatorFrame f = computeIndicators(s, {}, Pose2(), p);
       ASSERT_LE(f.y_ls, f.y_o);
       ASSERT_LT(f.y_ls, 160.0);
       if (f.y_o >= 2.0) ASSERT_GE(f.y_ls, 2.0);
@@ -675,7 +742,7 @@ TEST(RealLaserLogs, FreeSpaceEqualsTheFanPolygonAreaAndLinesAreBounded) {
       if (f.y_ls >= 20.0) {
         IndicatorParams q = p;
         q.laser_mount.yaw = M_PI / 6.0;
-        const IndicatorFrame g = computeIndicators(s, {}, Pose2(), nullptr, q);
+        const IndicatorFrame g = computeIndicators(s, {}, Pose2(), q);
         const double a0 = std::atan2(f.line.direction.y(), f.line.direction.x());
         const double a1 = std::atan2(g.line.direction.y(), g.line.direction.x());
         double e = std::remainder(a1 - a0 - M_PI / 6.0, M_PI);
@@ -786,6 +853,34 @@ TEST(WallMemory, TheProfileFollowsTheGivenAxisNotTheYaw) {
   EXPECT_NEAR(a.end, -1.15, 0.4);
   EXPECT_NEAR(a.edge, 1.15, 0.4);
   EXPECT_DOUBLE_EQ(b.edge, p.wall_window);  // no corridor along the turned axis
+}
+
+TEST(WallMemory, TheLastLaneAxisIsHeldThroughATurnAndTurnsWithTheHeading) {
+  // As above, but the lane axis is given while in the lane only (computeIndicators passes it
+  // when the laser sees a lane) and NaN during the turn: the axis is held, the end stays 1.15 m
+  // behind base_link.
+  const IndicatorParams p;
+  const auto trunks = laneTrunks();
+  orchard_semantic::WallMemory m(p);
+  double t = 0.0;
+  for (double x = -12.0; x <= 21.5 + 1e-9; x += 0.04, t += 0.04) {
+    const Pose2 pose{x, 0.0, 0.0};
+    const auto pts =
+        orchard_semantic::laserPoints(castScan(pose, p, trunks, 0.35, {}), p.laser_mount);
+    m.update(t, pose, pts, x < 15.0 ? 0.0 : std::numeric_limits<double>::quiet_NaN());
+  }
+  const Pose2 turned{21.5, 0.0, M_PI / 3.0};
+  const auto pts =
+      orchard_semantic::laserPoints(castScan(turned, p, trunks, 0.35, {}), p.laser_mount);
+  const auto a = m.update(t, turned, pts);
+  EXPECT_NEAR(a.end, -1.15, 0.4);
+  // y_lane_travel: the lane was last given at x = 14.96, 6.54 m ago (the turn is on the spot)
+  EXPECT_NEAR(a.lane_travel, 21.5 - 14.96, 0.05);
+  orchard_semantic::WallMemory fresh(p);
+  EXPECT_DOUBLE_EQ(fresh.update(0.0, turned, pts).lane_travel, p.lane_travel_max);  // never seen
+  // Reversed heading: the held axis is flipped to point forward (the walls are now ahead).
+  const auto b = m.update(t + 0.04, Pose2{21.5, 0.0, M_PI}, pts);
+  EXPECT_NEAR(b.start, 1.15, 0.4);
 }
 
 TEST(WallMemory, ClosesMissingTreesAndForgetsWithTravel) {

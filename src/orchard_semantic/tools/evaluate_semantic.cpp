@@ -9,6 +9,7 @@
 //          [--predictions PREFIX]
 // --predictions writes PREFIX<n>.csv per samples file n (0, 1, ...): t, true label, the three
 // classifiers' states (names; empty = unlabelled / no estimate), to see where they err.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -125,7 +126,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    const auto load0 = std::chrono::steady_clock::now();
     const os::SemanticModel model = os::SemanticModel::loadFile(model_file);
+    const double load_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - load0).count();
+    std::printf("model %s loaded and validated in %.3f s\n", model_file.c_str(), load_s);
     const std::vector<std::string> names = model.featureNames();
     const os::SampleSet training = os::selectFeatures(os::readSamplesCsvs(train), names);
     const os::FrameClassifier frame(model, training);
@@ -167,7 +172,7 @@ int main(int argc, char** argv) {
       if (!j) throw std::runtime_error("cannot write " + json_out);
       j << "{\"automaton\": " << json(s_auto) << ",\n \"frame_classifier\": " << json(s_frame)
         << ",\n \"kde_naive_bayes\": " << json(s_kde) << ",\n \"hold\": " << jnum(hold)
-        << ", \"model\": \"" << model_file << "\"}\n";
+        << ", \"model\": \"" << model_file << "\", \"model_load_s\": " << jnum(load_s) << "}\n";
       if (!j) throw std::runtime_error("error writing " + json_out);
     }
   } catch (const std::exception& e) {

@@ -6,7 +6,7 @@
 // of the bag). Sample times in the CSV are seconds from the start of the bag too.
 //
 // usage: extract_indicators --bag BAG --out CSV [--pose-topic /localisation/odometry]
-//          [--intervals CSV] [--map MAP] [--scan-topic /scan] [--cloud-topic /stereo/points]
+//          [--intervals CSV] [--scan-topic /scan] [--cloud-topic /stereo/points]
 //          [--label-topic /sim/semantic_label] [--base-frame base_link]
 #include <nav_msgs/Odometry.h>
 #include <orchard_msgs/SemanticState.h>
@@ -27,7 +27,6 @@
 #include <string>
 #include <vector>
 
-#include "orchard_map/orchard_map.hpp"
 #include "orchard_semantic/dataset.hpp"
 #include "orchard_semantic/trainer.hpp"
 
@@ -36,7 +35,7 @@ namespace os = orchard_semantic;
 namespace {
 void usage() {
   std::cerr << "usage: extract_indicators --bag BAG --out CSV [--pose-topic TOPIC]\n"
-               "         [--intervals CSV] [--map MAP] [--scan-topic /scan]\n"
+               "         [--intervals CSV] [--scan-topic /scan]\n"
                "         [--cloud-topic /stereo/points] [--label-topic /sim/semantic_label]\n"
                "         [--base-frame base_link]\n"
                "  --pose-topic: /localisation/odometry (default) or /sim/ground_truth\n";
@@ -57,8 +56,7 @@ double yawOf(const geometry_msgs::Quaternion& q) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bag_file, out, intervals_file,
-      map_file = ORCHARD_REPO_DIR "/maps/default_orchard.yaml";
+  std::string bag_file, out, intervals_file;
   std::string pose_topic = "/localisation/odometry", scan_topic = "/scan",
               cloud_topic = "/stereo/points", label_topic = "/sim/semantic_label",
               base_frame = "base_link";
@@ -82,8 +80,6 @@ int main(int argc, char** argv) {
       pose_topic = v;
     } else if (a == "--intervals") {
       intervals_file = v;
-    } else if (a == "--map") {
-      map_file = v;
     } else if (a == "--scan-topic") {
       scan_topic = v;
     } else if (a == "--cloud-topic") {
@@ -104,8 +100,6 @@ int main(int argc, char** argv) {
   }
   try {
     ros::Time::init();
-    const auto map = std::make_shared<const orchard_map::OrchardMap>(
-        orchard_map::OrchardMap::loadFile(map_file));
     rosbag::Bag bag;
     try {
       bag.open(bag_file, rosbag::bagmode::Read);
@@ -170,7 +164,7 @@ int main(int argc, char** argv) {
     options.indicators.laser_mount = {lm.translation().x(), lm.translation().y(),
                                       lm.translation().z(),
                                       std::atan2(lm.linear()(1, 0), lm.linear()(0, 0))};
-    os::DatasetBuilder builder(map.get(), options);
+    os::DatasetBuilder builder(options);
 
     std::string cloud_frame;
     Eigen::Isometry3f cloud_T = Eigen::Isometry3f::Identity();

@@ -237,6 +237,37 @@ RouteFollower::RouteFollower(const Route& route, double wheelbase, double lookah
   }
 }
 
+Route prependApproach(const Route& route, const std::vector<Point2>& waypoints,
+                      const RouteParams& params, double lead) {
+  if (waypoints.empty() || route.points.size() < 2) return route;
+  Route out;
+  out.tasks = route.tasks;
+  out.tasks.push_back("approach");
+  const int task = static_cast<int>(out.tasks.size()) - 1;
+  const Point2 a = route.points[0].p;
+  const Point2 dir = (route.points[1].p - a).normalized();
+  std::vector<Point2> corners = waypoints;
+  corners.push_back(a - lead * dir);
+  corners.push_back(a);
+  auto emit = [&](const Point2& p) {
+    RoutePoint rp;
+    rp.p = p;
+    rp.speed = params.headland_speed;
+    rp.task = task;
+    out.points.push_back(rp);
+  };
+  emit(corners[0]);
+  for (std::size_t i = 1; i < corners.size(); ++i) {
+    const Point2 d = corners[i] - corners[i - 1];
+    const double len = d.norm();
+    const int n = static_cast<int>(std::ceil(len / params.spacing));
+    for (int k = 1; k <= n; ++k) emit(corners[i - 1] + d * (static_cast<double>(k) / n));
+  }
+  out.points.pop_back();  // the route's first point follows
+  out.points.insert(out.points.end(), route.points.begin(), route.points.end());
+  return out;
+}
+
 RouteFollower::Command RouteFollower::update(double x, double y, double yaw) {
   Command cmd;
   const auto& pts = route_.points;

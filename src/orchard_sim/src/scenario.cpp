@@ -171,8 +171,8 @@ FaultSpec readFault(const DataNode& n) {
 
 Scenario loadScenario(const std::string& path, const std::string& repo_root) {
   const DataNode root = DataNode::loadFile(path);
-  root.allowOnly(
-      {"map", "mission", "duration", "seed", "season", "trailer", "start", "actors", "faults"});
+  root.allowOnly({"map", "mission", "duration", "seed", "season", "trailer", "start", "approach",
+                  "actors", "faults"});
   Scenario s;
   s.file = path;
   s.map_file = resolveExisting(root["map"], path, repo_root);
@@ -198,6 +198,14 @@ Scenario loadScenario(const std::string& path, const std::string& repo_root) {
     v.y() = st->at(1).asDouble();
     v.z() = st->at(2).asDouble(-2.0 * M_PI, 2.0 * M_PI);  // yaw, rad
     s.start = v;
+  }
+  if (auto ap = root.optional("approach")) {
+    const std::size_t n = ap->size(1, 1000);
+    for (std::size_t i = 0; i < n; ++i) {
+      const DataNode pt = ap->at(i);
+      pt.size(2, 2);
+      s.approach.emplace_back(pt.at(0).asDouble(-1e6, 1e6), pt.at(1).asDouble(-1e6, 1e6));
+    }
   }
   if (auto d = root.optional("duration")) s.duration = positive(*d);
   if (auto d = root.optional("seed"))

@@ -45,7 +45,7 @@ struct Simulation::Impl {
         params(p),
         open_loop(ol),
         world(*map, scenario, p.world),
-        route(makeSerpentineRoute(*map, p.route)),
+        route(prependApproach(makeSerpentineRoute(*map, p.route), s.approach, p.route)),
         gps(p.gps, s.seed * 7919 + 1),
         odometry(p.odometry, s.seed * 7919 + 2),
         laser_rng(s.seed * 7919 + 3),

@@ -1,7 +1,8 @@
 // Training samples made exactly the way the semantic nodelet (nodelets/semantic_nodelet.cpp)
 // makes its frames, so that the trained transition model matches what the observer sees:
 //  - one sample per laser scan (37.5 Hz on the LMS-200);
-//  - the indicators of computeIndicators(scan, cloud, pose, map) with the LATEST stereo cloud
+//  - the indicators of computeIndicators(scan, cloud, pose) (perception only) with the LATEST
+//  stereo cloud
 //    (already in base_link) when |t_scan - t_cloud| <= cloud_max_age (0.3 s), else no cloud;
 //  - the latest pose (base_link in `map`, with speed and yaw rate); a scan before the first pose
 //    or more than pose_max_age (0.5 s) after it gives no sample (the nodelet skips it too);
@@ -17,10 +18,6 @@
 
 #include "orchard_semantic/indicators.hpp"
 #include "orchard_semantic/trainer.hpp"
-
-namespace orchard_map {
-class OrchardMap;
-}
 
 namespace orchard_semantic {
 
@@ -47,8 +44,7 @@ struct DatasetStats {
 
 class DatasetBuilder {
  public:
-  /// `map` may be null (no row-end indicators); it must outlive the builder.
-  explicit DatasetBuilder(const orchard_map::OrchardMap* map, DatasetOptions options = {});
+  explicit DatasetBuilder(DatasetOptions options = {});
 
   void addCloud(double stamp, std::vector<Eigen::Vector3f> cloud_base);
   void addPose(double stamp, const Pose2& pose, double speed, double yaw_rate);
@@ -65,7 +61,6 @@ class DatasetBuilder {
   const IndicatorFrame& lastFrame() const { return last_; }
 
  private:
-  const orchard_map::OrchardMap* map_;
   DatasetOptions o_;
   SampleSet set_;
   DatasetStats stats_;

@@ -6,7 +6,11 @@
 //    IndicatorParams::laser_mount places the (level) laser on base_link;
 //  - the stereo cloud is in base_link (x forward, y left, z up, origin on the ground under the
 //    tractor reference point). The CALLER transforms it from stereo_link with tf;
-//  - the pose estimate (base_link in `map`) and the map are used only by the row-end test.
+//  - the pose estimate (base_link in `map`) is used only by the wall memory, which keeps the
+//    laser returns of the last metres of travel in the map frame.
+// Nothing here reads the a-priori map: the observer's evidence comes from perception and motion
+// alone, so that the semantic supervisor can compare it with the map (SPEC.md section 4). The
+// rows the row-end test and the wall profile follow are the row lines the laser detects.
 //
 // Indicators (IndicatorFrame::names() gives the order of values()):
 //  y_gp       ground plane: cells of a 2D grid (x, y) holding a cloud point within d_max of the
@@ -18,15 +22,16 @@
 //             above the ground plane;
 //  y_ls       linear structures: y_o collapsed to 2D by summing the occupied cells along z; the
 //             best RANSAC line's summed cell count (weights = column heights);
-//  y_re_dist  row end: distance ahead along the nearest mapped row to the detected end (m);
+//  y_re_dist  row end: distance ahead along the detected row line (RowLines::best) to the
+//             detected end (m); the laser offset when no row line is detected (nothing ahead);
 //  y_re_glr   row end: log-likelihood ratio "the row ends inside the window" vs "it goes on";
 //  y_gap      free corridor width (m): nearest laser return left + nearest right in a window
 //             ahead (each side clamped at side_lateral_max);
 //  y_sides    two-sided structure: min over left/right of the fraction of along-bins ahead that
 //             hold a laser return within side_lateral_max.
-//  y_re_near  row start: distance ahead along the nearest mapped row from base_link to the near
+//  y_re_near  row start: distance ahead along the detected row line from base_link to the near
 //             edge of the first slice holding a detection of the row (laser offset + the window
-//             length when none does);
+//             length when none does, or no row line is detected);
 //  y_re_mu    in-row detection density mu_row of the row-end test (0 when it is not valid);
 //  y_side_start  the later of the two side walls' starts: max over left/right of the along
 //             distance ahead of the laser to the nearest return on that side (side_window when
@@ -42,13 +47,19 @@
 //             in; with it the wall end (driving out) and start (driving in) stay measurable as
 //             they pass under and behind the tractor. In a lane: start = -wall_window, end =
 //             +wall_window; no walls: start = +wall_window, end = -wall_window. The axis is the
-//             nearest mapped row's direction (oriented with the heading) when a map is given, so
-//             that the profile does not swing with the tractor's yaw in a headland turn; the
-//             tractor's heading without a map.
+//             lane axis the laser detects (RowLines::lane: row lines on both sides, parallel),
+//             oriented with the heading and held for wall_memory_distance of travel after the
+//             lane was last seen, so that the profile does not swing with the tractor's yaw in a
+//             headland turn; the tractor's heading when no lane was seen.
 //  y_wall_edge  signed along distance from base_link to the nearest edge (start or end) of the
 //             corridor: negative inside it, positive outside; -wall_window deep in a lane,
 //             +wall_window with no corridor near. Direction-free: the end_of_row band (the
 //             last / first metres of a row at the rear axle) is an interval of it.
+//  y_lane_travel (WITH MEMORY, WallMemory): metres driven since the laser last saw a lane
+//             (RowLines::lane), capped at lane_travel_max (also when none was ever seen, or
+//             after a reset). A headland turn between two lanes is a few tens of metres; a farm
+//             road or an open field is reached from the orchard's edge, not from a lane, and the
+//             forward fan of an 8 m laser sees the same empty ground in both.
 // The last four see where the tractor is relative to the row ends: inside a lane the walls
 // start beside the laser (y_side_start below one tree spacing, y_re_near near the laser offset)
 // and run to the window's end; driving out, y_side_end and y_re_dist shrink to 0 / the laser
@@ -73,10 +84,6 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
-
-namespace orchard_map {
-class OrchardMap;
-}
 
 namespace orchard_semantic {
 
@@ -151,11 +158,27 @@ struct IndicatorParams {
   /// 0.75 keeps them all while excluding the neighbouring row of cells (1 cell off).
   double line_threshold_cells = 0.75;
 
+  // --- row lines the laser detects (RowLines), followed by y_re and the wall axis
+  /// m, RANSAC inlier distance of a return to a row line: the near surface of a row's trunks
+  /// and canopies at the laser's height is rough by about a trunk diameter plus the canopy's
+  /// relief; 0.25 m holds both without taking in the next row (4-6 m away).
+  double row_line_threshold = 0.25;
+  int row_line_iterations = 100;         ///< RANSAC hypotheses per side (PCL stops earlier)
+  std::size_t row_line_min_inliers = 8;  ///< fewer inliers: no row line on that side
+  /// m, the inliers must span at least this along the line: two trees of the sparsest rows
+  /// (3.5 m apart) do; a person, a crate or one bush beside the tractor does not.
+  double row_line_min_length = 3.0;
+  /// rad: a row line more than this off the tractor's axis is not a row it drives along (the
+  /// row ends a headland turn passes); 35 deg keeps the lanes while entering and leaving them.
+  double row_line_max_angle = 0.6;
+  /// rad: the left and right row lines are a lane when they are parallel within this.
+  double lane_parallel = 0.15;
+
   // --- row end (y_re)
   double slice_length = 0.16;  ///< m (SPEC)
-  /// A laser return within the row's canopy radius (at least its trunk radius) plus this margin
-  /// of the mapped row line counts as a detection of the row.
-  double row_band_margin = 0.3;
+  /// m: a laser return within this of the detected row line counts as a detection of the row
+  /// (twice row_line_threshold: the returns of the row's farther trees scatter more).
+  double row_band = 0.5;
   /// Floor of the in-row detection density mu_row (fraction of beams): below it the view
   /// ahead is taken as treeless.
   double row_mu_min = 0.02;
@@ -190,15 +213,30 @@ struct IndicatorParams {
   double wall_memory_distance = 25.0;  ///< m of travel a remembered return is kept
   double wall_memory_time = 600.0;     ///< s a remembered return is kept at most (standing still)
   double wall_cell = 0.2;              ///< m, cells of the remembered returns (map frame)
+  /// m, the cap of y_lane_travel: longer than a headland turn with skipped rows (two turning
+  /// radii, the lanes skipped and the lead-ins: 20-40 m) and a transit between two blocks.
+  double lane_travel_max = 60.0;
 
   /// Throws std::invalid_argument naming the field and value.
   void validate() const;
 };
 
+/// The row lines the laser detects on the left (y > 0) and the right of the tractor, in
+/// base_link, directions oriented forward (+x). Map-free.
+struct RowLines {
+  Line2 left, right;
+  std::size_t left_inliers = 0, right_inliers = 0;
+  /// The side with more inliers (the left on a tie); nullptr when neither is valid.
+  const Line2* best() const;
+  /// Both sides valid and parallel within lane_parallel: the tractor is in (or entering) a lane.
+  bool lane = false;
+  /// base_link angle of the lane axis (mean of both directions); NaN without a lane.
+  double lane_angle = std::numeric_limits<double>::quiet_NaN();
+};
+
 /// The row-end detector's details.
 struct RowEnd {
-  bool valid = false;      ///< a mapped row and observed slices exist
-  std::size_t row = 0;     ///< index into OrchardMap::rows()
+  bool valid = false;      ///< a row line and observed slices exist
   double distance = 0.0;   ///< m ahead of base_link along the row to the detected end
   double statistic = 0.0;  ///< GLR: max_k g_k - g_last (>= 0)
   /// m ahead of base_link along the row to the near edge of the first slice with a detection
@@ -226,14 +264,16 @@ struct IndicatorFrame {
   double y_wall_start = 0.0;  ///< 0 without a WallMemory
   double y_wall_end = 0.0;
   double y_wall_edge = 0.0;
+  double y_lane_travel = 0.0;  ///< 0 without a WallMemory
 
-  Plane ground;  ///< in base_link
-  Line2 line;    ///< the y_ls line in base_link
+  Plane ground;   ///< in base_link
+  Line2 line;     ///< the y_ls line in base_link
+  RowLines rows;  ///< the row lines the laser detects
   RowEnd row_end;
 
   /// {"y_gp", "y_fs", "y_o", "y_ls", "y_re_dist", "y_re_glr", "y_gap", "y_sides", "y_re_near",
-  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge"} (new
-  /// indicators are appended: models select their features by name).
+  /// "y_re_mu", "y_side_start", "y_side_end", "y_wall_start", "y_wall_end", "y_wall_edge",
+  /// "y_lane_travel"} (new indicators are appended: models select their features by name).
   static const std::vector<std::string>& names();
   /// Values in the order of names().
   std::vector<double> values() const;
@@ -276,9 +316,15 @@ std::vector<ObstacleColumn> obstacleColumns(const std::vector<Eigen::Vector3f>& 
 Line2 fitLineStructure(const std::vector<ObstacleColumn>& columns, const IndicatorParams& p,
                        double& score);
 
-/// y_re: row-end detection along the nearest mapped row, ahead in the driving direction.
-RowEnd detectRowEnd(const PlanarScan& scan, const Pose2& pose, const orchard_map::OrchardMap& map,
-                    const IndicatorParams& p);
+/// Row lines from the laser returns (base_link): on each side, the RANSAC line of PCL's
+/// SampleConsensusModelLine (fixed seed) over the returns with side_lateral_min <= |y| <=
+/// wall_lateral_max ahead of base_link, refined by least squares on its inliers, kept when it
+/// has row_line_min_inliers spanning row_line_min_length within row_line_max_angle of the axis.
+RowLines detectRowLines(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p);
+
+/// y_re: row-end detection along `row` (a line in base_link, direction oriented forward), ahead
+/// of the laser; returns within row_band of the line are detections of the row.
+RowEnd detectRowEnd(const PlanarScan& scan, const Line2& row, const IndicatorParams& p);
 
 /// y_gap and y_sides from the laser returns (base_link).
 void corridorIndicators(const std::vector<Eigen::Vector3f>& laser_base, const IndicatorParams& p,
@@ -298,6 +344,7 @@ struct WallExtent {
   double start = 0.0;
   double end = 0.0;
   double edge = 0.0;
+  double lane_travel = 0.0;  ///< y_lane_travel
 };
 
 class WallMemory {
@@ -306,9 +353,11 @@ class WallMemory {
   /// Forget everything (time jump back, relocalisation).
   void reset();
   /// Adds a frame's laser returns (base_link) seen at `pose` (base_link in map) at `stamp` (s)
-  /// and returns the wall corridor along the axis of yaw `axis_yaw` (map frame; NaN: the pose's
-  /// yaw) through base_link. A stamp more than 1 s before the previous one, or a pose jump of
-  /// more than jump_reset m, resets the memory first.
+  /// and returns the wall corridor along the axis of yaw `axis_yaw` (map frame) through
+  /// base_link. A NaN axis means none is seen now: the last axis given is held for
+  /// wall_memory_distance of travel, then the pose's yaw is used. The axis is oriented with the
+  /// heading (flipped by pi when it points backwards). A stamp more than 1 s before the previous
+  /// one, or a pose jump of more than jump_reset m, resets the memory (and the axis) first.
   WallExtent update(double stamp, const Pose2& pose, const std::vector<Eigen::Vector3f>& laser_base,
                     double axis_yaw = std::numeric_limits<double>::quiet_NaN());
   std::size_t cells() const { return cells_.size(); }
@@ -327,14 +376,17 @@ class WallMemory {
   double last_t_ = 0.0;
   Pose2 last_pose_;
   double odometer_ = 0.0;
+  bool has_axis_ = false, seen_axis_ = false;
+  double axis_yaw_ = 0.0, axis_odo_ = 0.0;
 };
 
-/// All indicators of a frame. `cloud_base` may be empty (stereo dropout: y_gp = 0, the fallback
-/// plane). `map` may be null (no row-end test: y_re_dist = y_re_glr = 0). With `memory` (and the
-/// frame's `stamp`) the wall indicators are computed and the memory updated; without, they are 0.
+/// All indicators of a frame, from perception alone. `cloud_base` may be empty (stereo dropout:
+/// y_gp = 0, the fallback plane). `pose` (base_link in map, the localiser's) places the returns
+/// in the wall memory; with `memory` (and the frame's `stamp`) the wall indicators are computed
+/// and the memory updated; without, they are 0.
 IndicatorFrame computeIndicators(const PlanarScan& scan,
                                  const std::vector<Eigen::Vector3f>& cloud_base, const Pose2& pose,
-                                 const orchard_map::OrchardMap* map, const IndicatorParams& p,
-                                 WallMemory* memory = nullptr, double stamp = 0.0);
+                                 const IndicatorParams& p, WallMemory* memory = nullptr,
+                                 double stamp = 0.0);
 
 }  // namespace orchard_semantic

@@ -42,6 +42,13 @@ struct RouteParams {
 /// the way back. Headland turns are arcs of `turning_radius` joined by straights.
 Route makeSerpentineRoute(const orchard_map::OrchardMap& map, const RouteParams& params);
 
+/// `route` driven after `waypoints` (scenario `approach:`): the waypoints in order, then a
+/// straight lead of `lead` m along the route's first segment into its first point; points every
+/// params.spacing at params.headland_speed, sprayer off, task "approach" (appended to tasks).
+/// No waypoints: the route unchanged.
+Route prependApproach(const Route& route, const std::vector<Point2>& waypoints,
+                      const RouteParams& params, double lead = 8.0);
+
 /// Pure pursuit along a route.
 class RouteFollower {
  public:

@@ -66,6 +66,11 @@ struct Scenario {
   /// Optional `start: [x, y, yaw]` (map frame, yaw in rad): where the tractor stands at t = 0
   /// (default: the start of the default route, the south end of the first lane).
   std::optional<Eigen::Vector3d> start;
+  /// Optional `approach: [[x, y], ...]` (map frame): waypoints the OPEN-LOOP route drives
+  /// before the default route, joined to its first lane by a straight lead of 8 m along the
+  /// lane (e.g. from a farm road in open field); without `start:` the tractor stands on the
+  /// first waypoint facing the next. Closed loop drives the mission instead.
+  std::vector<Eigen::Vector2d> approach;
 };
 
 /// Loads a scenario. `repo_root` is used to resolve relative map/mission paths when the
