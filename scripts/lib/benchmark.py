@@ -459,6 +459,61 @@ def bench_semantic(root, quick):
         len(train), 'yes' if reproduced else 'NO'))
 
 
+MAP_ERROR_SCENARIOS = ('grubbed_rows', 'row_end_cleared', 'dense_now_sparse')
+
+
+def bench_semantic_map_errors(root, quick):
+    """Issue 14: the semantic supervisor against a wrong a-priori map (semantic_map_check:
+    the world of scenarios/map_errors/*.yaml, the stack's map maps/default_orchard.yaml; open
+    loop, in-process, the true pose), and on the default scenario with its own map (where the
+    map is right). Targets: inconsistency flagged on >= 95 % of the changed frames from 2 s
+    after entering the changed area, the state following the world there (>= 95 %),
+    consistent on >= 99 % of the frames where the map is right; beside the "map says"
+    baseline (state = the a-priori map at the pose)."""
+    import json
+    print('semantic supervisor against a wrong map (map-error scenarios):', flush=True)
+    tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
+                        'semantic_map_check')
+    apriori = os.path.join(root, 'maps', 'default_orchard.yaml')
+    runs = [(n, os.path.join(root, 'scenarios', 'map_errors', n + '.yaml'), apriori)
+            for n in (MAP_ERROR_SCENARIOS[:1] if quick else MAP_ERROR_SCENARIOS)]
+    runs.append(('default (map right)', os.path.join(root, 'scenarios', 'default.yaml'), None))
+    with tempfile.TemporaryDirectory() as tmp:
+        procs = []
+        for k, (name, scen, m) in enumerate(runs):
+            js = os.path.join(tmp, '%d.json' % k)
+            cmd = [tool, '--scenario', scen, '--json', js, '--quiet', '--duration', '470']
+            if m:
+                cmd += ['--map', m]
+            procs.append((name, js, subprocess.Popen(cmd, stdout=subprocess.PIPE,
+                                                     stderr=subprocess.PIPE, text=True)))
+            if len(procs) == 2 or k == len(runs) - 1:  # two at a time (a 2-core machine)
+                for name_, js_, p in procs:
+                    _, err = p.communicate()
+                    if p.returncode != 0:
+                        print('  semantic_map_check failed (%s): %s' % (name_, err.strip()[-500:]))
+                        return
+                    with open(js_) as f:
+                        ev = json.load(f)
+                    v = lambda key: ev[key]['value']  # noqa: E731
+                    if v('flagged') is not None:
+                        row('%s: inconsistency flagged (from 2 s in the changed area)' % name_,
+                            100.0 * v('flagged'), '%', 95.0, 'target')
+                        row('%s: state follows the world in the changed area' % name_,
+                            100.0 * v('follows_world'), '%', 95.0, 'target')
+                        row('%s: state compatible with the world in the changed area' % name_,
+                            100.0 * v('follows_world_compatible'), '%', 95.0, 'target')
+                    if v('tolerated_follows_world') is not None:
+                        row('%s: state follows the world where tolerated' % name_,
+                            100.0 * v('tolerated_follows_world'), '%', 95.0, 'target')
+                    if v('consistent_where_right') is not None:
+                        row('%s: consistent where the map is right' % name_,
+                            100.0 * v('consistent_where_right'), '%', 99.0, 'target')
+                    row('%s: observer / map-says frame accuracy' % name_, v('accuracy_observer'),
+                        '', v('accuracy_map_says'), 'baseline')
+                procs = []
+
+
 # --- Issue 7: mission execution -------------------------------------------------------------
 
 SIM_T0 = 1781517600.0  # the simulator's epoch of t = 0 (orchard_sim; check_mission_run.py)
@@ -811,7 +866,8 @@ def main():
              ('localisation_held_out', bench_localisation_held_out),
              ('localisation_random', bench_localisation_random),
              ('localisation_false_alarms', bench_localisation_false_alarms),
-             ('semantic', bench_semantic), ('mission', bench_mission)]
+             ('semantic', bench_semantic), ('semantic_map_errors', bench_semantic_map_errors),
+             ('mission', bench_mission)]
     ap.add_argument('--only', default='',
                     help='comma-separated parts to run (%s); default all' %
                     ', '.join(n for n, _ in parts))

@@ -359,7 +359,9 @@ class LocaliserNodelet : public nodelet::Nodelet {
       ++bad_semantic_;
       return;
     }
-    localiser_->setSemanticState(m->header.stamp.toSec(), name, m->consistent);
+    // The semantic supervisor decides whether row features may be fused (consistent and a row
+    // state on both sides): row_features_trusted.
+    localiser_->setSemanticState(m->header.stamp.toSec(), name, m->row_features_trusted);
   }
 
   // --- outputs --------------------------------------------------------------------------

@@ -39,16 +39,9 @@ localisation_modes:
   position_only:  {max_speed: 0.8, tools: false, avoid: false}   # rows only
   lost:           {max_speed: 0.0, tools: false, avoid: false, stop: true}
 
-# Semantic supervisor: [map state, detected state] pairs that are NOT a fault for the mission
-# (dense trees detected as sparse trees: spraying still allowed, SPEC.md). Any other
-# disagreement is inconsistent: the stricter of both states' rows applies, no tools
-# (map dense trees but sensors headland: no spraying).
+# Semantic supervisor: what applies while it declares the map and the sensors inconsistent
+# (/semantic/state consistent = false; its compatibility table and holds are in
+# orchard_semantic config/semantic_supervisor.yaml, the only table): the stricter of both
+# states' rows, and this overlay (no tools: map dense trees but sensors headland, no spraying).
 semantic_supervisor:
-  compatible:
-    - [dense_trees, sparse_trees]
-    - [sparse_trees, dense_trees]
-    - [dense_trees, end_of_row]
-    - [sparse_trees, end_of_row]
-    - [end_of_row, dense_trees]
-    - [end_of_row, sparse_trees]
   inconsistent: {max_speed: treatment, tools: false, avoid: false}

@@ -172,20 +172,13 @@ Rules Rules::load(const DataNode& root) {
   if (!r.mode("lost")) modes.fail("must list the mode `lost`");
   if (!r.mode("lost")->stop) modes["lost"].fail("mode `lost` must have stop: true");
   const DataNode sem = root["semantic_supervisor"];
-  sem.allowOnly({"compatible", "inconsistent"});
   if (auto c = sem.optional("compatible")) {
-    const std::size_t k = c->size();
-    for (std::size_t i = 0; i < k; ++i) {
-      const DataNode pair = c->at(i);
-      const auto names = pair.asStrings();
-      if (names.size() != 2) pair.fail("must be [map_state, detected_state]");
-      const auto a = orchard_map::labelFromName(names[0]);
-      const auto b = orchard_map::labelFromName(names[1]);
-      if (!a) pair.fail("unknown semantic state `" + names[0] + "`");
-      if (!b) pair.fail("unknown semantic state `" + names[1] + "`");
-      r.compatible_.emplace_back(*a, *b);
-    }
+    c->fail(
+        "the compatibility table is the semantic supervisor's alone "
+        "(orchard_semantic config/semantic_supervisor.yaml `compatible:`); the mission acts on "
+        "its verdict (/semantic/state consistent) and must not keep a second table: remove it");
   }
+  sem.allowOnly({"inconsistent"});
   const DataNode inc = sem["inconsistent"];
   inc.allowOnly({"max_speed", "tools", "avoid"});
   r.inconsistent_ = parseOverlay(inc, "inconsistent");
@@ -211,12 +204,6 @@ const ModeRule* Rules::mode(const std::string& name) const {
   return nullptr;
 }
 
-bool Rules::compatible(Label map_state, Label detected) const {
-  if (map_state == detected) return true;
-  return std::find(compatible_.begin(), compatible_.end(), std::make_pair(map_state, detected)) !=
-         compatible_.end();
-}
-
 void Rules::requireModes(const std::vector<std::string>& names) const {
   std::string missing;
   for (const auto& n : names) {
@@ -231,7 +218,9 @@ Action Rules::evaluate(TaskState task, Label map_state, Label detected, bool sem
                        const std::string& localisation_mode, double treatment_speed,
                        double max_speed) const {
   Action a;
-  const bool ok = semantic_consistent || compatible(map_state, detected);
+  // The semantic supervisor's verdict, with its table and holds (no per-frame check here: it
+  // would bypass the recovery hold).
+  const bool ok = semantic_consistent;
   const RuleCell& c = cell(map_state, task);
   a.semantic = map_state;
   a.semantic_consistent = ok;

@@ -162,8 +162,12 @@ TEST(MissionSupervisor, DegradedModesAndInconsistency) {
   EXPECT_EQ(out.command, om::Command::kContinue);
   EXPECT_FALSE(out.tools_allowed);
   EXPECT_FALSE(has(out.state.allowed_services, "spray"));
-  // Dense detected as sparse: spraying allowed.
+  // Dense detected as sparse: a pair the semantic supervisor's table tolerates, so it declares
+  // consistency and spraying is allowed; while it still declares the inconsistency (its
+  // recovery hold) the mission keeps the tools off.
   i.detected_state = Label::kSparseTrees;
+  EXPECT_FALSE(sup.step(i).tools_allowed);
+  i.semantic_consistent = true;
   EXPECT_TRUE(sup.step(i).tools_allowed);
   // Finished.
   i.finished = true;

@@ -97,8 +97,10 @@ TEST(Rules, ValidationErrors) {
   expectError(replaced("max_speed: 2.5", "max_speed: fast"), "max_speed", "fast");
   expectError(replaced("stop: true}", "stop: false}"), "localisation_modes.lost", "stop: true");
   expectError(replaced("lost:           {", "lozt:           {"), "localisation_modes", "lost");
-  expectError(replaced("[dense_trees, sparse_trees]", "[dense_trees, sparse]"), "compatible[0]",
-              "sparse");
+  expectError(replaced("semantic_supervisor:\n", "semantic_supervisor:\n  compatible: []\n"),
+              "semantic_supervisor.compatible", "semantic supervisor's alone");
+  expectError(replaced("semantic_supervisor:\n", "semantic_supervisor:\n  compatible_: []\n"),
+              "semantic_supervisor.compatible_", "unknown field");
   expectError(replaced("inconsistent: {max_speed: treatment, tools: false",
                        "inconsistent: {max_speed: treatment, tools: true"),
               "inconsistent.tools", "must be false");
@@ -108,11 +110,17 @@ TEST(Rules, ValidationErrors) {
 TEST(Rules, SpecExamples) {
   using om::ObstacleBehaviour;
   using om::TaskState;
-  // Dense trees detected as sparse trees: spraying still allowed.
-  auto a = act(TaskState::kDrivingLane, Label::kDenseTrees, Label::kSparseTrees, false);
+  // Dense trees detected as sparse trees: the semantic supervisor's table tolerates it, so it
+  // declares consistency; spraying still allowed, the map's row applies.
+  auto a = act(TaskState::kDrivingLane, Label::kDenseTrees, Label::kSparseTrees, true);
   EXPECT_TRUE(a.tools_allowed);
   EXPECT_TRUE(a.semantic_consistent);
   EXPECT_EQ(a.semantic, Label::kDenseTrees);
+  // While the supervisor still declares an inconsistency (its recovery hold), a frame whose
+  // detection equals the map changes nothing: no tools until the verdict changes.
+  a = act(TaskState::kDrivingLane, Label::kDenseTrees, Label::kDenseTrees, false);
+  EXPECT_FALSE(a.tools_allowed);
+  EXPECT_FALSE(a.semantic_consistent);
   // Map says dense trees but sensors say headland: spraying NOT allowed, and the stricter
   // dense-trees behaviour (halt, treatment speed) stays.
   a = act(TaskState::kDrivingLane, Label::kDenseTrees, Label::kHeadland, false);

@@ -188,7 +188,6 @@ class SemanticNodelet : public nodelet::Nodelet {
     time_max_ = std::max(time_max_, dt);
     last_state_ = z;
     last_consistent_ = sup.consistent;
-    mission_fault_ = sup.mission_fault;
   }
 
   // The state as text above the tractor for rviz: estimate, map, probability; orange when
@@ -250,7 +249,6 @@ class SemanticNodelet : public nodelet::Nodelet {
     stat.add("inconsistent inputs (observer restarted)", inconsistent_);
     stat.add("frames without a fresh cloud", frames_without_cloud_);
     stat.add("frames skipped: stale pose", stale_pose_frames_);
-    stat.add("mission fault", mission_fault_);
     stat.add("tf misses", tf_misses_);
   }
 
@@ -272,7 +270,7 @@ class SemanticNodelet : public nodelet::Nodelet {
        tf_misses_ = 0;
   double time_sum_ = 0.0, time_max_ = 0.0;
   int last_state_ = 0;
-  bool last_consistent_ = true, mission_fault_ = false;
+  bool last_consistent_ = true;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Publisher state_pub_, ind_pub_, marker_pub_;

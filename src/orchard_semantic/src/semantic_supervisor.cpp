@@ -27,17 +27,11 @@ Label labelOf(const DataNode& n) {
 }
 
 SemanticSupervisorConfig fromNode(const DataNode& root) {
-  root.allowOnly({"inconsistency_hold", "recovery_hold", "mission_fault_hold", "compatible",
-                  "row_localiser_states"});
+  root.allowOnly({"inconsistency_hold", "recovery_hold", "compatible", "row_localiser_states"});
   SemanticSupervisorConfig c;
   constexpr double kMaxHold = 3600.0;  // s; longer holds would disable the supervision
   c.inconsistency_hold = root["inconsistency_hold"].asDouble(0.0, kMaxHold);
   c.recovery_hold = root["recovery_hold"].asDouble(0.0, kMaxHold);
-  const DataNode mf = root["mission_fault_hold"];
-  c.mission_fault_hold = mf.asDouble(0.0, kMaxHold);
-  if (c.mission_fault_hold < c.inconsistency_hold) {
-    mf.fail("must be >= inconsistency_hold (a mission fault needs a declared inconsistency)");
-  }
   const DataNode comp = root["compatible"];
   std::set<std::pair<std::size_t, std::size_t>> seen;
   for (std::size_t i = 0; i < comp.size(); ++i) {
@@ -85,10 +79,8 @@ bool SemanticSupervisorConfig::isCompatible(Label detected, Label map) const {
 SemanticSupervisor::SemanticSupervisor(SemanticSupervisorConfig config,
                                        const orchard_map::OrchardMap* map)
     : config_(std::move(config)), map_(map) {
-  if (!(config_.inconsistency_hold >= 0.0) || !(config_.recovery_hold >= 0.0) ||
-      !(config_.mission_fault_hold >= config_.inconsistency_hold)) {
-    throw std::invalid_argument(
-        "SemanticSupervisor: holds must be >= 0 and mission_fault_hold >= inconsistency_hold");
+  if (!(config_.inconsistency_hold >= 0.0) || !(config_.recovery_hold >= 0.0)) {
+    throw std::invalid_argument("SemanticSupervisor: holds must be >= 0");
   }
   reset();
 }
@@ -97,7 +89,6 @@ void SemanticSupervisor::reset() {
   out_ = SemanticSupervisorOutput{};
   started_ = false;
   run_start_ = -1.0;
-  inconsistent_since_ = -1.0;
 }
 
 const SemanticSupervisorOutput& SemanticSupervisor::update(double time, Label detected,
@@ -129,12 +120,10 @@ const SemanticSupervisorOutput& SemanticSupervisor::update(double time, Label de
     const double hold = out_.consistent ? config_.inconsistency_hold : config_.recovery_hold;
     if (time - run_start_ >= hold) {
       out_.consistent = !out_.consistent;
-      inconsistent_since_ = out_.consistent ? -1.0 : run_start_;
       run_start_ = -1.0;
     }
   }
   out_.pending_since = run_start_;
-  out_.mission_fault = !out_.consistent && time - inconsistent_since_ >= config_.mission_fault_hold;
   out_.row_localiser_allowed = out_.consistent && config_.row_localiser_states[idx(map_state)] &&
                                config_.row_localiser_states[idx(detected)];
   return out_;

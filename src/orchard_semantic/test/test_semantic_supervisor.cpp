@@ -19,7 +19,6 @@ SemanticSupervisorConfig testConfig() {
   SemanticSupervisorConfig c;
   c.inconsistency_hold = 2.0;
   c.recovery_hold = 3.0;
-  c.mission_fault_hold = 3.0;
   c.compatible[static_cast<std::size_t>(Label::kSparseTrees) - 1]
               [static_cast<std::size_t>(Label::kDenseTrees) - 1] = true;
   return c;
@@ -33,7 +32,6 @@ TEST(SemanticSupervisor, InconsistencyMustPersistBeforeItIsDeclared) {
     const auto& o = s.update(t, Label::kDenseTrees, Label::kDenseTrees);
     EXPECT_TRUE(o.consistent);
     EXPECT_TRUE(o.row_localiser_allowed);
-    EXPECT_FALSE(o.mission_fault);
   }
   // A 1.5 s blip (shorter than the 2 s hold) of headland detected in dense trees: tolerated.
   const double blip = t;
@@ -47,18 +45,16 @@ TEST(SemanticSupervisor, InconsistencyMustPersistBeforeItIsDeclared) {
   EXPECT_TRUE(s.update(t, Label::kDenseTrees, Label::kDenseTrees).consistent);
   EXPECT_LT(s.output().pending_since, 0.0);
   t += dt;
-  // A persistent one: declared exactly 2 s after its first frame, mission fault 3 s after.
+  // A persistent one: declared exactly 2 s after its first frame.
   const double start = t;
-  std::optional<double> declared, fault;
+  std::optional<double> declared;
   for (; t < start + 6.0; t += dt) {
     const auto& o = s.update(t, Label::kHeadland, Label::kDenseTrees);
     if (!o.consistent && !declared) declared = t;
-    if (o.mission_fault && !fault) fault = t;
     if (!o.consistent) EXPECT_FALSE(o.row_localiser_allowed);
   }
-  ASSERT_TRUE(declared && fault);
+  ASSERT_TRUE(declared);
   EXPECT_NEAR(*declared - start, 2.0, dt + 1e-9);
-  EXPECT_NEAR(*fault - start, 3.0, dt + 1e-9);
   EXPECT_GE(*declared - start, 2.0 - 1e-9);
   // Recovery needs 3 s of compatible frames; a single incompatible frame restarts the count.
   const double back = t;
@@ -67,11 +63,10 @@ TEST(SemanticSupervisor, InconsistencyMustPersistBeforeItIsDeclared) {
     const bool glitch = std::abs(t - (back + 2.0)) < 0.5 * dt;
     const auto& o = s.update(t, glitch ? Label::kHeadland : Label::kDenseTrees, Label::kDenseTrees);
     if (o.consistent && !recovered) recovered = t;
-    if (!o.consistent) EXPECT_TRUE(o.mission_fault);  // stays raised until the recovery
+    if (!o.consistent) EXPECT_FALSE(o.row_localiser_allowed);  // until the recovery
   }
   ASSERT_TRUE(recovered);
   EXPECT_NEAR(*recovered - (back + 2.0 + dt), 3.0, dt + 1e-9);
-  EXPECT_FALSE(s.output().mission_fault);
   EXPECT_TRUE(s.output().row_localiser_allowed);
   EXPECT_THROW(s.update(t - 1.0, Label::kDenseTrees, Label::kDenseTrees), std::invalid_argument);
 }
@@ -95,18 +90,15 @@ TEST(SemanticSupervisor, ZeroHoldDeclaresOnTheFirstFrame) {
   SemanticSupervisorConfig c;
   c.inconsistency_hold = 0.0;
   c.recovery_hold = 0.0;
-  c.mission_fault_hold = 0.0;
   SemanticSupervisor s(c, nullptr);
   EXPECT_FALSE(s.update(0.0, Label::kOpenField, Label::kHeadland).consistent);
-  EXPECT_TRUE(s.output().mission_fault);
   EXPECT_TRUE(s.update(0.1, Label::kHeadland, Label::kHeadland).consistent);
-  c.mission_fault_hold = -1.0;
+  c.recovery_hold = -1.0;
   EXPECT_THROW(SemanticSupervisor(c, nullptr), std::invalid_argument);
 }
 
 TEST(SemanticSupervisorConfig, ShippedFileEncodesTheChapterRules) {
   const auto c = SemanticSupervisorConfig::loadFile(kConfig);
-  EXPECT_GE(c.mission_fault_hold, c.inconsistency_hold);
   // SPEC section 5: dense trees detected as sparse trees is tolerated (spraying allowed) ...
   EXPECT_TRUE(c.isCompatible(Label::kSparseTrees, Label::kDenseTrees));
   // ... map says dense trees but the sensors say headland is not.
@@ -134,7 +126,7 @@ void expectConfigError(const std::string& text, const std::string& field, const 
 
 TEST(SemanticSupervisorConfig, ValidationErrorsNameFieldAndValue) {
   const std::string ok =
-      "inconsistency_hold: 2.0\nrecovery_hold: 3.0\nmission_fault_hold: 3.0\n"
+      "inconsistency_hold: 2.0\nrecovery_hold: 3.0\n"
       "compatible:\n  - {detected: sparse_trees, map: dense_trees}\n"
       "row_localiser_states: [dense_trees]\n";
   EXPECT_NO_THROW(SemanticSupervisorConfig::loadString(ok, "sup.yaml"));
@@ -148,8 +140,9 @@ TEST(SemanticSupervisorConfig, ValidationErrorsNameFieldAndValue) {
                     "'sparse'", "unknown semantic state");
   expectConfigError(with("map: dense_trees", "map: sparse_trees"), "compatible[0]", "",
                     "always compatible with itself");
-  expectConfigError(with("mission_fault_hold: 3.0", "mission_fault_hold: 1.0"),
-                    "mission_fault_hold", "'1.0'", ">= inconsistency_hold");
+  // A parameter that no longer does anything is refused, not ignored.
+  expectConfigError(with("recovery_hold: 3.0", "recovery_hold: 3.0\nmission_fault_hold: 3.0"),
+                    "mission_fault_hold", "", "unknown field");
   expectConfigError(with("recovery_hold: 3.0", "recovery_hold: -3.0"), "recovery_hold", "'-3.0'",
                     "must be in");
   expectConfigError(with("recovery_hold", "recover_hold"), "recover_hold", "", "unknown field");

@@ -39,13 +39,14 @@ struct Simulation::Impl {
   SimOutputs out;
 
   Impl(const Scenario& s, std::shared_ptr<const orchard_map::OrchardMap> m,
-       const SimulationParams& p, bool ol)
+       const SimulationParams& p, bool ol, const orchard_map::OrchardMap* route_map)
       : scenario(s),
         map(std::move(m)),
         params(p),
         open_loop(ol),
         world(*map, scenario, p.world),
-        route(prependApproach(makeSerpentineRoute(*map, p.route), s.approach, p.route)),
+        route(prependApproach(makeSerpentineRoute(route_map ? *route_map : *map, p.route),
+                              s.approach, p.route)),
         gps(p.gps, s.seed * 7919 + 1),
         odometry(p.odometry, s.seed * 7919 + 2),
         laser_rng(s.seed * 7919 + 3),
@@ -139,8 +140,9 @@ struct Simulation::Impl {
 };
 
 Simulation::Simulation(const Scenario& scenario, std::shared_ptr<const orchard_map::OrchardMap> map,
-                       const SimulationParams& params, bool open_loop)
-    : impl_(std::make_unique<Impl>(scenario, std::move(map), params, open_loop)) {}
+                       const SimulationParams& params, bool open_loop,
+                       std::shared_ptr<const orchard_map::OrchardMap> route_map)
+    : impl_(std::make_unique<Impl>(scenario, std::move(map), params, open_loop, route_map.get())) {}
 Simulation::~Simulation() = default;
 
 void Simulation::setCommand(double speed, double steering, double t_received) {

@@ -82,17 +82,15 @@ class Rules {
   /// nullptr for a mode the file does not list.
   const ModeRule* mode(const std::string& name) const;
   const std::vector<ModeRule>& modes() const { return modes_; }
-  /// Map state and detected state that count as consistent for the mission (e.g. dense trees
-  /// detected as sparse trees).
-  bool compatible(Label map_state, Label detected) const;
   /// Throws std::invalid_argument naming every mode of `names` the file does not cover (the
   /// nodelet calls it with the localisation supervisor's mode names).
   void requireModes(const std::vector<std::string>& names) const;
 
-  /// The action: the (semantic, task) cell of the map state when map and detection agree or
-  /// are compatible; otherwise the stricter of both states' cells with the `inconsistent`
-  /// overlay (no tools). Then the localisation mode's overlay (an unknown mode is treated
-  /// as lost). Speeds resolved with the tractor's treatment and max speed.
+  /// The action: the (semantic, task) cell of the map state when the semantic supervisor
+  /// declares map and detection consistent (`semantic_consistent`, its table and holds);
+  /// otherwise the stricter of both states' cells with the `inconsistent` overlay (no tools). Then
+  /// the localisation mode's overlay (an unknown mode is treated as lost). Speeds resolved with the
+  /// tractor's treatment and max speed.
   Action evaluate(TaskState task, Label map_state, Label detected, bool semantic_consistent,
                   const std::string& localisation_mode, double treatment_speed,
                   double max_speed) const;
@@ -100,7 +98,6 @@ class Rules {
  private:
   std::array<std::array<RuleCell, kNumTaskStates>, orchard_map::kNumLabels> table_{};
   std::vector<ModeRule> modes_;
-  std::vector<std::pair<Label, Label>> compatible_;
   ModeRule inconsistent_;
 };
 

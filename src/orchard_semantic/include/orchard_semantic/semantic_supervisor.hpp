@@ -5,12 +5,13 @@
 // (config/semantic_supervisor.yaml, e.g. dense trees detected as sparse trees is tolerated).
 // Hysteresis: an incompatible pair must persist for `inconsistency_hold` seconds before the
 // inconsistency is declared (consistent = false), and compatible pairs must then persist for
-// `recovery_hold` seconds before consistency is declared again. A mission-level fault is
-// raised once a declared inconsistency has lasted `mission_fault_hold` seconds in total
-// (counted from its first incompatible frame) and cleared with the recovery.
+// `recovery_hold` seconds before consistency is declared again. This table and these holds are
+// the only ones: the mission supervisor acts on the declared verdict (SemanticState.consistent)
+// and has no table of its own.
 // The row localiser may be used when the state is declared consistent AND the map state is one
 // of `row_localiser_states` AND the detected state is one of them too (no wrong input to the
-// fusion while the observer disagrees).
+// fusion while the observer disagrees); the localiser reads it as
+// SemanticState.row_features_trusted.
 // Time comes from the caller and must not go backwards (std::invalid_argument).
 #pragma once
 
@@ -25,7 +26,6 @@ namespace orchard_semantic {
 struct SemanticSupervisorConfig {
   double inconsistency_hold = 2.0;  ///< s
   double recovery_hold = 2.0;       ///< s
-  double mission_fault_hold = 2.0;  ///< s, >= inconsistency_hold
   /// compatible[detected - 1][map - 1]; the diagonal is always true.
   std::array<std::array<bool, 5>, 5> compatible{};
   std::array<bool, 5> row_localiser_states{};  ///< index = state id - 1
@@ -43,7 +43,6 @@ struct SemanticSupervisorOutput {
   bool compatible = true;  ///< this frame's pair, before the hysteresis
   bool consistent = true;  ///< declared (after the hysteresis)
   bool row_localiser_allowed = false;
-  bool mission_fault = false;
   double pending_since = -1.0;  ///< start of the current run of the opposite verdict, -1 none
 };
 
@@ -69,8 +68,7 @@ class SemanticSupervisor {
   SemanticSupervisorOutput out_;
   bool started_ = false;
   double last_time_ = 0.0;
-  double run_start_ = -1.0;           // start of the current run of frames opposite to the verdict
-  double inconsistent_since_ = -1.0;  // first incompatible frame of the declared inconsistency
+  double run_start_ = -1.0;  // start of the current run of frames opposite to the verdict
 };
 
 }  // namespace orchard_semantic

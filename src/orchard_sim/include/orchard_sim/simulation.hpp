@@ -51,9 +51,12 @@ class Simulation {
  public:
   static constexpr int kStepsPerSecond = 300;
 
-  /// open_loop: the tractor follows the default serpentine route by itself.
+  /// open_loop: the tractor follows the default serpentine route by itself: the route of
+  /// `route_map` when given (the stack's a-priori map where it differs from the world `map`,
+  /// to stage map errors), else of the world.
   Simulation(const Scenario& scenario, std::shared_ptr<const orchard_map::OrchardMap> map,
-             const SimulationParams& params, bool open_loop);
+             const SimulationParams& params, bool open_loop,
+             std::shared_ptr<const orchard_map::OrchardMap> route_map = nullptr);
   ~Simulation();
 
   /// Closed loop: the latest drive command, with the sim time it arrived.

@@ -1,0 +1,15 @@
+# Map-error scenario: the WORLD is maps/map_errors/row_end_cleared.yaml, the default orchard
+# with the far 15 m of rows d05 and d06 cleared (last trees at y = 75),
+# while the stack is given the a-priori map maps/default_orchard.yaml:
+#   scripts/demo --scenario scenarios/map_errors/row_end_cleared.yaml --map maps/default_orchard.yaml
+#   semantic_map_check --scenario scenarios/map_errors/row_end_cleared.yaml --map maps/default_orchard.yaml
+# Open loop the simulator drives the a-priori map's route; 470 s cover every lane of the
+# dense block (the default route: d01|d02 .. d06|s01).
+map: ../../maps/map_errors/row_end_cleared.yaml
+duration: 470
+seed: 31
+season: summer
+actors:
+  # standing beside lane d03|d04 (people in view, SPEC's validation condition)
+  - {type: person, path: [[12.2, 40.0], [12.2, 41.0]], speed: 0.3, start: 0.0}
+faults: []
