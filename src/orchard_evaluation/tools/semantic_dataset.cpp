@@ -20,6 +20,7 @@
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_semantic/dataset.hpp"
 #include "orchard_sim/simulation.hpp"
+#include "semantic_feed.hpp"
 
 namespace {
 void usage() {
@@ -27,78 +28,38 @@ void usage() {
                "                        [--repo-root DIR] [--quiet]\n";
 }
 
-Eigen::Isometry3f mountTransform(const orchard_sim::Mount& m) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(m.yaw, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(m.pitch, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(m.roll, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  T.translation() = m.xyz;
-  return T.cast<float>();
-}
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario_file, out, repo_root = ORCHARD_REPO_DIR;
-  long seed = -1;
-  double duration = -1.0;
-  bool quiet = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--scenario") {
-        scenario_file = next();
-      } else if (a == "--out") {
-        out = next();
-      } else if (a == "--seed") {
-        seed = std::stol(next());
-      } else if (a == "--duration") {
-        duration = std::stod(next());
-      } else if (a == "--repo-root") {
-        repo_root = next();
-      } else if (a == "--quiet") {
-        quiet = true;
-      } else if (a == "-h" || a == "--help") {
-        usage();
-        return 0;
-      } else {
-        std::cerr << "semantic_dataset: unknown argument '" << a << "'\n";
-        usage();
-        return 2;
-      }
-    } catch (const std::exception& e) {
-      std::cerr << "semantic_dataset: bad value for " << a << ": " << e.what() << "\n";
-      return 2;
-    }
-  }
-  if (scenario_file.empty() || out.empty()) {
+  orchard_evaluation::SimRunArgs args;
+  std::string out;
+  const int parsed =
+      args.parse(argc, argv, "semantic_dataset", usage,
+                 [&](const std::string& a, const std::function<std::string()>& next) {
+                   if (a != "--out") return false;
+                   out = next();
+                   return true;
+                 });
+  if (parsed != 0) return parsed == 1 ? 0 : 2;
+  if (args.scenario.empty() || out.empty()) {
     usage();
     return 2;
   }
+  const bool quiet = args.quiet;
   try {
-    orchard_sim::Scenario scenario = orchard_sim::loadScenario(scenario_file, repo_root);
-    if (seed >= 0) scenario.seed = static_cast<std::uint64_t>(seed);
-    if (duration > 0.0) scenario.duration = duration;
+    orchard_sim::Scenario scenario = args.load();
     const auto map = std::make_shared<const orchard_map::OrchardMap>(
         orchard_map::OrchardMap::loadFile(scenario.map_file));
     const orchard_sim::SimulationParams params;
     orchard_sim::Simulation sim(scenario, map, params, /*open_loop=*/true);
 
-    orchard_semantic::DatasetOptions options;
-    const auto& lm = params.laser.mount;
-    options.indicators.laser_mount = {lm.xyz.x(), lm.xyz.y(), lm.xyz.z(), lm.yaw};
-    orchard_semantic::DatasetBuilder builder(options);
-    const Eigen::Isometry3f stereo_to_base = mountTransform(params.stereo.mount);
+    orchard_semantic::DatasetBuilder builder(orchard_evaluation::datasetOptions(params));
+    orchard_evaluation::SemanticFeed feed(params);
 
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     const auto wall0 = std::chrono::steady_clock::now();
     int last_pct = -1;
     const double total = scenario.duration;
-    std::vector<Eigen::Vector3f> cloud;
     while (!sim.finished()) {
       const orchard_sim::SimOutputs& o = sim.step();
       if (o.truth) {
@@ -106,22 +67,7 @@ int main(int argc, char** argv) {
         builder.addPose(s.t, {s.x, s.y, s.yaw}, s.speed, s.yaw_rate);
         builder.addLabel(s.t, static_cast<int>(o.label));
       }
-      if (o.stereo) {
-        cloud.clear();
-        cloud.reserve(o.stereo->points.size());
-        for (const auto& p : o.stereo->points) cloud.push_back(stereo_to_base * p);
-        builder.addCloud(o.stereo->stamp, cloud);
-      }
-      if (o.laser) {
-        // As the ROS message carries them (float angles, range_min of the LMS-200 driver).
-        orchard_semantic::PlanarScan scan;
-        scan.ranges = o.laser->ranges;
-        scan.angle_min = static_cast<float>(o.laser->angle_min);
-        scan.angle_increment = static_cast<float>(o.laser->angle_increment);
-        scan.range_min = 0.05f;
-        scan.range_max = static_cast<float>(params.laser.max_range);
-        builder.addScan(o.laser->stamp, scan);
-      }
+      feed.feed(o, builder);
       const int pct = static_cast<int>(100.0 * sim.time() / total);
       if (!quiet && pct != last_pct && (tty || pct % 10 == 0)) {
         last_pct = pct;

@@ -23,6 +23,7 @@
 //
 // usage: semantic_map_check --scenario FILE [--map APRIORI] [--model FILE] [--supervisor FILE]
 //                           [--seed N] [--duration S] [--settle S] [--json OUT] [--quiet]
+//                           [--repo-root DIR]
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -39,22 +40,13 @@
 #include "orchard_semantic/dataset.hpp"
 #include "orchard_semantic/semantic_supervisor.hpp"
 #include "orchard_sim/simulation.hpp"
+#include "semantic_feed.hpp"
 
 namespace {
 void usage() {
   std::cerr << "usage: semantic_map_check --scenario FILE [--map APRIORI] [--model FILE]\n"
                "                          [--supervisor FILE] [--seed N] [--duration S]\n"
                "                          [--settle S] [--json OUT] [--quiet]\n";
-}
-
-Eigen::Isometry3f mountTransform(const orchard_sim::Mount& m) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(m.yaw, Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(m.pitch, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(m.roll, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  T.translation() = m.xyz;
-  return T.cast<float>();
 }
 
 struct Ratio {
@@ -83,60 +75,41 @@ struct Ratio {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario_file, apriori_file, json_out, repo_root = ORCHARD_REPO_DIR;
-  std::string model_file = repo_root + "/src/orchard_semantic/config/semantic_model.yaml";
-  std::string supervisor_file = repo_root + "/src/orchard_semantic/config/semantic_supervisor.yaml";
-  long seed = -1;
-  double duration = -1.0, settle = 2.0;
-  bool quiet = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (a == "--scenario") {
-        scenario_file = next();
-      } else if (a == "--map") {
-        apriori_file = next();
-      } else if (a == "--model") {
-        model_file = next();
-      } else if (a == "--supervisor") {
-        supervisor_file = next();
-      } else if (a == "--seed") {
-        seed = std::stol(next());
-      } else if (a == "--duration") {
-        duration = std::stod(next());
-      } else if (a == "--settle") {
-        settle = std::stod(next());
-      } else if (a == "--json") {
-        json_out = next();
-      } else if (a == "--quiet") {
-        quiet = true;
-      } else if (a == "-h" || a == "--help") {
-        usage();
-        return 0;
-      } else {
-        std::cerr << "semantic_map_check: unknown argument '" << a << "'\n";
-        usage();
-        return 2;
-      }
-    } catch (const std::exception& e) {
-      std::cerr << "semantic_map_check: bad value for " << a << ": " << e.what() << "\n";
-      return 2;
-    }
-  }
-  if (scenario_file.empty() || !(settle >= 0.0)) {
+  orchard_evaluation::SimRunArgs args;
+  std::string apriori_file, json_out;
+  std::string model_file = args.repo_root + "/src/orchard_semantic/config/semantic_model.yaml";
+  std::string supervisor_file =
+      args.repo_root + "/src/orchard_semantic/config/semantic_supervisor.yaml";
+  double settle = 2.0;
+  const int parsed =
+      args.parse(argc, argv, "semantic_map_check", usage,
+                 [&](const std::string& a, const std::function<std::string()>& next) {
+                   if (a == "--map") {
+                     apriori_file = next();
+                   } else if (a == "--model") {
+                     model_file = next();
+                   } else if (a == "--supervisor") {
+                     supervisor_file = next();
+                   } else if (a == "--settle") {
+                     settle = std::stod(next());
+                   } else if (a == "--json") {
+                     json_out = next();
+                   } else {
+                     return false;
+                   }
+                   return true;
+                 });
+  if (parsed != 0) return parsed == 1 ? 0 : 2;
+  if (args.scenario.empty() || !(settle >= 0.0)) {
     usage();
     return 2;
   }
+  const std::string& scenario_file = args.scenario;
+  const bool quiet = args.quiet;
   try {
     namespace os = orchard_semantic;
     using orchard_map::Label;
-    orchard_sim::Scenario scenario = orchard_sim::loadScenario(scenario_file, repo_root);
-    if (seed >= 0) scenario.seed = static_cast<std::uint64_t>(seed);
-    if (duration > 0.0) scenario.duration = duration;
+    orchard_sim::Scenario scenario = args.load();
     const auto world = std::make_shared<const orchard_map::OrchardMap>(
         orchard_map::OrchardMap::loadFile(scenario.map_file));
     const auto apriori = apriori_file.empty()
@@ -154,11 +127,8 @@ int main(int argc, char** argv) {
 
     const orchard_sim::SimulationParams params;
     orchard_sim::Simulation sim(scenario, world, params, /*open_loop=*/true, apriori);
-    os::DatasetOptions options;
-    const auto& lm = params.laser.mount;
-    options.indicators.laser_mount = {lm.xyz.x(), lm.xyz.y(), lm.xyz.z(), lm.yaw};
-    os::DatasetBuilder builder(options);
-    const Eigen::Isometry3f stereo_to_base = mountTransform(params.stereo.mount);
+    os::DatasetBuilder builder(orchard_evaluation::datasetOptions(params));
+    orchard_evaluation::SemanticFeed feed(params);
 
     Ratio flagged, follows, follows_compatible, tolerated_follows, consistent_right, acc_observer,
         acc_map_says;
@@ -166,7 +136,6 @@ int main(int argc, char** argv) {
     double changed_last = -1e300;  // the last changed frame
     std::size_t recovering = 0;
     std::size_t frames = 0, changed_areas = 0;
-    std::vector<Eigen::Vector3f> cloud;
     int last_pct = -1;
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     while (!sim.finished()) {
@@ -175,50 +144,36 @@ int main(int argc, char** argv) {
         const auto& s = sim.truth();
         builder.addPose(s.t, {s.x, s.y, s.yaw}, s.speed, s.yaw_rate);
       }
-      if (o.stereo) {
-        cloud.clear();
-        for (const auto& p : o.stereo->points) cloud.push_back(stereo_to_base * p);
-        builder.addCloud(o.stereo->stamp, cloud);
-      }
-      if (o.laser) {
-        os::PlanarScan scan;
-        scan.ranges = o.laser->ranges;
-        scan.angle_min = static_cast<float>(o.laser->angle_min);
-        scan.angle_increment = static_cast<float>(o.laser->angle_increment);
-        scan.range_min = 0.05f;
-        scan.range_max = static_cast<float>(params.laser.max_range);
-        const auto sample = builder.addScan(o.laser->stamp, scan);
-        if (sample) {
-          std::vector<double> f;
-          f.reserve(indices.size());
-          for (std::size_t i : indices) f.push_back(sample->features[i]);
-          observer.step(model.inputSymbol(sample->speed, sample->yaw_rate), model.outputSymbol(f));
-          const auto z = static_cast<Label>(observer.mostProbableFiltered());
-          const auto& truth = sim.truth();
-          const orchard_map::Point2 at(truth.x, truth.y);
-          const Label real = world->labelAt(at), believed = apriori->labelAt(at);
-          const auto& sup = supervisor.update(o.laser->stamp, z, believed);
-          ++frames;
-          acc_observer.add(z == real);
-          acc_map_says.add(believed == real);
-          if (!table.isCompatible(real, believed)) {
-            if (changed_since < 0.0) {
-              changed_since = o.laser->stamp;
-              ++changed_areas;
-            }
-            if (o.laser->stamp - changed_since >= settle) flagged.add(!sup.consistent);
-            follows.add(z == real);
-            follows_compatible.add(table.isCompatible(z, real));
-            changed_last = o.laser->stamp;
+      if (const auto sample = feed.feed(o, builder)) {
+        std::vector<double> f;
+        f.reserve(indices.size());
+        for (std::size_t i : indices) f.push_back(sample->features[i]);
+        observer.step(model.inputSymbol(sample->speed, sample->yaw_rate), model.outputSymbol(f));
+        const auto z = static_cast<Label>(observer.mostProbableFiltered());
+        const auto& truth = sim.truth();
+        const orchard_map::Point2 at(truth.x, truth.y);
+        const Label real = world->labelAt(at), believed = apriori->labelAt(at);
+        const auto& sup = supervisor.update(o.laser->stamp, z, believed);
+        ++frames;
+        acc_observer.add(z == real);
+        acc_map_says.add(believed == real);
+        if (!table.isCompatible(real, believed)) {
+          if (changed_since < 0.0) {
+            changed_since = o.laser->stamp;
+            ++changed_areas;
+          }
+          if (o.laser->stamp - changed_since >= settle) flagged.add(!sup.consistent);
+          follows.add(z == real);
+          follows_compatible.add(table.isCompatible(z, real));
+          changed_last = o.laser->stamp;
+        } else {
+          changed_since = -1.0;
+          if (real != believed) {
+            tolerated_follows.add(z == real);
+          } else if (o.laser->stamp - changed_last <= table.recovery_hold) {
+            ++recovering;
           } else {
-            changed_since = -1.0;
-            if (real != believed) {
-              tolerated_follows.add(z == real);
-            } else if (o.laser->stamp - changed_last <= table.recovery_hold) {
-              ++recovering;
-            } else {
-              consistent_right.add(sup.consistent);
-            }
+            consistent_right.add(sup.consistent);
           }
         }
       }
