@@ -10,6 +10,7 @@ duration: 470
 seed: 31
 season: summer
 actors:
-  # standing beside lane d03|d04 (people in view, SPEC's validation condition)
-  - {type: person, path: [[12.2, 40.0], [12.2, 41.0]], speed: 0.3, start: 0.0}
+  # standing beside lane d03|d04, 1.6 m off its centre line: in view (SPEC's validation
+  # condition) but outside the tractor's footprint and stop margin (closed loop passes)
+  - {type: person, path: [[12.85, 40.0], [12.85, 41.0]], speed: 0.3, start: 0.0}
 faults: []

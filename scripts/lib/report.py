@@ -120,11 +120,42 @@ def draw_map(ax, m):
         ax.plot(p[:, 0], p[:, 1], color='#555', lw=2)
 
 
+def tree_points(m):
+    """Trunk positions of a map (rounded to 1 cm), the loader's rule."""
+    out = set()
+    for r in m['rows']:
+        s, e = np.array(r['start']), np.array(r['end'])
+        n = int(math.floor(np.linalg.norm(e - s) / r['tree_spacing'] + 1e-9)) + 1
+        u = (e - s) / np.linalg.norm(e - s)
+        missing = set(r.get('missing_trees', []))
+        for i in range(n):
+            if i not in missing:
+                p = s + i * r['tree_spacing'] * u
+                out.add((round(float(p[0]), 2), round(float(p[1]), 2)))
+    return out
+
+
+def draw_map_difference(ax, world, stack):
+    """Where the stack's a-priori map differs from the world (map errors staged with
+    scripts/demo --map): trees only the map has (red x), trees only the world has (blue +).
+    Returns the number of each."""
+    w, s = tree_points(world), tree_points(stack)
+    only_map, only_world = sorted(s - w), sorted(w - s)
+    if only_map:
+        p = np.array(only_map)
+        ax.plot(p[:, 0], p[:, 1], 'x', color='#d62728', ms=4, label='tree in the map only')
+    if only_world:
+        p = np.array(only_world)
+        ax.plot(p[:, 0], p[:, 1], '+', color='#1f3fd6', ms=5, label='tree in the world only')
+    return len(only_map), len(only_world)
+
+
 def main():
     ap = argparse.ArgumentParser(description='Orchard Supervisor mission report')
     ap.add_argument('bag')
     ap.add_argument('dir')
-    ap.add_argument('--map', required=True)
+    ap.add_argument('--map', required=True, help='the world map (the scenario\'s)')
+    ap.add_argument('--stack-map', help='the a-priori map the stack was given, if another')
     ap.add_argument('--title', default='Orchard Supervisor mission report')
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
@@ -140,6 +171,11 @@ def main():
     # Trajectory over the map.
     fig, ax = plt.subplots(figsize=(9, 9))
     draw_map(ax, m)
+    if a.stack_map and os.path.realpath(a.stack_map) != os.path.realpath(a.map):
+        stack, _ = load_map(a.stack_map)
+        n_map, n_world = draw_map_difference(ax, m, stack)
+        metrics['map_difference'] = {'stack_map': os.path.abspath(a.stack_map),
+                                     'trees_in_map_only': n_map, 'trees_in_world_only': n_world}
     if len(truth):
         ax.plot(truth[:, 1], truth[:, 2], color='k', lw=1.0, label='ground truth')
         dist = float(np.sum(np.hypot(np.diff(truth[:, 1]), np.diff(truth[:, 2]))))

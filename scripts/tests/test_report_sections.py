@@ -130,11 +130,12 @@ def write_bag(path_, full=True):
                           path([(SPEED * i * DT, 0.0) for i in range(k + 1)], k), t)
 
 
-def run_report(tmp_path, full):
+def run_report(tmp_path, full, world=MAP, stack=None):
     bag = str(tmp_path / 'synthetic.bag')
     write_bag(bag, full)
     out = tmp_path / 'report'
-    r = subprocess.run(['/usr/bin/python3', REPORT, bag, str(out), '--map', MAP],
+    r = subprocess.run(['/usr/bin/python3', REPORT, bag, str(out), '--map', world] +
+                       (['--stack-map', stack] if stack else []),
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
     with open(out / 'metrics.json') as f:
@@ -190,3 +191,16 @@ def test_sections_are_silent_without_their_topics(tmp_path):
     assert not [f for f in files if f.startswith(('semantic_', 'mission_'))]
     assert 'semantic:' not in stdout and 'mission:' not in stdout
     assert 'trajectory.png' in files  # the rest of the report is still there
+
+
+def test_the_report_draws_where_the_stack_map_differs_from_the_world(tmp_path):
+    # World: rows d03 and d04 grubbed out (scenarios/map_errors); the stack believes the
+    # default orchard: the trees of d03 (73) and d04 (73, one missing) are in the map only.
+    world = os.path.join(ROOT, 'maps', 'map_errors', 'grubbed_rows.yaml')
+    metrics, files, _ = run_report(tmp_path, full=False, world=world, stack=MAP)
+    assert metrics['map_difference']['trees_in_map_only'] == 73 + 72
+    assert metrics['map_difference']['trees_in_world_only'] == 0
+    assert 'trajectory.png' in files
+    # The same map twice: nothing to draw, no key.
+    metrics, _, _ = run_report(tmp_path, full=False, world=MAP, stack=MAP)
+    assert 'map_difference' not in metrics

@@ -3,9 +3,9 @@
 The world of scenarios/map_errors/grubbed_rows.yaml has rows d03 and d04 grubbed out; the
 stack believes maps/default_orchard.yaml. The map-free observer must see open ground there
 and the supervisor flag the map: inconsistent on > 80 % of the changed frames from 2 s after
-entering (the benchmark measures 86.8 %: the 2 s inconsistency hold plus the observer's lag
+entering (the benchmark measures 86.7 %: the 2 s inconsistency hold plus the observer's lag
 at each of the three lane entries), the observer's state compatible with the world's
-(headland or open field on open ground) on > 85 % (measured 89.4 %), and well ahead of the
+(headland or open field on open ground) on > 85 % (measured 89.3 %), and well ahead of the
 "map says" baseline, which is wrong on every changed frame. Where the map is right (the default
 scenario with its own map) the supervisor stays consistent on >= 99 % of the frames (measured
 100 %). That the observer's input reads no map is a gtest of orchard_semantic
