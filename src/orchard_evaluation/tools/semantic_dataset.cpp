@@ -7,10 +7,8 @@
 //
 // usage: semantic_dataset --scenario FILE --out CSV [--seed N] [--duration S]
 //                         [--repo-root DIR] [--quiet]
-#include <unistd.h>
 
 #include <Eigen/Geometry>
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -56,10 +54,7 @@ int main(int argc, char** argv) {
     orchard_semantic::DatasetBuilder builder(orchard_evaluation::datasetOptions(params));
     orchard_evaluation::SemanticFeed feed(params);
 
-    const bool tty = ::isatty(STDERR_FILENO) != 0;
-    const auto wall0 = std::chrono::steady_clock::now();
-    int last_pct = -1;
-    const double total = scenario.duration;
+    orchard_evaluation::SimProgress progress("semantic_dataset", scenario.duration, quiet);
     while (!sim.finished()) {
       const orchard_sim::SimOutputs& o = sim.step();
       if (o.truth) {
@@ -68,24 +63,12 @@ int main(int argc, char** argv) {
         builder.addLabel(s.t, static_cast<int>(o.label));
       }
       feed.feed(o, builder);
-      const int pct = static_cast<int>(100.0 * sim.time() / total);
-      if (!quiet && pct != last_pct && (tty || pct % 10 == 0)) {
-        last_pct = pct;
-        const double wall =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-        std::fprintf(
-            stderr,
-            tty ? "\rsemantic_dataset: [%-40s] %3d%% %6.1f / %.0f s, %.1fx real time"
-                : "semantic_dataset: [%-40s] %3d%% %6.1f / %.0f s, %.1fx real time\n",
-            std::string(static_cast<std::size_t>(std::min(pct, 100) * 40 / 100), '#').c_str(), pct,
-            sim.time(), total, wall > 0 ? sim.time() / wall : 0.0);
-      }
+      progress.update(sim.time());
     }
-    if (!quiet && tty) std::fprintf(stderr, "\n");
+    progress.done();
     orchard_semantic::writeSamplesCsv(builder.samples(), out);
     const auto& st = builder.stats();
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    const double wall = progress.wall();
     std::printf(
         "semantic_dataset: %zu samples (%zu unlabelled, %zu without a fresh cloud) from %.1f s "
         "simulated in %.1f s wall -> %s\n"

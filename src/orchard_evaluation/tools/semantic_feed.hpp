@@ -5,7 +5,12 @@
 // pose and labels are the caller's (true pose, or another).
 #pragma once
 
+#include <unistd.h>
+
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <functional>
 #include <iostream>
 #include <optional>
@@ -80,6 +85,45 @@ inline Eigen::Isometry3f mountTransform(const orchard_sim::Mount& m) {
   T.translation() = m.xyz;
   return T.cast<float>();
 }
+
+/// A progress bar of a simulated run on stderr: redrawn in place on a terminal, a line every
+/// 10 % otherwise; silent when quiet.
+class SimProgress {
+ public:
+  SimProgress(const char* tool, double total, bool quiet)
+      : tool_(tool),
+        total_(total),
+        quiet_(quiet),
+        tty_(::isatty(STDERR_FILENO) != 0),
+        wall0_(std::chrono::steady_clock::now()) {}
+  /// s of wall time since the start.
+  double wall() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  }
+  void update(double sim_time) {
+    const int pct = static_cast<int>(100.0 * sim_time / total_);
+    if (quiet_ || pct == last_pct_ || !(tty_ || pct % 10 == 0)) return;
+    last_pct_ = pct;
+    const double w = wall();
+    std::fprintf(stderr,
+                 tty_ ? "\r%s: [%-40s] %3d%% %6.1f / %.0f s, %.1fx real time"
+                      : "%s: [%-40s] %3d%% %6.1f / %.0f s, %.1fx real time\n",
+                 tool_,
+                 std::string(static_cast<std::size_t>(std::min(pct, 100) * 40 / 100), '#').c_str(),
+                 pct, sim_time, total_, w > 0 ? sim_time / w : 0.0);
+  }
+  /// Ends the bar's line on a terminal.
+  void done() const {
+    if (!quiet_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  const char* tool_;
+  double total_;
+  bool quiet_, tty_;
+  std::chrono::steady_clock::time_point wall0_;
+  int last_pct_ = -1;
+};
 
 /// Dataset options with the simulator's laser mount.
 inline orchard_semantic::DatasetOptions datasetOptions(const orchard_sim::SimulationParams& p) {

@@ -24,10 +24,8 @@
 // usage: semantic_map_check --scenario FILE [--map APRIORI] [--model FILE] [--supervisor FILE]
 //                           [--seed N] [--duration S] [--settle S] [--json OUT] [--quiet]
 //                           [--repo-root DIR]
-#include <unistd.h>
 
 #include <Eigen/Geometry>
-#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -136,8 +134,7 @@ int main(int argc, char** argv) {
     double changed_last = -1e300;  // the last changed frame
     std::size_t recovering = 0;
     std::size_t frames = 0, changed_areas = 0;
-    int last_pct = -1;
-    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    orchard_evaluation::SimProgress progress("semantic_map_check", scenario.duration, quiet);
     while (!sim.finished()) {
       const orchard_sim::SimOutputs& o = sim.step();
       if (o.truth) {
@@ -177,18 +174,9 @@ int main(int argc, char** argv) {
           }
         }
       }
-      const int pct = static_cast<int>(100.0 * sim.time() / scenario.duration);
-      if (!quiet && pct != last_pct && (tty || pct % 10 == 0)) {
-        last_pct = pct;
-        std::fprintf(
-            stderr,
-            tty ? "\rsemantic_map_check: [%-40s] %3d%% %6.1f s"
-                : "semantic_map_check: [%-40s] %3d%% %6.1f s\n",
-            std::string(static_cast<std::size_t>(std::min(pct, 100) * 40 / 100), '#').c_str(), pct,
-            sim.time());
-      }
+      progress.update(sim.time());
     }
-    if (!quiet && tty) std::fprintf(stderr, "\n");
+    progress.done();
     std::printf(
         "semantic_map_check: %s, a-priori map %s: %zu frames, %zu changed areas entered\n"
         "  inconsistency flagged in the changed area (from %.1f s after entering): %s\n"

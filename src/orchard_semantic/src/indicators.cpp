@@ -599,7 +599,6 @@ void WallMemory::reset() {
   cells_.clear();
   has_last_ = false;
   odometer_ = 0.0;
-  has_axis_ = false;
   seen_axis_ = false;
 }
 
@@ -634,15 +633,13 @@ WallExtent WallMemory::update(double stamp, const Pose2& pose,
   // the profile's axis: the one seen now, else the last one seen within the memory distance,
   // else the heading; oriented with the heading
   if (std::isfinite(axis_yaw)) {
-    has_axis_ = seen_axis_ = true;
+    seen_axis_ = true;
     axis_yaw_ = axis_yaw;
     axis_odo_ = odometer_;
-  } else if (has_axis_ && odometer_ - axis_odo_ > p_.wall_memory_distance) {
-    has_axis_ = false;
   }
-  none.lane_travel =
-      seen_axis_ ? std::min(odometer_ - axis_odo_, p_.lane_travel_max) : p_.lane_travel_max;
-  double ayaw = has_axis_ ? axis_yaw_ : pose.yaw;
+  const double since_axis = odometer_ - axis_odo_;  // travel since the lane axis was seen
+  none.lane_travel = seen_axis_ ? std::min(since_axis, p_.lane_travel_max) : p_.lane_travel_max;
+  double ayaw = seen_axis_ && since_axis <= p_.wall_memory_distance ? axis_yaw_ : pose.yaw;
   if (std::cos(ayaw - pose.yaw) < 0.0) ayaw += M_PI;
   const double ca = std::cos(ayaw), sa = std::sin(ayaw);
   // The profile reaches wall_gap_fill beyond the reported window on both ends, so that the holes

@@ -376,8 +376,8 @@ class WallMemory {
   double last_t_ = 0.0;
   Pose2 last_pose_;
   double odometer_ = 0.0;
-  bool has_axis_ = false, seen_axis_ = false;
-  double axis_yaw_ = 0.0, axis_odo_ = 0.0;
+  bool seen_axis_ = false;                  ///< a lane axis was given since the last reset
+  double axis_yaw_ = 0.0, axis_odo_ = 0.0;  ///< the last one, and the odometer then
 };
 
 /// All indicators of a frame, from perception alone. `cloud_base` may be empty (stereo dropout:
