@@ -45,8 +45,10 @@ struct Simulation::Impl {
         params(p),
         open_loop(ol),
         world(*map, scenario, p.world),
+        // The approach is driven open loop only: closed loop starts where the stack is told the
+        // tractor stands (check_scenario: the default route's start, or `start:`).
         route(prependApproach(makeSerpentineRoute(route_map ? *route_map : *map, p.route),
-                              s.approach, p.route)),
+                              ol ? s.approach : std::vector<Eigen::Vector2d>{}, p.route)),
         gps(p.gps, s.seed * 7919 + 1),
         odometry(p.odometry, s.seed * 7919 + 2),
         laser_rng(s.seed * 7919 + 3),

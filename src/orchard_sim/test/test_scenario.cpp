@@ -155,6 +155,43 @@ TEST(Scenario, StartPoseIsWhereTheTractorStands) {
   EXPECT_NEAR(sd.truth().y, sd.route().points[0].p.y(), 1e-9);
 }
 
+TEST(Scenario, TheApproachIsDrivenOpenLoopOnlyAndClosedLoopStartsWhereTheStackIsTold) {
+  TempDir tmp;
+  // From the road (open field) at y = -26 towards the first lane.
+  const Scenario s =
+      loadScenario(tmp.write("a.yaml",
+                             "map: maps/default_orchard.yaml\n"
+                             "approach: [[40.0, -26.0], [8.0, -26.0], [2.25, -20.0]]\n"),
+                   kRepo);
+  ASSERT_EQ(s.approach.size(), 3u);
+  auto map = std::make_shared<const orchard_map::OrchardMap>(
+      orchard_map::OrchardMap::loadFile(s.map_file));
+  const Simulation plain(
+      loadScenario(tmp.write("p.yaml", "map: maps/default_orchard.yaml\n"), kRepo), map,
+      SimulationParams(), true);
+  const Point2 lane_start = plain.route().points[0].p;
+  // Open loop: on the first waypoint facing the next, and the route reaches the lane's start.
+  Simulation open(s, map, SimulationParams(), true);
+  EXPECT_DOUBLE_EQ(open.truth().x, 40.0);
+  EXPECT_DOUBLE_EQ(open.truth().y, -26.0);
+  EXPECT_NEAR(open.truth().yaw, M_PI, 1e-9);
+  const auto& pts = open.route().points;
+  const auto at_lane = std::find_if(pts.begin(), pts.end(), [&](const RoutePoint& rp) {
+    return (rp.p - lane_start).norm() < 1e-9;
+  });
+  ASSERT_NE(at_lane, pts.end());
+  EXPECT_EQ(open.route().tasks[static_cast<std::size_t>(pts.front().task)], "approach");
+  // Closed loop: at the default route's start, where check_scenario tells the stack it stands.
+  Simulation closed(s, map, SimulationParams(), false);
+  EXPECT_NEAR(closed.truth().x, lane_start.x(), 1e-9);
+  EXPECT_NEAR(closed.truth().y, lane_start.y(), 1e-9);
+  // A waypoint is two numbers.
+  EXPECT_THROW(
+      loadScenario(tmp.write("b.yaml", "map: maps/default_orchard.yaml\napproach: [[1.0]]\n"),
+                   kRepo),
+      DataFileError);
+}
+
 TEST(Scenario, ScalarMagnitudeIsAOneElementList) {
   TempDir tmp;
   const Scenario s = loadScenario(

@@ -69,7 +69,8 @@ struct Scenario {
   /// Optional `approach: [[x, y], ...]` (map frame): waypoints the OPEN-LOOP route drives
   /// before the default route, joined to its first lane by a straight lead of 8 m along the
   /// lane (e.g. from a farm road in open field); without `start:` the tractor stands on the
-  /// first waypoint facing the next. Closed loop drives the mission instead.
+  /// first waypoint facing the next. Ignored in closed loop (the mission is driven from the
+  /// default route's start or `start:`, where the stack is told the tractor stands).
   std::vector<Eigen::Vector2d> approach;
 };
 
