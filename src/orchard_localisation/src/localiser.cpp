@@ -1379,6 +1379,8 @@ void Localiser::setSemanticState(double t, const std::string& state, bool row_fe
   impl_->add(std::move(in), "semantic");
 }
 
+bool Localiser::rowFeaturesTrusted() const { return impl_->rows_trusted; }
+
 void Localiser::flush(double t) { impl_->process(t); }
 
 void Localiser::initialise(double t, const Eigen::Vector3d& pose,

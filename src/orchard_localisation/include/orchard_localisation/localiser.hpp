@@ -243,6 +243,8 @@ class Localiser {
   /// supervisor layers its automaton with, and whether the semantic supervisor trusts the
   /// row features (false: the row localiser is switched off).
   void setSemanticState(double t, const std::string& state, bool row_features_trusted = true);
+  /// Whether the semantic supervisor's last word (processed so far) trusts the row features.
+  bool rowFeaturesTrusted() const;
   /// Processes everything queued up to `t` (or up to newest - reorder_delay by default).
   void flush(double t);
 
