@@ -459,14 +459,21 @@ def bench_semantic(root, quick):
         len(train), 'yes' if reproduced else 'NO'))
 
 
-MAP_ERROR_SCENARIOS = ('grubbed_rows', 'row_end_cleared', 'dense_now_sparse')
+# (scenario, the stack's a-priori map, simulated s, route): the world is the scenario's own
+# map; the route is the a-priori map's, or the world's where the map lacks the lanes
+MAP_ERROR_SCENARIOS = (('grubbed_rows', 'default_orchard.yaml', 470, 'map'),
+                       ('row_end_cleared', 'default_orchard.yaml', 470, 'map'),
+                       ('dense_now_sparse', 'default_orchard.yaml', 470, 'map'),
+                       ('row_planted', 'map_errors/grubbed_rows.yaml', 470, 'world'),
+                       ('block_shifted', 'default_orchard.yaml', 470, 'map'),
+                       ('cherry_cleared', 'default_orchard.yaml', 1250, 'map'))
 
 
 def bench_semantic_map_errors(root, quick):
     """Issue 14: the semantic supervisor against a wrong a-priori map (semantic_map_check:
-    the world of scenarios/map_errors/*.yaml, the stack's map maps/default_orchard.yaml; open
-    loop, in-process, the true pose), and on the default scenario with its own map (where the
-    map is right). Targets: inconsistency flagged on >= 95 % of the changed frames from 2 s
+    the world of scenarios/map_errors/*.yaml, the stack's map maps/default_orchard.yaml or, for
+    row_planted, the grubbed_rows world; open loop, in-process, the true pose), and on the
+    default scenario with its own map (where the map is right). Targets: inconsistency flagged on >= 95 % of the changed frames from 2 s
     after entering the changed area, the state following the world there (>= 95 %),
     consistent on >= 99 % of the frames where the map is right; beside the "map says"
     baseline (state = the a-priori map at the pose)."""
@@ -474,15 +481,17 @@ def bench_semantic_map_errors(root, quick):
     print('semantic supervisor against a wrong map (map-error scenarios):', flush=True)
     tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
                         'semantic_map_check')
-    apriori = os.path.join(root, 'maps', 'default_orchard.yaml')
-    runs = [(n, os.path.join(root, 'scenarios', 'map_errors', n + '.yaml'), apriori)
-            for n in (MAP_ERROR_SCENARIOS[:1] if quick else MAP_ERROR_SCENARIOS)]
-    runs.append(('default (map right)', os.path.join(root, 'scenarios', 'default.yaml'), None))
+    runs = [(n, os.path.join(root, 'scenarios', 'map_errors', n + '.yaml'),
+             os.path.join(root, 'maps', m), d, r)
+            for n, m, d, r in (MAP_ERROR_SCENARIOS[:1] if quick else MAP_ERROR_SCENARIOS)]
+    runs.append(('default (map right)', os.path.join(root, 'scenarios', 'default.yaml'), None,
+                 470, 'map'))
     with tempfile.TemporaryDirectory() as tmp:
         procs = []
-        for k, (name, scen, m) in enumerate(runs):
+        for k, (name, scen, m, duration, route) in enumerate(runs):
             js = os.path.join(tmp, '%d.json' % k)
-            cmd = [tool, '--scenario', scen, '--json', js, '--quiet', '--duration', '470']
+            cmd = [tool, '--scenario', scen, '--json', js, '--quiet', '--duration', str(duration),
+                   '--route', route]
             if m:
                 cmd += ['--map', m]
             procs.append((name, js, subprocess.Popen(cmd, stdout=subprocess.PIPE,

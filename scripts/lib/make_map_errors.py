@@ -10,6 +10,19 @@ with one change, its zones (the ground truth) redrawn to match:
   dense_now_sparse the dense block thinned to a sparse one (a tree every 3 m, smaller
                    canopies): tolerated by the supervisor's table (sparse seen where the map
                    says dense), the observer should follow the world
+  block_shifted    the dense block planted one lane (4.5 m) further west than the map says:
+                   inside the block the lanes look alike (rows are periodic: neither the
+                   semantic level nor the laser row lines can see the shift there), at its
+                   west edge a planted strip the map calls open ground, at its east edge the
+                   map's lanes d05|d06 and d06|s01 are a 12 m strip with a row on one side
+  cherry_cleared   the north half of cherry rows c01 and c02 cleared (last trees at y = 35),
+                   in the treatment area: the map says dense trees and spraying where the
+                   ground is open (the mission's map-error rostest drives lane c01|c02);
+                   the world's treatment area ends with the trees
+
+A row planted that the map lacks needs no world of its own: it is the grubbed_rows world
+read the other way round (scenarios/map_errors/row_planted.yaml: the world is the default
+orchard, the stack is given maps/map_errors/grubbed_rows.yaml).
 
     make_map_errors.py [--out-dir maps/map_errors]
 
@@ -107,8 +120,58 @@ def dense_now_sparse(m):
     return 'the dense block d01-d06 thinned to a sparse one (a tree every 3 m)'
 
 
+def shift_poly(poly, dx):
+    return [[p[0] + dx, p[1]] for p in poly]
+
+
+def block_shifted(m):
+    dx = -4.5
+    for r in m['rows']:
+        if r['id'].startswith('d'):
+            r['start'] = [r['start'][0] + dx, r['start'][1]]
+            r['end'] = [r['end'][0] + dx, r['end'][1]]
+    # the dense block's own zones move with it (its dense zone and north row-end band); the
+    # south row-end band, shared by all blocks, loses the strip the block left
+    x0, x1 = -2.25, 27.5
+    zones = []
+    for z in m['zones']:
+        bx0, bx1, by0, by1 = box_of(z['polygon'])
+        if z['label'] in ('dense_trees', 'end_of_row') and (bx0, bx1) == (x0, x1):
+            z = {'label': z['label'], 'polygon': shift_poly(z['polygon'], dx)}
+        zones.append(z)
+    zones = cut_x(zones, 'end_of_row', x1 + dx, x1, None, 3.0)
+    zones.append({'label': 'end_of_row', 'polygon': rect(x0 + dx, x0, -2.0, 3.0)})
+    m['zones'] = zones
+    return 'the dense block d01-d06 planted 4.5 m further west (x -4.5 .. 18)'
+
+
+def cherry_cleared(m):
+    last = 35.0
+    for r in m['rows']:
+        if r['id'] in ('c01', 'c02'):
+            n = int(round((r['end'][1] - r['start'][1]) / r['tree_spacing'])) + 1
+            keep = int(last / r['tree_spacing'] + 1e-9)
+            r['missing_trees'] = sorted(set(k for k in r.get('missing_trees', []) if k <= keep) |
+                                        set(range(keep + 1, n)))
+    # from the block's west edge to the middle of lane c02|c03: the row-end band moves to the
+    # new last trees, open ground beyond them up to the north headland
+    x0, x1 = 57.5, 70.5
+    m['zones'] = cut_x(m['zones'], 'dense_trees', x0, x1, last - 3.0, None)
+    m['zones'] = cut_x(m['zones'], 'end_of_row', x0, x1, 60.0, None)
+    m['zones'].append({'label': 'end_of_row', 'polygon': rect(x0, x1, last - 3.0, last + 2.0)})
+    for a in m['treatment_areas']:
+        if a['name'] == 'cherry_block':
+            b = box_of(a['polygon'])
+            a['polygon'] = [[b[0], b[2]], [x1, b[2]], [x1, last + 1.5], [b[0], last + 1.5]]
+            m['treatment_areas'].append({'name': 'cherry_block_east', 'tools': a['tools'],
+                                         'polygon': rect(x1, b[1], b[2], b[3])})
+            break
+    return 'the north half of rows c01 and c02 cleared (last trees at y = %.0f)' % last
+
+
 VARIANTS = {'grubbed_rows': grubbed_rows, 'row_end_cleared': row_end_cleared,
-            'dense_now_sparse': dense_now_sparse}
+            'dense_now_sparse': dense_now_sparse, 'block_shifted': block_shifted,
+            'cherry_cleared': cherry_cleared}
 
 
 def main(argv=None):

@@ -8,7 +8,10 @@ at each of the three lane entries), the observer's state compatible with the wor
 (headland or open field on open ground) on > 85 % (measured 89.3 %), and well ahead of the
 "map says" baseline, which is wrong on every changed frame. Where the map is right (the default
 scenario with its own map) the supervisor stays consistent on >= 99 % of the frames (measured
-100 %). That the observer's input reads no map is a gtest of orchard_semantic
+100 %). The other way round (scenarios/map_errors/row_planted.yaml: the world is the default
+orchard, the map the grubbed-rows world; winter, a seed no parameter was chosen on) the rows
+the map lacks must be flagged and seen as dense trees on >= 95 % of the changed frames, the
+issue's targets (measured 100 % and 97.9 %). That the observer's input reads no map is a gtest of orchard_semantic
 (RowLines.TheFrameDoesNotDependOnAnythingButTheSensors).
 """
 import json
@@ -20,10 +23,10 @@ TOOL = os.environ.get('SEMANTIC_MAP_CHECK', 'semantic_map_check')
 DEFAULT_MAP = os.path.join(ROOT, 'maps', 'default_orchard.yaml')
 
 
-def run(tmp_path, scenario, apriori=None, duration=470.0):
+def run(tmp_path, scenario, apriori=None, duration=470.0, route='map'):
     js = tmp_path / (os.path.basename(scenario) + '.json')
     cmd = [TOOL, '--scenario', os.path.join(ROOT, scenario), '--json', str(js), '--quiet',
-           '--duration', str(duration)]
+           '--duration', str(duration), '--route', route]
     if apriori:
         cmd += ['--map', apriori]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
@@ -42,6 +45,17 @@ def test_grubbed_rows_are_flagged_and_seen_as_open_ground(tmp_path):
     assert ev['follows_world_compatible']['frames'] > 3000
 
 
+def test_rows_the_map_lacks_are_flagged_and_seen_as_trees(tmp_path):
+    grubbed = os.path.join(ROOT, 'maps', 'map_errors', 'grubbed_rows.yaml')
+    ev = run(tmp_path, 'scenarios/map_errors/row_planted.yaml', grubbed, route='world')
+    assert ev['changed_areas'] >= 3  # the world's lanes d02|d03, d03|d04 and d04|d05
+    assert ev['flagged']['value'] >= 0.95
+    assert ev['follows_world']['value'] >= 0.95
+    assert ev['consistent_where_right']['value'] >= 0.99
+    # the map says open field over a third of the run: "map says" is wrong there
+    assert ev['accuracy_map_says']['value'] < 0.7 < ev['accuracy_observer']['value']
+
+
 def test_a_right_map_stays_consistent(tmp_path):
     ev = run(tmp_path, 'scenarios/default.yaml', None, duration=300.0)
     assert ev['flagged']['frames'] == 0
@@ -56,3 +70,7 @@ def test_bad_input_names_the_file(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
     assert 'missing.yaml' in proc.stderr
+    proc = subprocess.run([TOOL, '--scenario', os.path.join(ROOT, 'scenarios', 'default.yaml'),
+                           '--route', 'nowhere', '--quiet'],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2

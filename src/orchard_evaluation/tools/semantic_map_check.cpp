@@ -1,6 +1,7 @@
 // The semantic supervision against a WRONG a-priori map, in-process and ROS-free: the
 // simulator builds the scenario's world (its `map:`) and drives, open loop, the default route
-// of the a-priori map (--map; the stack's belief); every laser scan is turned into a frame
+// of the a-priori map (--map; the stack's belief), or of the world with --route world (rows
+// the map lacks are driven only so); every laser scan is turned into a frame
 // exactly as the semantic nodelet does (DatasetBuilder: map-free indicators, the latest stereo
 // cloud), quantised by the model and fed to the observer, and the semantic supervisor compares
 // the observer's state with the a-priori map's label at the pose. The pose is the true one
@@ -22,8 +23,8 @@
 //    against the world, over all frames.
 //
 // usage: semantic_map_check --scenario FILE [--map APRIORI] [--model FILE] [--supervisor FILE]
-//                           [--seed N] [--duration S] [--settle S] [--json OUT] [--quiet]
-//                           [--repo-root DIR]
+//                           [--seed N] [--duration S] [--settle S] [--route map|world]
+//                           [--json OUT] [--quiet] [--repo-root DIR]
 
 #include <Eigen/Geometry>
 #include <cstdio>
@@ -44,7 +45,8 @@ namespace {
 void usage() {
   std::cerr << "usage: semantic_map_check --scenario FILE [--map APRIORI] [--model FILE]\n"
                "                          [--supervisor FILE] [--seed N] [--duration S]\n"
-               "                          [--settle S] [--json OUT] [--quiet]\n";
+               "                          [--settle S] [--route map|world] [--json OUT]\n"
+               "                          [--quiet]\n";
 }
 
 struct Ratio {
@@ -79,6 +81,7 @@ int main(int argc, char** argv) {
   std::string supervisor_file =
       args.repo_root + "/src/orchard_semantic/config/semantic_supervisor.yaml";
   double settle = 2.0;
+  std::string route = "map";
   const int parsed =
       args.parse(argc, argv, "semantic_map_check", usage,
                  [&](const std::string& a, const std::function<std::string()>& next) {
@@ -90,6 +93,8 @@ int main(int argc, char** argv) {
                      supervisor_file = next();
                    } else if (a == "--settle") {
                      settle = std::stod(next());
+                   } else if (a == "--route") {
+                     route = next();
                    } else if (a == "--json") {
                      json_out = next();
                    } else {
@@ -98,7 +103,7 @@ int main(int argc, char** argv) {
                    return true;
                  });
   if (parsed != 0) return parsed == 1 ? 0 : 2;
-  if (args.scenario.empty() || !(settle >= 0.0)) {
+  if (args.scenario.empty() || !(settle >= 0.0) || (route != "map" && route != "world")) {
     usage();
     return 2;
   }
@@ -124,7 +129,8 @@ int main(int argc, char** argv) {
     const os::SemanticSupervisorConfig& table = supervisor.config();
 
     const orchard_sim::SimulationParams params;
-    orchard_sim::Simulation sim(scenario, world, params, /*open_loop=*/true, apriori);
+    orchard_sim::Simulation sim(scenario, world, params, /*open_loop=*/true,
+                                route == "world" ? world : apriori);
     os::DatasetBuilder builder(orchard_evaluation::datasetOptions(params));
     orchard_evaluation::SemanticFeed feed(params);
 
