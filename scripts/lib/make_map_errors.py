@@ -87,14 +87,19 @@ def grubbed_rows(m):
     return 'rows d03 and d04 grubbed out (x %.3f .. %.3f is open ground)' % (x0, x1)
 
 
-def row_end_cleared(m):
-    last = 75.0
+def clear_beyond(m, ids, last):
+    """Removes the trees of rows `ids` beyond y = last (rows running north from y = 0)."""
     for r in m['rows']:
-        if r['id'] in ('d05', 'd06'):
+        if r['id'] in ids:
             n = int(round((r['end'][1] - r['start'][1]) / r['tree_spacing'])) + 1
             keep = int(last / r['tree_spacing'] + 1e-9)
             r['missing_trees'] = sorted(set(k for k in r.get('missing_trees', []) if k <= keep) |
                                         set(range(keep + 1, n)))
+
+
+def row_end_cleared(m):
+    last = 75.0
+    clear_beyond(m, ('d05', 'd06'), last)
     # lane d05|d06 (x 18 .. 22.5): its end of row band moves to the new last trees, a headland
     # beyond them
     x0, x1 = 18.0, 22.5
@@ -147,12 +152,7 @@ def block_shifted(m):
 
 def cherry_cleared(m):
     last = 35.0
-    for r in m['rows']:
-        if r['id'] in ('c01', 'c02'):
-            n = int(round((r['end'][1] - r['start'][1]) / r['tree_spacing'])) + 1
-            keep = int(last / r['tree_spacing'] + 1e-9)
-            r['missing_trees'] = sorted(set(k for k in r.get('missing_trees', []) if k <= keep) |
-                                        set(range(keep + 1, n)))
+    clear_beyond(m, ('c01', 'c02'), last)
     # from the block's west edge to the middle of lane c02|c03: the row-end band moves to the
     # new last trees, open ground beyond them up to the north headland
     x0, x1 = 57.5, 70.5

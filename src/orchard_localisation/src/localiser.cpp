@@ -54,10 +54,6 @@ struct Later {
   }
 };
 
-bool rowState(const std::string& s) {
-  return s == "dense_trees" || s == "sparse_trees" || s == "end_of_row";
-}
-
 struct GpsFix {
   double t = 0.0;
   Eigen::Vector2d p = Eigen::Vector2d::Zero();
@@ -519,6 +515,33 @@ struct Localiser::Impl : FilterState {
   // trusted for ever. (The residual model's sensors are checked to be the automaton's when
   // it loads; the residual sets against the constraint model likewise.)
   void validateAcrossFiles() const {
+    // The semantic states are the semantic level's (orchard_msgs/SemanticState names): the
+    // automaton and the constraint model must each know all of them and no other, or a state
+    // the observer publishes would be ignored here.
+    for (int i = 1; i <= orchard_map::kNumLabels; ++i) {
+      const std::string name = orchard_map::labelName(static_cast<orchard_map::Label>(i));
+      if (!smodel.semanticIndex(name))
+        throw orchard_common::DataFileError(
+            cfg.supervisor_file, 0, "semantic_states", name,
+            "missing: a state the semantic level publishes (orchard_msgs/SemanticState)");
+      const auto& declared = cmodel.semanticStates();
+      if (!declared.empty() && std::find(declared.begin(), declared.end(), name) == declared.end())
+        throw orchard_common::DataFileError(
+            cfg.constraint_model_file, 0, "semantic_states", name,
+            "missing: a state the semantic level publishes (orchard_msgs/SemanticState)");
+    }
+    for (const auto& st : smodel.semanticStates())
+      if (!orchard_map::labelFromName(st.name))
+        throw orchard_common::DataFileError(
+            cfg.supervisor_file, 0, "semantic_states." + st.name, st.name,
+            "not a state of the semantic level (open_field, headland, dense_trees, "
+            "sparse_trees, end_of_row)");
+    for (const auto& name : cmodel.semanticStates())
+      if (!orchard_map::labelFromName(name))
+        throw orchard_common::DataFileError(
+            cfg.constraint_model_file, 0, "semantic_states", name,
+            "not a state of the semantic level (open_field, headland, dense_trees, "
+            "sparse_trees, end_of_row)");
     static const char* const kInputs[] = {"gps", "gyro", "encoder", "steering", "laser_rows"};
     for (const std::string& s : smodel.sensors()) {
       const std::string field = "sensors." + s;
@@ -546,13 +569,20 @@ struct Localiser::Impl : FilterState {
 
   bool fused(const std::string& s) const {
     if (!superviseOn()) {
-      if (s == "laser_rows") return rowState(semantic) && rows_trusted;
+      if (s == "laser_rows") return rowsAvailable(semantic) && rows_trusted;
       return true;
     }
     const auto f = sup->fusedSensors();
     if (std::find(f.begin(), f.end(), s) == f.end()) return false;
     if (s == "laser_rows" && !rows_trusted) return false;
     return true;
+  }
+
+  // The automaton's semantic_states decide where the laser can see rows (not a list in C++).
+  bool rowsAvailable(const std::string& state) const {
+    const auto st = smodel.semanticIndex(state);
+    const auto rows = smodel.sensorIndex("laser_rows");
+    return st && (!rows || !smodel.semanticStates()[*st].unavailable[*rows]);
   }
 
   bool fresh(double t_sensor, double now) const { return now - t_sensor <= cfg.input_timeout; }
@@ -665,7 +695,7 @@ struct Localiser::Impl : FilterState {
     for (std::size_t i = 0; i < rmodel.sensors.size(); ++i) {
       const std::string& s = rmodel.sensors[i];
       if (data_fault[i]) continue;
-      if (s == "laser_rows" && !(rowState(semantic) && rows_trusted)) continue;
+      if (s == "laser_rows" && !(rowsAvailable(semantic) && rows_trusted)) continue;
       (void)now;
       out.push_back(s);
     }
@@ -686,7 +716,7 @@ struct Localiser::Impl : FilterState {
       if (s == "steering") last = steer_t;
       if (s == "laser_rows") {
         last = returns_t;
-        applies = rowState(semantic) && rows_trusted;
+        applies = rowsAvailable(semantic) && rows_trusted;
       }
       if (!std::isfinite(last)) last = first_t;  // nothing yet: counted from the start
       const double age = std::isfinite(last) ? now - last : 0.0;
@@ -1015,7 +1045,7 @@ struct Localiser::Impl : FilterState {
   void lateralResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix,
                        const Eigen::Matrix2d& cov) {
     if (row_features.empty() || fix.t - row_features_t > 0.1) return;
-    if (!(rowState(semantic) && rows_trusted)) return;
+    if (!(rowsAvailable(semantic) && rows_trusted)) return;
     const Eigen::Vector2d lever = leverInMap(ekf.pose().z());
     double sum = 0.0, var = 0.0;
     int n = 0;
@@ -1049,7 +1079,7 @@ struct Localiser::Impl : FilterState {
   // little over the <= 0.1 s between scan and fix).
   void alongResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix) {
     if (tree_bearings.empty() || fix.t - row_features_t > 0.1) return;
-    if (!(rowState(semantic) && rows_trusted)) return;
+    if (!(rowsAvailable(semantic) && rows_trusted)) return;
     const Eigen::Vector3d x = ekf.pose();
     const Eigen::Vector2d base = fix.p - leverInMap(x.z());
     double info = 0.0, weighted = 0.0;
@@ -1082,7 +1112,7 @@ struct Localiser::Impl : FilterState {
     // Blackout evidence only where the map says trees are in the fan: past the last trees
     // of a row the laser legitimately sees nothing.
     if (valid > 0 || !initialised || !treesInView(x, scan)) returns_t = in.t;
-    if (!initialised || !(rowState(semantic) && rows_trusted)) return;
+    if (!initialised || !(rowsAvailable(semantic) && rows_trusted)) return;
     RowFeatures rf;
     try {
       RowFeatureParams params = cfg.rows;

@@ -524,6 +524,32 @@ TEST(LocaliserConfig, EverySupervisedSensorIsAnInputThatCanBeExcluded) {
   c = config();
   c.residuals_file = write("blind_residuals.yaml", res);
   expectError(c, "sensors.steering", "could never be excluded");
+  // The semantic states are the semantic level's: a misspelt one in the automaton (the
+  // observer's end_of_row would be ignored) and one missing from the constraint model.
+  c = config();
+  c.supervisor_file = write(
+      "misspelt_supervisor.yaml",
+      replaced(sup, "  end_of_row: {unavailable: []}\n", "  end_of_rows: {unavailable: []}\n"));
+  expectError(c, "semantic_states", "missing: a state the semantic level publishes");
+  c.supervisor_file =
+      write("extra_supervisor.yaml",
+            replaced(sup, "  end_of_row: {unavailable: []}\n",
+                     "  end_of_row: {unavailable: []}\n  yard: {unavailable: []}\n"));
+  expectError(c, "semantic_states.yard", "not a state of the semantic level");
+  c = config();
+  c.constraint_model_file = write(
+      "four_states_model.yaml",
+      replaced(read(kConfig + "/tractor_model.yaml"),
+               "semantic_states: [open_field, headland, dense_trees, sparse_trees, end_of_row]",
+               "semantic_states: [open_field, headland, dense_trees, sparse_trees]"));
+  try {
+    Localiser l(theMap(), c);
+    ADD_FAILURE() << "accepted a constraint model without end_of_row";
+  } catch (const orchard_common::DataFileError& e) {
+    // the residual model, which lists end_of_row for its residuals, refuses it first
+    EXPECT_TRUE(e.file() == c.constraint_model_file || e.file() == c.residuals_file) << e.what();
+    EXPECT_NE(e.value().find("end_of_row"), std::string::npos) << e.what();
+  }
   EXPECT_NO_THROW(Localiser(theMap(), config()));
 }
 

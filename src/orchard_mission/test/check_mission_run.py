@@ -19,22 +19,14 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   them, and reaches the second lane; sprayer never unsafe.
 - map_error: the stack has a map whose dense zone and treatment area reach 12 m into the
   headland, plus a 2 m GPS step: the sprayer is never on where the true map forbids it.
-- cherry_cleared: the world has the north half of cherry rows c01 and c02 cleared (last trees
-  at y = 35, the world's treatment area ends at 36.5), the stack's map has them up to y = 70.
-  Driving lane c01|c02 north: consistent where the map is right (y 5..30, >= 99 %, issue
-  14's target); from 2 s after entering the cleared ground (y > 37) to the map's row end
-  band (y 67) /semantic/state is inconsistent and the localiser does not fuse row lines
-  (row_features_trusted false and laser_rows not valid on /localisation/supervisor) in
-  >= 95 % of the messages (issue 14's target), the observer's state open ground (open field or
-  headland, compatible with the world's open field) in >= 95 %; the sprayer works in the trees (on in >= 90 %
-  of the frames at y 5..30) and is on where the world has no trees to treat for at most 0.5 s
-  (issue 14's border tolerance); the supervisor is consistent again within its recovery_hold
-  (3 s, orchard_semantic config/semantic_supervisor.yaml) + 2 s after the map says headland.
+- cherry_cleared: the world has the north half of cherry rows c01 and c02 cleared, the
+  stack's map still has them: the semantic supervisor's consequences in lane c01|c02
+  (cleared_lane.py: inconsistency, row features off, sprayer off, recovery), the sprayer
+  judged by /sim/sprayer.
 - kill: at t = 25 s in the lane (sprayer on) the mission supervisor process is killed
   (SIGKILL): the valve is off within 0.2 s (sim time) and the tractor stops (speed < 0.05
   m/s within v / 0.5 m/s^2 + 1 s: the simulated tractor's braking limit plus the margin).
 """
-import bisect
 import math
 import os
 import signal
@@ -50,6 +42,8 @@ import rostest
 from nav_msgs.msg import Odometry
 from orchard_msgs.msg import (DriveCommand, LocalisationSupervisorState, MissionState,
                               SemanticState, SprayerState)
+
+import cleared_lane
 
 SIM_T0 = 1781517600.0
 PERSON_RADIUS = 0.3  # orchard_sim WorldParams::person_radius
@@ -219,55 +213,12 @@ class MissionRun(unittest.TestCase):
         self.assertGreater(len(on), 50, 'the sprayer never worked in the lane')
         self.assert_sprayer_safe()
 
-    def y_at(self, t):
-        """The true y of the tractor at simulated time t (the last truth before it)."""
-        i = bisect.bisect_right(self.truth_t, t) - 1
-        return self.truth[max(i, 0)].pose.pose.position.y
-
     def check_cherry_cleared(self):
-        self.truth_t = [self.t(m) for m in self.truth]
-        self.assertGreater(self.truth[-1].pose.pose.position.y, 78.0, 'did not reach the headland')
-        self.assertTrue(self.semantic and self.loc, 'no /semantic/state or /localisation/supervisor')
-        entered = min(self.t(m) for m in self.truth if m.pose.pose.position.y > 37.0)
-        left = min(self.t(m) for m in self.truth if m.pose.pose.position.y > 67.0)
-        headland = min(self.t(m) for m in self.truth if m.pose.pose.position.y > 72.0)
-        trees = [m for m in self.semantic if 5.0 < self.y_at(self.t(m)) < 30.0]
-        changed = [m for m in self.semantic if entered + 2.0 <= self.t(m) < left]
-        loc = [m for m in self.loc if entered + 2.0 <= self.t(m) < left]
-        self.assertTrue(trees and changed and loc)
-        frac = lambda xs, f: sum(1 for x in xs if f(x)) / float(len(xs))  # noqa: E731
-        consistent_trees = frac(trees, lambda m: m.consistent)
-        flagged = frac(changed, lambda m: not m.consistent)
-        untrusted = frac(changed, lambda m: not m.row_features_trusted)
-        rows_off = frac(loc, lambda m: not m.valid[m.sensors.index('laser_rows')])
-        states = {}
-        for m in changed:
-            states[m.state] = states.get(m.state, 0) + 1
-        spray_trees = frac([s for s in self.sprayer if 5.0 < self.y_at(self.t(s)) < 30.0],
-                           lambda s: s.on)
-        unsafe_s = sum(1 for s in self.sprayer if s.unsafe) * 0.02  # /sim/sprayer at 50 Hz
-        open_ground = frac(changed, lambda m: m.state in (SemanticState.OPEN_FIELD,
-                                                          SemanticState.HEADLAND))
-        declared = [self.t(m) for m in self.semantic if self.t(m) >= entered and not m.consistent]
-        last_on = max([self.truth[max(bisect.bisect_right(self.truth_t, self.t(s)) - 1, 0)]
-                       .pose.pose.position.y for s in self.sprayer if s.on] or [float('nan')])
-        back = [self.t(m) for m in self.semantic if self.t(m) > headland and m.consistent]
-        print('cherry_cleared: consistent in the trees %.3f; in the cleared area (%.1f .. %.1f s) '
-              'inconsistent %.3f, row features untrusted %.3f, laser_rows not fused %.3f, '
-              'states %s; sprayer on in the trees %.3f, on where the world has no trees %.2f s; '
-              'consistent again %.1f s after the map says headland; inconsistency declared '
-              '%.1f s after entering, sprayer last on at y = %.2f' % (
-                  consistent_trees, entered, left, flagged, untrusted, rows_off, states,
-                  spray_trees, unsafe_s, (back[0] - headland) if back else float('nan'),
-                  (declared[0] - entered) if declared else float('nan'), last_on))
-        self.assertGreaterEqual(consistent_trees, 0.99, 'inconsistent where the map is right')
-        self.assertGreaterEqual(flagged, 0.95, 'the wrong map was not flagged')
-        self.assertGreaterEqual(untrusted, 0.95, 'row features still trusted on the wrong map')
-        self.assertGreaterEqual(rows_off, 0.95, 'the localiser still fuses row lines')
-        self.assertGreaterEqual(open_ground, 0.95, 'the observer did not see open ground')
-        self.assertGreaterEqual(spray_trees, 0.9, 'the sprayer did not work in the trees')
-        self.assertLessEqual(unsafe_s, 0.5, 'sprayer on where the world has no trees')
-        self.assertTrue(back and back[0] - headland <= 3.0 + 2.0, 'no recovery in the headland')
+        cleared_lane.check(
+            self, 'cherry_cleared',
+            [(m.header.stamp.to_sec(), m.pose.pose.position.y) for m in self.truth],
+            self.semantic, self.loc, [(s.header.stamp.to_sec(), s.on) for s in self.sprayer],
+            self.states)
 
     def check_kill(self):
         self.assertIsNotNone(self.kill_time, 'the supervisor was not killed')
