@@ -443,11 +443,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
     st.header.stamp = now;
     st.header.frame_id = map_frame_;
     st.sensors = s.model().sensors();
-    // laser_rows is not fused while the semantic supervisor distrusts the row features
-    // (the a-priori map and the sensors disagree): not valid then, whatever the automaton says.
-    for (std::size_t i = 0; i < s.validity().size(); ++i)
-      st.valid.push_back(s.validity()[i] &&
-                         (st.sensors[i] != "laser_rows" || localiser_->rowFeaturesTrusted()));
+    for (bool b : s.validity()) st.valid.push_back(b);
+    st.rows_fused = localiser_->rowFeaturesFused();
     st.mode = s.mode();
     if (!localiser_->initialised()) st.mode = "initialising";
     st.motion_model = localiser_->estimate().motion_model;
@@ -530,9 +527,11 @@ class LocaliserNodelet : public nodelet::Nodelet {
     for (std::size_t i = 0; i < s.validity().size(); ++i)
       if (!s.validity()[i]) excluded += (excluded.empty() ? "" : ",") + s.model().sensors()[i];
     stat.add("excluded sensors", excluded.empty() ? "none" : excluded);
-    stat.add("row features", localiser_->rowFeaturesTrusted()
-                                 ? "trusted"
-                                 : "off (the semantic supervisor: map and sensors disagree)");
+    stat.add("row features",
+             std::string(localiser_->rowFeaturesFused() ? "fused" : "not fused") +
+                 (localiser_->rowFeaturesTrusted()
+                      ? ""
+                      : " (the semantic supervisor distrusts them: map and sensors disagree)"));
     stat.add("ambiguous alarm", s.ambiguous());
     {
       // The residual set of the usable sensors and the semantic state, against the structure.

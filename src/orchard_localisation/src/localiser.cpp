@@ -1411,6 +1411,10 @@ void Localiser::setSemanticState(double t, const std::string& state, bool row_fe
 
 bool Localiser::rowFeaturesTrusted() const { return impl_->rows_trusted; }
 
+bool Localiser::rowFeaturesFused() const {
+  return impl_->initialised && impl_->fused("laser_rows") && impl_->rowsAvailable(impl_->semantic);
+}
+
 void Localiser::flush(double t) { impl_->process(t); }
 
 void Localiser::initialise(double t, const Eigen::Vector3d& pose,

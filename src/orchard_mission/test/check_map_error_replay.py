@@ -11,7 +11,7 @@ whose map is maps/default_orchard.yaml (the rows still there up to y = 70, dense
 treatment area) and whose mission is lane c01|c02 north with the sprayer on `auto`. The
 tractor's motion is the bag's; the decisions are the stack's, from the localiser's pose.
 Asserted (cleared_lane.py, shared with the closed-loop case): the inconsistency, row
-features off and laser_rows not fused in the cleared part, the sprayer command
+features off and no row line fused in the cleared part, the sprayer command
 (/implement/sprayer) on in the trees and off where the world has none (0.5 s tolerance), the
 recovery in the north headland.
 """

@@ -8,10 +8,11 @@ them up to y = 70 (row-end band 67..72, headland beyond). Driving the lane north
 with the ground truth:
   - where the map is right (y 5..30): /semantic/state consistent on >= 99 % (issue 14's
     target) and the sprayer working: on in >= 50 % of the messages (it is off while the
-    mission halts for an obstacle; measured 90-100 %);
+    mission halts for an obstacle; measured 90-100 %), and row lines fused (rows_fused on
+    >= 90 % of /localisation/supervisor: the localiser uses them where they are right);
   - from 2 s after entering the cleared ground (y > 37) to the map's row-end band (y 67):
-    inconsistent, row_features_trusted false, laser_rows not valid on
-    /localisation/supervisor, and the state open ground (open field or headland, compatible
+    inconsistent, row_features_trusted false, rows_fused false on /localisation/supervisor
+    (the localiser fuses no row line), and the state open ground (open field or headland, compatible
     with the world's open field), each on >= 95 % of the messages (issue 14's target);
   - the sprayer on where the world has no trees to treat (y > 36.5) for at most 0.5 s
     (issue 14's border tolerance);
@@ -56,9 +57,12 @@ def check(tc, name, truth, semantic, loc, sprayer, mission=()):
     changed_loc = [m for m in loc if entered + SETTLE <= stamp(m) < left]
     tc.assertTrue(trees and changed and changed_loc)
     consistent_trees = frac(trees, lambda m: m.consistent)
+    trees_loc = [m for m in loc if 5.0 < y_at(stamp(m)) < 30.0]
+    tc.assertTrue(trees_loc)
+    rows_in_trees = frac(trees_loc, lambda m: m.rows_fused)
     flagged = frac(changed, lambda m: not m.consistent)
     untrusted = frac(changed, lambda m: not m.row_features_trusted)
-    rows_off = frac(changed_loc, lambda m: not m.valid[m.sensors.index('laser_rows')])
+    rows_off = frac(changed_loc, lambda m: not m.rows_fused)
     open_ground = frac(changed, lambda m: m.state in (SemanticState.OPEN_FIELD,
                                                       SemanticState.HEADLAND))
     spray_trees = frac([s for s in sprayer if 5.0 < y_at(s[0]) < 30.0], lambda s: s[1])
@@ -82,15 +86,17 @@ def check(tc, name, truth, semantic, loc, sprayer, mission=()):
     declared = [stamp(m) for m in semantic if stamp(m) >= entered and not m.consistent]
     back = [stamp(m) for m in semantic if stamp(m) > headland and m.consistent]
     nan = float('nan')
-    print('%s: consistent in the trees %.3f, sprayer on there %.3f; cleared area (%.1f .. %.1f '
-          's): inconsistent %.3f, row features untrusted %.3f, laser_rows not fused %.3f, open '
-          'ground seen %.3f, declared %.1f s after entering; sprayer on where the world has no '
-          'trees %.2f s, last on at y = %.2f; consistent again %.1f s after the map says '
-          'headland' % (name, consistent_trees, spray_trees, entered - tt[0], left - tt[0],
-                        flagged, untrusted, rows_off, open_ground,
-                        (declared[0] - entered) if declared else nan, on_outside, last_on,
-                        (back[0] - headland) if back else nan))
+    print('%s: consistent in the trees %.3f, row lines fused there %.3f, sprayer on there '
+          '%.3f; cleared area (%.1f .. %.1f s): inconsistent %.3f, row features untrusted %.3f, '
+          'no row line fused %.3f, open ground seen %.3f, declared %.1f s after entering; '
+          'sprayer on where the world has no trees %.2f s, last on at y = %.2f; consistent '
+          'again %.1f s after the map says headland' % (
+              name, consistent_trees, rows_in_trees, spray_trees, entered - tt[0],
+              left - tt[0], flagged, untrusted, rows_off, open_ground,
+              (declared[0] - entered) if declared else nan, on_outside, last_on,
+              (back[0] - headland) if back else nan))
     tc.assertGreaterEqual(consistent_trees, 0.99, 'inconsistent where the map is right')
+    tc.assertGreaterEqual(rows_in_trees, 0.9, 'no row lines fused where the map is right')
     tc.assertGreaterEqual(spray_trees, 0.5, 'the sprayer did not work in the trees')
     tc.assertGreaterEqual(flagged, 0.95, 'the wrong map was not flagged')
     tc.assertGreaterEqual(untrusted, 0.95, 'row features still trusted on the wrong map')

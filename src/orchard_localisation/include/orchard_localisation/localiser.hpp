@@ -245,6 +245,9 @@ class Localiser {
   void setSemanticState(double t, const std::string& state, bool row_features_trusted = true);
   /// Whether the semantic supervisor's last word (processed so far) trusts the row features.
   bool rowFeaturesTrusted() const;
+  /// Whether laser row lines are fused now: laser_rows valid, rows to see in the semantic
+  /// state (the automaton's semantic_states) and trusted by the semantic supervisor.
+  bool rowFeaturesFused() const;
   /// Processes everything queued up to `t` (or up to newest - reorder_delay by default).
   void flush(double t);
 
