@@ -472,11 +472,12 @@ MAP_ERROR_SCENARIOS = (('grubbed_rows', 'default_orchard.yaml', 470, 'map'),
 def bench_semantic_map_errors(root, quick):
     """Issue 14: the semantic supervisor against a wrong a-priori map (semantic_map_check:
     the world of scenarios/map_errors/*.yaml, the stack's map maps/default_orchard.yaml or, for
-    row_planted, the grubbed_rows world; open loop, in-process, the true pose), and on the
-    default scenario with its own map (where the map is right). Targets: inconsistency flagged on >= 95 % of the changed frames from 2 s
-    after entering the changed area, the state following the world there (>= 95 %),
-    consistent on >= 99 % of the frames where the map is right; beside the "map says"
-    baseline (state = the a-priori map at the pose)."""
+    row_planted, the grubbed_rows world; open loop, in-process, the true pose), and with their
+    own maps (where the map is right) on the default scenario and on the held-out family
+    (make_orchard.py --family, seeds 601-606, as the semantic part). Targets: inconsistency
+    flagged on >= 95 % of the changed frames from 2 s after entering the changed area, the
+    state following the world there (>= 95 %), consistent on >= 99 % of the frames where the
+    map is right; beside the "map says" baseline (state = the a-priori map at the pose)."""
     import json
     print('semantic supervisor against a wrong map (map-error scenarios):', flush=True)
     tool = os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
@@ -487,6 +488,15 @@ def bench_semantic_map_errors(root, quick):
     runs.append(('default (map right)', os.path.join(root, 'scenarios', 'default.yaml'), None,
                  470, 'map'))
     with tempfile.TemporaryDirectory() as tmp:
+        for seed in (() if quick else SEMANTIC_HELD_OUT_FAMILY):
+            scen = os.path.join(tmp, 'family_%d.yaml' % seed)
+            subprocess.run(['/usr/bin/python3', os.path.join(root, 'scripts', 'lib',
+                                                             'make_orchard.py'),
+                            '--seed', str(seed), '--family', '--duration', '1500',
+                            '--season', 'summer' if seed % 2 else 'winter',
+                            '--out', os.path.join(tmp, 'family_%d_map.yaml' % seed),
+                            '--scenario', scen], check=True, capture_output=True)
+            runs.append(('held-out family %d (map right)' % seed, scen, None, 1500, 'map'))
         procs = []
         for k, (name, scen, m, duration, route) in enumerate(runs):
             js = os.path.join(tmp, '%d.json' % k)

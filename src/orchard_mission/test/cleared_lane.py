@@ -16,11 +16,13 @@ with the ground truth:
     with the world's open field), each on >= 95 % of the messages (issue 14's target);
   - the sprayer on where the world has no trees to treat (y > 36.5) for at most 0.5 s
     (issue 14's border tolerance);
-  - consistent again within the supervisor's recovery_hold (3 s, orchard_semantic
-    config/semantic_supervisor.yaml) + 2 s of the map saying headland (y > 72).
+  - consistent again within the supervisor's recovery_hold (orchard_semantic
+    config/semantic_supervisor.yaml, read here) + 2 s of the map saying headland (y > 72).
 """
 import bisect
+import os
 
+import yaml
 from orchard_msgs.msg import SemanticState
 
 TREATMENT_END = 36.5  # the world's treatment area
@@ -28,7 +30,9 @@ CLEARED_FROM = 37.0   # the world's open ground (past its row-end band)
 MAP_ROW_END = 67.0    # the map's row-end band starts: the map is less wrong from here
 MAP_HEADLAND = 72.0   # the map says headland: right again
 SETTLE = 2.0          # issue 14: flagged from 2 s after entering the changed area
-RECOVERY = 3.0 + 2.0  # recovery_hold + the observer's lag
+with open(os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', '..',
+                       'orchard_semantic', 'config', 'semantic_supervisor.yaml')) as f:
+    RECOVERY = yaml.safe_load(f)['recovery_hold'] + 2.0  # + the observer's lag
 
 
 def check(tc, name, truth, semantic, loc, sprayer, mission=()):
