@@ -350,6 +350,18 @@ def bench_localisation_orchards(root, quick, label, all_seeds, duration=600.0):
 SEMANTIC_HELD_OUT_FAMILY = (601, 602, 603, 604, 605, 606)  # make_orchard --family; odd: summer
 
 
+def family_scenario(root, tmp, seed):
+    """Writes held-out family layout `seed` (1500 s; odd seeds summer, even winter) into tmp
+    and returns its scenario file."""
+    scen = os.path.join(tmp, 'family_%d.yaml' % seed)
+    subprocess.run(['/usr/bin/python3', os.path.join(root, 'scripts', 'lib', 'make_orchard.py'),
+                    '--seed', str(seed), '--family', '--duration', '1500',
+                    '--season', 'summer' if seed % 2 else 'winter',
+                    '--out', os.path.join(tmp, 'family_%d_map.yaml' % seed),
+                    '--scenario', scen], check=True, capture_output=True)
+    return scen
+
+
 def bench_semantic(root, quick):
     """Issues 6 and 14: the shipped semantic model (map-free observer) on HELD-OUT simulated
     runs, against the per-frame classifier on the same quantised features and naive Bayes on
@@ -383,13 +395,7 @@ def bench_semantic(root, quick):
             jobs.append(('default orchard', os.path.join(root, 'scenarios', name + '.yaml'), seed,
                          os.path.join(tmp, '%s_seed%d.csv' % (name, seed))))
         for seed in family:
-            scen = os.path.join(tmp, 'family_%d.yaml' % seed)
-            subprocess.run(['/usr/bin/python3', os.path.join(root, 'scripts', 'lib',
-                                                             'make_orchard.py'),
-                            '--seed', str(seed), '--family', '--duration', '1500',
-                            '--season', 'summer' if seed % 2 else 'winter',
-                            '--out', os.path.join(tmp, 'family_%d_map.yaml' % seed),
-                            '--scenario', scen], check=True, capture_output=True)
+            scen = family_scenario(root, tmp, seed)
             jobs.append(('held-out family', scen, seed,
                          os.path.join(tmp, 'family_%d.csv' % seed)))
         procs, frame_ms = [], []
@@ -489,13 +495,7 @@ def bench_semantic_map_errors(root, quick):
                  470, 'map'))
     with tempfile.TemporaryDirectory() as tmp:
         for seed in (() if quick else SEMANTIC_HELD_OUT_FAMILY):
-            scen = os.path.join(tmp, 'family_%d.yaml' % seed)
-            subprocess.run(['/usr/bin/python3', os.path.join(root, 'scripts', 'lib',
-                                                             'make_orchard.py'),
-                            '--seed', str(seed), '--family', '--duration', '1500',
-                            '--season', 'summer' if seed % 2 else 'winter',
-                            '--out', os.path.join(tmp, 'family_%d_map.yaml' % seed),
-                            '--scenario', scen], check=True, capture_output=True)
+            scen = family_scenario(root, tmp, seed)
             runs.append(('held-out family %d (map right)' % seed, scen, None, 1500, 'map'))
         procs = []
         for k, (name, scen, m, duration, route) in enumerate(runs):

@@ -97,15 +97,22 @@ def clear_beyond(m, ids, last):
                                         set(range(keep + 1, n)))
 
 
+def clear_rows_beyond(m, ids, last, x0, x1, old_band_from):
+    """Clears rows `ids` beyond y = last; over x0 < x < x1 the dense zone ends 3 m before the
+    new last trees, the old north row-end band (from y = old_band_from) goes, and a new band
+    covers the last 3 m of trees and 2 m beyond."""
+    clear_beyond(m, ids, last)
+    m['zones'] = cut_x(m['zones'], 'dense_trees', x0, x1, last - 3.0, None)
+    m['zones'] = cut_x(m['zones'], 'end_of_row', x0, x1, old_band_from, None)
+    m['zones'].append({'label': 'end_of_row', 'polygon': rect(x0, x1, last - 3.0, last + 2.0)})
+
+
 def row_end_cleared(m):
     last = 75.0
-    clear_beyond(m, ('d05', 'd06'), last)
     # lane d05|d06 (x 18 .. 22.5): its end of row band moves to the new last trees, a headland
     # beyond them
     x0, x1 = 18.0, 22.5
-    m['zones'] = cut_x(m['zones'], 'dense_trees', x0, x1, last - 3.0, None)
-    m['zones'] = cut_x(m['zones'], 'end_of_row', x0, x1, 80.0, None)
-    m['zones'].append({'label': 'end_of_row', 'polygon': rect(x0, x1, last - 3.0, last + 2.0)})
+    clear_rows_beyond(m, ('d05', 'd06'), last, x0, x1, 80.0)
     m['zones'].append({'label': 'headland', 'polygon': rect(x0, x1, last + 2.0, 104.0)})
     return 'the far 15 m of rows d05 and d06 cleared (last trees at y = %.0f)' % last
 
@@ -152,13 +159,10 @@ def block_shifted(m):
 
 def cherry_cleared(m):
     last = 35.0
-    clear_beyond(m, ('c01', 'c02'), last)
     # from the block's west edge to the middle of lane c02|c03: the row-end band moves to the
     # new last trees, open ground beyond them up to the north headland
     x0, x1 = 57.5, 70.5
-    m['zones'] = cut_x(m['zones'], 'dense_trees', x0, x1, last - 3.0, None)
-    m['zones'] = cut_x(m['zones'], 'end_of_row', x0, x1, 60.0, None)
-    m['zones'].append({'label': 'end_of_row', 'polygon': rect(x0, x1, last - 3.0, last + 2.0)})
+    clear_rows_beyond(m, ('c01', 'c02'), last, x0, x1, 60.0)
     for a in m['treatment_areas']:
         if a['name'] == 'cherry_block':
             b = box_of(a['polygon'])
