@@ -100,6 +100,16 @@ def fault_windows(faults):
     return sorted(out, key=lambda w: w[2])
 
 
+def row_trunks(r):
+    """Trunk positions of a map row (N x 2): start + k * tree_spacing, the loader's rule."""
+    s, e = np.array(r['start']), np.array(r['end'])
+    n = int(math.floor(np.linalg.norm(e - s) / r['tree_spacing'] + 1e-9)) + 1
+    u = (e - s) / np.linalg.norm(e - s)
+    missing = set(r.get('missing_trees', []))
+    k = np.array([i for i in range(n) if i not in missing], dtype=float)
+    return s + np.outer(k * r['tree_spacing'], u)
+
+
 def draw_map(ax, m):
     for z in m.get('zones', []):
         lab = {v: k for k, v in LABELS.items()}[z['label']]
@@ -109,11 +119,7 @@ def draw_map(ax, m):
         p = np.array(a['polygon'] + [a['polygon'][0]])
         ax.plot(p[:, 0], p[:, 1], color='#d91abf', lw=1.2)
     for r in m['rows']:
-        s, e = np.array(r['start']), np.array(r['end'])
-        n = int(math.floor(np.linalg.norm(e - s) / r['tree_spacing'] + 1e-9)) + 1
-        u = (e - s) / np.linalg.norm(e - s)
-        k = np.array([i for i in range(n) if i not in set(r.get('missing_trees', []))])
-        pts = s + np.outer(k * r['tree_spacing'], u)
+        pts = row_trunks(r)
         ax.plot(pts[:, 0], pts[:, 1], '.', color='#1b5e20', ms=2)
     for s in m.get('structures', []):
         p = np.array(s['points'])
@@ -121,18 +127,8 @@ def draw_map(ax, m):
 
 
 def tree_points(m):
-    """Trunk positions of a map (rounded to 1 cm), the loader's rule."""
-    out = set()
-    for r in m['rows']:
-        s, e = np.array(r['start']), np.array(r['end'])
-        n = int(math.floor(np.linalg.norm(e - s) / r['tree_spacing'] + 1e-9)) + 1
-        u = (e - s) / np.linalg.norm(e - s)
-        missing = set(r.get('missing_trees', []))
-        for i in range(n):
-            if i not in missing:
-                p = s + i * r['tree_spacing'] * u
-                out.add((round(float(p[0]), 2), round(float(p[1]), 2)))
-    return out
+    """Trunk positions of a map (rounded to 1 cm)."""
+    return {(round(float(x), 2), round(float(y), 2)) for r in m['rows'] for x, y in row_trunks(r)}
 
 
 def draw_map_difference(ax, world, stack):
