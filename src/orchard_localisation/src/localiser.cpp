@@ -518,30 +518,28 @@ struct Localiser::Impl : FilterState {
     // The semantic states are the semantic level's (orchard_msgs/SemanticState names): the
     // automaton and the constraint model must each know all of them and no other, or a state
     // the observer publishes would be ignored here.
-    for (int i = 1; i <= orchard_map::kNumLabels; ++i) {
-      const std::string name = orchard_map::labelName(static_cast<orchard_map::Label>(i));
-      if (!smodel.semanticIndex(name))
-        throw orchard_common::DataFileError(
-            cfg.supervisor_file, 0, "semantic_states", name,
-            "missing: a state the semantic level publishes (orchard_msgs/SemanticState)");
-      const auto& declared = cmodel.semanticStates();
-      if (!declared.empty() && std::find(declared.begin(), declared.end(), name) == declared.end())
-        throw orchard_common::DataFileError(
-            cfg.constraint_model_file, 0, "semantic_states", name,
-            "missing: a state the semantic level publishes (orchard_msgs/SemanticState)");
-    }
-    for (const auto& st : smodel.semanticStates())
-      if (!orchard_map::labelFromName(st.name))
-        throw orchard_common::DataFileError(
-            cfg.supervisor_file, 0, "semantic_states." + st.name, st.name,
-            "not a state of the semantic level (open_field, headland, dense_trees, "
-            "sparse_trees, end_of_row)");
-    for (const auto& name : cmodel.semanticStates())
-      if (!orchard_map::labelFromName(name))
-        throw orchard_common::DataFileError(
-            cfg.constraint_model_file, 0, "semantic_states", name,
-            "not a state of the semantic level (open_field, headland, dense_trees, "
-            "sparse_trees, end_of_row)");
+    // `keyed`: the file's semantic_states is a map (an unknown state is its own field).
+    const auto requireTheSemanticStates = [](const std::string& file,
+                                             const std::vector<std::string>& names, bool keyed) {
+      for (int i = 1; i <= orchard_map::kNumLabels; ++i) {
+        const std::string name = orchard_map::labelName(static_cast<orchard_map::Label>(i));
+        if (std::find(names.begin(), names.end(), name) == names.end())
+          throw orchard_common::DataFileError(
+              file, 0, "semantic_states", name,
+              "missing: a state the semantic level publishes (orchard_msgs/SemanticState)");
+      }
+      for (const auto& name : names)
+        if (!orchard_map::labelFromName(name))
+          throw orchard_common::DataFileError(
+              file, 0, keyed ? "semantic_states." + name : "semantic_states", name,
+              "not a state of the semantic level (open_field, headland, dense_trees, "
+              "sparse_trees, end_of_row)");
+    };
+    std::vector<std::string> automaton_states;
+    for (const auto& st : smodel.semanticStates()) automaton_states.push_back(st.name);
+    requireTheSemanticStates(cfg.supervisor_file, automaton_states, true);
+    if (!cmodel.semanticStates().empty())
+      requireTheSemanticStates(cfg.constraint_model_file, cmodel.semanticStates(), false);
     static const char* const kInputs[] = {"gps", "gyro", "encoder", "steering", "laser_rows"};
     for (const std::string& s : smodel.sensors()) {
       const std::string field = "sensors." + s;
@@ -569,7 +567,7 @@ struct Localiser::Impl : FilterState {
 
   bool fused(const std::string& s) const {
     if (!superviseOn()) {
-      if (s == "laser_rows") return rowsAvailable(semantic) && rows_trusted;
+      if (s == "laser_rows") return rowsUsable();
       return true;
     }
     const auto f = sup->fusedSensors();
@@ -584,6 +582,8 @@ struct Localiser::Impl : FilterState {
     const auto rows = smodel.sensorIndex("laser_rows");
     return st && (!rows || !smodel.semanticStates()[*st].unavailable[*rows]);
   }
+  // Rows to see in the current semantic state, and trusted by the semantic supervisor.
+  bool rowsUsable() const { return rowsAvailable(semantic) && rows_trusted; }
 
   bool fresh(double t_sensor, double now) const { return now - t_sensor <= cfg.input_timeout; }
 
@@ -695,7 +695,7 @@ struct Localiser::Impl : FilterState {
     for (std::size_t i = 0; i < rmodel.sensors.size(); ++i) {
       const std::string& s = rmodel.sensors[i];
       if (data_fault[i]) continue;
-      if (s == "laser_rows" && !(rowsAvailable(semantic) && rows_trusted)) continue;
+      if (s == "laser_rows" && !rowsUsable()) continue;
       (void)now;
       out.push_back(s);
     }
@@ -716,7 +716,7 @@ struct Localiser::Impl : FilterState {
       if (s == "steering") last = steer_t;
       if (s == "laser_rows") {
         last = returns_t;
-        applies = rowsAvailable(semantic) && rows_trusted;
+        applies = rowsUsable();
       }
       if (!std::isfinite(last)) last = first_t;  // nothing yet: counted from the start
       const double age = std::isfinite(last) ? now - last : 0.0;
@@ -1045,7 +1045,7 @@ struct Localiser::Impl : FilterState {
   void lateralResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix,
                        const Eigen::Matrix2d& cov) {
     if (row_features.empty() || fix.t - row_features_t > 0.1) return;
-    if (!(rowsAvailable(semantic) && rows_trusted)) return;
+    if (!rowsUsable()) return;
     const Eigen::Vector2d lever = leverInMap(ekf.pose().z());
     double sum = 0.0, var = 0.0;
     int n = 0;
@@ -1079,7 +1079,7 @@ struct Localiser::Impl : FilterState {
   // little over the <= 0.1 s between scan and fix).
   void alongResidual(std::size_t j, const ResidualSpec& r, const GpsFix& fix) {
     if (tree_bearings.empty() || fix.t - row_features_t > 0.1) return;
-    if (!(rowsAvailable(semantic) && rows_trusted)) return;
+    if (!rowsUsable()) return;
     const Eigen::Vector3d x = ekf.pose();
     const Eigen::Vector2d base = fix.p - leverInMap(x.z());
     double info = 0.0, weighted = 0.0;
@@ -1112,7 +1112,7 @@ struct Localiser::Impl : FilterState {
     // Blackout evidence only where the map says trees are in the fan: past the last trees
     // of a row the laser legitimately sees nothing.
     if (valid > 0 || !initialised || !treesInView(x, scan)) returns_t = in.t;
-    if (!initialised || !(rowsAvailable(semantic) && rows_trusted)) return;
+    if (!initialised || !rowsUsable()) return;
     RowFeatures rf;
     try {
       RowFeatureParams params = cfg.rows;
@@ -1412,7 +1412,7 @@ void Localiser::setSemanticState(double t, const std::string& state, bool row_fe
 bool Localiser::rowFeaturesTrusted() const { return impl_->rows_trusted; }
 
 bool Localiser::rowFeaturesFused() const {
-  return impl_->initialised && impl_->fused("laser_rows") && impl_->rowsAvailable(impl_->semantic);
+  return impl_->initialised && impl_->fused("laser_rows") && impl_->rowsUsable();
 }
 
 void Localiser::flush(double t) { impl_->process(t); }
