@@ -23,6 +23,7 @@
     <arg name="seed" value="$(arg seed)"/>
     <arg name="realtime_factor" value="$(arg realtime_factor)"/>
     <arg name="shutdown_when_finished" value="true"/>
+    <arg name="end_with_mission" value="$(arg stack)"/>
     <arg name="wait_for_subscriber" value="$(eval record != '')"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="closed_loop" value="$(arg stack)"/>

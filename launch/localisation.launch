@@ -16,7 +16,7 @@
   </include>
 
   <node pkg="nodelet" type="nodelet" name="localiser" args="standalone orchard_localisation/Localiser"
-        output="screen" required="true">
+        output="screen">
     <param name="map_file" value="$(arg map)"/>
     <param name="odometry_calibration" value="$(arg calibration)"/>
     <param name="variant" value="$(arg variant)"/>

@@ -7,7 +7,7 @@
   <arg name="frame_id" default="map"/>
 
   <node pkg="nodelet" type="nodelet" name="orchard_map" args="standalone orchard_map/MapPublisher"
-        output="screen" required="true">
+        output="screen">
     <param name="map_file" value="$(arg map)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
   </node>

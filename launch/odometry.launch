@@ -10,7 +10,7 @@
   <arg name="publish_tf" default="true"/>
 
   <node pkg="nodelet" type="nodelet" name="odometry" args="standalone orchard_drivers/Odometry"
-        output="screen" required="true">
+        output="screen">
     <param name="calibration_file" value="$(arg calibration)"/>
     <param name="heading_source" value="$(arg heading_source)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>

@@ -8,11 +8,11 @@
   <arg name="observer" default="true"/>
 
   <node if="$(arg observer)" pkg="nodelet" type="nodelet" name="semantic" args="standalone orchard_semantic/Semantic"
-        output="screen" required="true">
+        output="screen">
     <param name="map_file" value="$(arg map)"/>
     <param name="model_file" value="$(arg model)"/>
   </node>
 
   <node if="$(arg obstacle_grid)" pkg="nodelet" type="nodelet" name="obstacle_grid"
-        args="standalone orchard_semantic/ObstacleGrid" output="screen" required="true"/>
+        args="standalone orchard_semantic/ObstacleGrid" output="screen"/>
 </launch>

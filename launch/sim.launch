@@ -8,6 +8,8 @@
   <arg name="closed_loop" default="false"/>
   <arg name="truth_tf" default="true"/>
   <arg name="shutdown_when_finished" default="false"/>
+  <!-- with shutdown_when_finished: end the run 2 s after the mission says it finished -->
+  <arg name="end_with_mission" default="false"/>
   <arg name="wait_for_subscriber" default="false"/>
   <!-- Serial emulation: links to pseudo-terminals where the simulated LMS-200 / GNSS talk
        their serial protocols (the simulator then does not publish /scan, /gps/fix). -->
@@ -28,6 +30,7 @@
     <param name="closed_loop" value="$(arg closed_loop)"/>
     <param name="truth_tf" value="$(arg truth_tf)"/>
     <param name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
+    <param name="end_with_mission" value="$(arg end_with_mission)"/>
     <param name="wait_for_subscriber" value="$(arg wait_for_subscriber)"/>
     <param name="lms200_pty" value="$(arg lms200_pty)"/>
     <param name="gnss_pty" value="$(arg gnss_pty)"/>

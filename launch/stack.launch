@@ -1,10 +1,11 @@
 <launch>
   <!-- The three supervision levels over the sensor topics (drivers or simulator):
        localisation (odometry + fault-tolerant localiser), semantic (observer + obstacle grid)
-       and mission (supervisor + watchdog).
+       and mission (supervisor + watchdog). No node is `required`: a node that dies leaves the
+       others running, and the watchdog (respawned) stops the tractor.
        roslaunch launch/stack.launch [map:=FILE] [mission:=FILE] [initial_pose:="x y yaw"]
          [semantic:=true] [mission_level:=true] [odometry:=true] [trailer:=false]
-         [predict_moving:=true] -->
+         [predict_moving:=true] [watchdog:=true] -->
   <arg name="map" default="$(dirname)/../maps/default_orchard.yaml"/>
   <arg name="mission" default=""/>
   <arg name="initial_pose" default=""/>
@@ -15,7 +16,7 @@
   <arg name="trailer" default="false"/>
   <arg name="variant" default="supervised"/>
   <arg name="shutdown_when_finished" default="false"/>
-  <arg name="mission_required" default="true"/>
+  <arg name="watchdog" default="true"/>
   <arg name="predict_moving" default="true"/>
 
   <include file="$(dirname)/localisation.launch">
@@ -39,7 +40,10 @@
     <arg name="trailer" value="$(arg trailer)"/>
     <arg name="use_semantic_state" value="$(arg semantic)"/>
     <arg name="shutdown_when_finished" value="$(arg shutdown_when_finished)"/>
-    <arg name="required" value="$(arg mission_required)"/>
     <arg name="predict_moving" value="$(arg predict_moving)"/>
+  </include>
+
+  <include if="$(eval mission_level and watchdog)" file="$(dirname)/watchdog.launch">
+    <arg name="map" value="$(arg map)"/>
   </include>
 </launch>

@@ -21,7 +21,8 @@ include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
   ${GeographicLib_INCLUDE_DIRS})
 
 # ROS-free core: map model, validation, queries, geodesy (GeographicLib). Links no ROS.
-add_library(${PROJECT_NAME}_core src/coverage.cpp src/geodesy.cpp src/orchard_map.cpp)
+add_library(${PROJECT_NAME}_core src/coverage.cpp src/geodesy.cpp src/geofence.cpp
+  src/orchard_map.cpp)
 target_link_libraries(${PROJECT_NAME}_core ${orchard_common_LIBRARIES} ${GeographicLib_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -Wall -Wextra -Wpedantic -Werror)
 
@@ -38,7 +39,8 @@ install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  catkin_add_gtest(test_${PROJECT_NAME} test/test_coverage.cpp test/test_geodesy.cpp test/test_map.cpp
+  catkin_add_gtest(test_${PROJECT_NAME} test/test_coverage.cpp test/test_geodesy.cpp
+    test/test_geofence.cpp test/test_map.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${PROJECT_NAME} ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME} PRIVATE

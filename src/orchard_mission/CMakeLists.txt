@@ -6,7 +6,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nav_msgs nodelet
   orchard_common orchard_map orchard_msgs pluginlib roscpp roslib sensor_msgs std_msgs tf2
-  tf2_geometry_msgs)
+  tf2_geometry_msgs topic_tools)
 find_package(Eigen3 REQUIRED)
 find_package(ompl REQUIRED)
 
@@ -14,7 +14,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   CATKIN_DEPENDS diagnostic_updater geometry_msgs nav_msgs nodelet orchard_common orchard_map
-    orchard_msgs roscpp sensor_msgs std_msgs
+    orchard_msgs roscpp sensor_msgs std_msgs topic_tools
   DEPENDS EIGEN3 OMPL
 )
 
@@ -31,6 +31,7 @@ add_library(${PROJECT_NAME}_core
   src/rules.cpp
   src/tool_gate.cpp
   src/tracker.cpp
+  src/watchdog.cpp
 )
 target_link_libraries(${PROJECT_NAME}_core ${orchard_map_LIBRARIES} ${orchard_common_LIBRARIES}
   ${OMPL_LIBRARIES})
@@ -64,6 +65,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_rules.cpp
     test/test_tool_gate.cpp
     test/test_tracker.cpp
+    test/test_watchdog.cpp
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${PROJECT_NAME}_core ${PROJECT_NAME}_core GTest::gtest_main)
   target_compile_definitions(test_${PROJECT_NAME}_core PRIVATE
@@ -75,6 +77,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/mission_headland_person.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_headland_crossing.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/localiser_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/localiser_hang.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_cherry_cleared.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error_replay.test DEPENDENCIES ${PROJECT_NAME}_nodelets)

@@ -21,6 +21,7 @@
   <depend>std_msgs</depend>
   <depend>tf2</depend>
   <depend>tf2_geometry_msgs</depend>
+  <depend>topic_tools</depend>
   <depend>eigen</depend>
   <depend>ompl</depend>
   <test_depend>gtest</test_depend>

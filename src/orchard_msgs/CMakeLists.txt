@@ -14,6 +14,7 @@ add_message_files(FILES
   SemanticState.msg
   SprayerState.msg
   SteeringAngle.msg
+  ToolCommand.msg
   WheelTicks.msg
 )
 generate_messages(DEPENDENCIES std_msgs)

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace orchard_common {
 
@@ -46,6 +47,11 @@ double signedArea(const Polygon2& poly) {
 bool contains(const Polygon2& poly, const Point2& p) {
   if (poly.size() < 3) return false;
   return bg::covered_by(BgPoint(p.x(), p.y()), toBoost(poly));
+}
+
+double distanceToPolygon(const Polygon2& poly, const Point2& p) {
+  if (poly.empty()) return std::numeric_limits<double>::infinity();
+  return bg::distance(BgPoint(p.x(), p.y()), toBoost(poly));
 }
 
 std::string polygonProblem(const Polygon2& poly) {

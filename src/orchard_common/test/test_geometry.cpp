@@ -37,6 +37,15 @@ TEST(Geometry, ConcavePolygon) {
   EXPECT_NEAR(area, std::abs(signedArea(u)), 1e-9);
 }
 
+TEST(Geometry, DistanceToPolygonIsZeroInsideAndEuclideanOutside) {
+  const Polygon2 u{{0, 0}, {3, 0}, {3, 3}, {2, 3}, {2, 1}, {1, 1}, {1, 3}, {0, 3}};
+  EXPECT_EQ(distanceToPolygon(u, {0.5, 2.5}), 0.0);
+  EXPECT_EQ(distanceToPolygon(u, {3.0, 1.5}), 0.0);           // boundary
+  EXPECT_NEAR(distanceToPolygon(u, {1.5, 2.0}), 0.5, 1e-12);  // in the notch
+  EXPECT_NEAR(distanceToPolygon(u, {6.0, 7.0}), 5.0, 1e-12);  // beyond the corner (3, 3)
+  EXPECT_NEAR(distanceToPolygon(u, {-2.0, 1.0}), 2.0, 1e-12);
+}
+
 TEST(Geometry, SelfIntersectionIsReported) {
   const Polygon2 bowtie{{0, 0}, {2, 2}, {2, 0}, {0, 2}};
   EXPECT_FALSE(polygonProblem(bowtie).empty());

@@ -189,6 +189,11 @@ class LocaliserNodelet : public nodelet::Nodelet {
     }
     pnh.param("initial_sigma_xy", initial_sigma_xy_, 1.0);
     pnh.param("initial_sigma_yaw", initial_sigma_yaw_, 0.1);
+    pnh.param("initialpose_max_speed", initialpose_max_speed_, 0.1);
+    if (!(initialpose_max_speed_ >= 0.0 && initialpose_max_speed_ <= 1.0))
+      throw std::invalid_argument(
+          "parameter ~initialpose_max_speed = " + std::to_string(initialpose_max_speed_) +
+          " m/s: must be in [0, 1] (standing still)");
     pnh.param("gate_nis", config_.gate_nis, config_.gate_nis);
     if (publish_rate_ <= 0.0 || state_rate_ <= 0.0)
       throw std::invalid_argument("parameters ~publish_rate and ~state_rate must be > 0");
@@ -268,11 +273,20 @@ class LocaliserNodelet : public nodelet::Nodelet {
                             initial_sigma_yaw_ * initial_sigma_yaw_)
                 .asDiagonal();
     const double t = m->header.stamp.isZero() ? last_input_.toSec() : m->header.stamp.toSec();
+    // Guarded: only standing or lost (a pose while driving would jump the estimate under a
+    // moving tractor); refused with a warning and on /diagnostics.
+    if (const auto why = localiser_->initialPoseRefusal(initialpose_max_speed_)) {
+      ++initialposes_refused_;
+      last_refusal_ = *why;
+      NODELET_WARN_STREAM("localiser: /initialpose refused: " << *why);
+      return;
+    }
     try {
       localiser_->initialise(
           t,
           {m->pose.pose.position.x, m->pose.pose.position.y, tf2::getYaw(m->pose.pose.orientation)},
           cov);
+      ++initialposes_accepted_;
       NODELET_INFO_STREAM("localiser: initialised from /initialpose at t = " << t);
     } catch (const std::exception& e) {
       NODELET_WARN_STREAM("localiser: /initialpose refused: " << e.what());
@@ -527,6 +541,9 @@ class LocaliserNodelet : public nodelet::Nodelet {
     for (std::size_t i = 0; i < s.validity().size(); ++i)
       if (!s.validity()[i]) excluded += (excluded.empty() ? "" : ",") + s.model().sensors()[i];
     stat.add("excluded sensors", excluded.empty() ? "none" : excluded);
+    stat.add("operator poses accepted", initialposes_accepted_);
+    stat.add("operator poses refused", initialposes_refused_);
+    if (!last_refusal_.empty()) stat.add("last operator pose refused", last_refusal_);
     stat.add("row features",
              std::string(localiser_->rowFeaturesFused() ? "fused" : "not fused") +
                  (localiser_->rowFeaturesTrusted()
@@ -582,6 +599,9 @@ class LocaliserNodelet : public nodelet::Nodelet {
   std::string map_frame_, odom_frame_, base_frame_;
   std::string laser_frame_ = "laser", gps_frame_ = "gps_antenna";
   bool publish_tf_ = true, use_semantic_ = true;
+  double initialpose_max_speed_ = 0.1;
+  long initialposes_accepted_ = 0, initialposes_refused_ = 0;
+  std::string last_refusal_;
   double publish_rate_ = 50.0, state_rate_ = 10.0, transform_tolerance_ = 0.1, mount_timeout_ = 3.0;
   std::shared_ptr<const orchard_map::OrchardMap> map_;
   LocaliserConfig config_;

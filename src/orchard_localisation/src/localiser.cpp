@@ -4,11 +4,13 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <iomanip>
 #include <limits>
 #include <map>
 #include <optional>
 #include <queue>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "orchard_common/data_file.hpp"
@@ -1423,6 +1425,19 @@ void Localiser::initialise(double t, const Eigen::Vector3d& pose,
 }
 
 bool Localiser::initialised() const { return impl_->initialised; }
+
+std::optional<std::string> Localiser::initialPoseRefusal(double max_speed) const {
+  if (!impl_->initialised) return std::nullopt;
+  const LocaliserEstimate e = estimate();
+  if (!e.valid) return std::nullopt;  // lost: the operator's pose is the way back
+  if (std::abs(e.speed) <= max_speed) return std::nullopt;
+  std::ostringstream o;
+  o << "the tractor is moving (" << std::fixed << std::setprecision(2) << e.speed << " m/s, above "
+    << max_speed << " m/s) in mode "
+    << (impl_->sup ? impl_->sup->mode() : std::string("unsupervised"))
+    << ": stop it first (an operator pose is accepted standing or when lost)";
+  return o.str();
+}
 
 LocaliserEstimate Localiser::estimate() const {
   LocaliserEstimate e;

@@ -170,6 +170,25 @@ TEST(Localiser, ConvergesOnACircleFromAnExplicitInitialisation) {
   for (const auto& r : loc.residuals()) EXPECT_FALSE(r.alarm) << r.name;
 }
 
+// An operator pose (/initialpose) is accepted before initialisation and standing, refused
+// while the tractor moves (it would teleport the estimate under it).
+TEST(Localiser, OperatorPoseOnlyStandingOrBeforeInitialisation) {
+  Localiser loc(theMap(), config());
+  loc.setSemanticState(0.0, "open_field");
+  EXPECT_FALSE(loc.initialPoseRefusal(0.1)) << "not initialised yet";
+  Drive d;  // 1.5 m/s straight
+  d.run(loc, 30.0);
+  ASSERT_TRUE(loc.initialised());
+  const auto why = loc.initialPoseRefusal(0.1);
+  ASSERT_TRUE(why);
+  EXPECT_NE(why->find("moving (1."), std::string::npos) << *why;  // ~1.5 m/s
+  EXPECT_NE(why->find("mode full"), std::string::npos) << *why;
+  EXPECT_FALSE(loc.initialPoseRefusal(2.0)) << "below a 2 m/s limit";
+  d.v = 0.0;  // stands still
+  d.run(loc, 35.0);
+  EXPECT_FALSE(loc.initialPoseRefusal(0.1)) << *loc.initialPoseRefusal(0.1);
+}
+
 // A 2 m GPS step from 20 s to 28 s: the supervised localiser excludes the GPS on the first
 // bad fix (its innovation alone isolates it), keeps the pose by dead reckoning (exact
 // odometry: error well under 10 cm), and re-includes the GPS once H0 has held for the hold

@@ -4,9 +4,11 @@
 // are the cores'.
 //
 // Subscribes: localisation/odometry, localisation/supervisor, semantic/state,
-// obstacle_grid/occupied (PointCloud2, map frame). Publishes: drive/command
+// obstacle_grid/occupied (PointCloud2, map frame), watchdog/stop (while true: stop, sprayer
+// off). Publishes: drive/command
 // (orchard_msgs/DriveCommand), cmd_vel (geometry_msgs/Twist, legacy stacks),
-// implement/sprayer (std_msgs/Bool, every tick), mission/state, mission/path (latched),
+// implement/sprayer (std_msgs/Bool, every tick), implement/sprayer_command (the same decision
+// stamped, orchard_msgs/ToolCommand with ~tool_valid_for), mission/state, mission/path (latched),
 // mission/avoidance_path, mission/driven_path, mission/heartbeat (for the watchdog),
 // /diagnostics. Parameters: see the README table "orchard_mission/Mission".
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -19,6 +21,7 @@
 #include <orchard_msgs/MissionState.h>
 #include <orchard_msgs/SemanticIndicators.h>
 #include <orchard_msgs/SemanticState.h>
+#include <orchard_msgs/ToolCommand.h>
 #include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -44,6 +47,7 @@
 #include "orchard_mission/rules.hpp"
 #include "orchard_mission/tool_gate.hpp"
 #include "orchard_mission/tracker.hpp"
+#include "orchard_mission/watchdog.hpp"
 
 namespace orchard_mission {
 
@@ -87,6 +91,7 @@ class MissionNodelet : public nodelet::Nodelet {
     cmd_pub_ = nh.advertise<orchard_msgs::DriveCommand>("drive/command", 10);
     twist_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
     sprayer_pub_ = nh.advertise<std_msgs::Bool>("implement/sprayer", 10);
+    tool_pub_ = nh.advertise<orchard_msgs::ToolCommand>("implement/sprayer_command", 10);
     state_pub_ = nh.advertise<orchard_msgs::MissionState>("mission/state", 10);
     heartbeat_pub_ = nh.advertise<std_msgs::Header>("mission/heartbeat", 10);
     path_pub_ = nh.advertise<nav_msgs::Path>("mission/path", 1, true);
@@ -100,7 +105,12 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("replan_interval", replan_interval_, 1.0);
     pnh.param("obstacle_lookahead", lookahead_, 12.0);
     pnh.param("shutdown_when_finished", shutdown_when_finished_, false);
+    pnh.param("tool_valid_for", tool_valid_for_, 0.2);
     try {
+      if (!(tool_valid_for_ > 0.0 && tool_valid_for_ <= 1.0))
+        throw std::invalid_argument(
+            "parameter ~tool_valid_for = " + std::to_string(tool_valid_for_) +
+            " s: must be in (0, 1] (the valve's dead-man)");
       configure(pnh);
     } catch (const std::exception& e) {
       error_ = e.what();
@@ -114,6 +124,7 @@ class MissionNodelet : public nodelet::Nodelet {
       subs_.push_back(nh.subscribe("semantic/indicators", 10, &MissionNodelet::onIndicators, this));
     }
     subs_.push_back(nh.subscribe("obstacle_grid/occupied", 2, &MissionNodelet::onObstacles, this));
+    subs_.push_back(nh.subscribe("watchdog/stop", 10, &MissionNodelet::onWatchdog, this));
     timer_ =
         nh.createTimer(ros::Duration(1.0 / std::max(rate_, 1.0)), &MissionNodelet::onTimer, this);
   }
@@ -153,7 +164,15 @@ class MissionNodelet : public nodelet::Nodelet {
                         << sp.speed_cap << " m/s (stops within " << ahead
                         << " m ahead of the front, walker " << walker << " m/s)");
     supervisor_ = std::make_unique<MissionSupervisor>(rules, mission_.tractor, sp);
-    planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
+    // The geofence the watchdog enforces (one file, config/watchdog.yaml): no planned path
+    // leaves it, every corner of the footprint inside.
+    std::string watchdog_config;
+    pnh.param<std::string>("watchdog_config", watchdog_config,
+                           ros::package::getPath("orchard_mission") + "/config/watchdog.yaml");
+    const WatchdogConfig wc = WatchdogConfig::loadFile(watchdog_config);
+    PlannerParams pp;
+    pp.geofence_margin = wc.geofence ? wc.geofence_margin : -1.0;
+    planner_ = std::make_unique<Planner>(*map_, mission_.tractor, pp);
     ObstacleCellParams cp;
     pnh.param("obstacle_resolution", cp.resolution, cp.resolution);
     pnh.param("obstacle_z_min", cp.z_min, cp.z_min);
@@ -167,7 +186,7 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("moving_min_speed", mp.min_speed, mp.min_speed);
     moving_ = std::make_unique<MovingObstacles>(mp);
     planner_->setObstacles(obstacles_.get());
-    worker_planner_ = std::make_unique<Planner>(*map_, mission_.tractor);
+    worker_planner_ = std::make_unique<Planner>(*map_, mission_.tractor, pp);
     gate_ = std::make_unique<ToolGate>(*map_);
     tracker_ = std::make_unique<PathTracker>(mission_.tractor);
     const ros::WallTime t0 = ros::WallTime::now();
@@ -223,6 +242,24 @@ class MissionNodelet : public nodelet::Nodelet {
     canopy_stamp_ = m->header.stamp.toSec();
   }
 
+  void onWatchdog(const std_msgs::Bool::ConstPtr& m) {
+    watchdog_stop_ = m->data;
+    watchdog_stamp_ = ros::Time::now().toSec();
+  }
+
+  void publishTool(const ros::Time& now, bool on, const std::string& reason) {
+    std_msgs::Bool b;
+    b.data = on;
+    sprayer_pub_.publish(b);
+    orchard_msgs::ToolCommand c;
+    c.header.stamp = now;
+    c.tool = "sprayer";
+    c.on = on;
+    c.valid_for = static_cast<float>(tool_valid_for_);
+    c.reason = reason;
+    tool_pub_.publish(c);
+  }
+
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& m) {
     if (!obstacles_) return;
     std::vector<Eigen::Vector3d> pts;
@@ -238,9 +275,7 @@ class MissionNodelet : public nodelet::Nodelet {
   // --- the loop -------------------------------------------------------------------------
   void stopAll(const ros::Time& now, const std::string& why) {
     publishCommand(now, 0.0, last_steering_, true);
-    std_msgs::Bool off;
-    off.data = false;
-    sprayer_pub_.publish(off);
+    publishTool(now, false, why);
     orchard_msgs::MissionState st;
     st.header.stamp = now;
     st.mode = "stopped";
@@ -284,6 +319,11 @@ class MissionNodelet : public nodelet::Nodelet {
       return;
     }
     const double t = now.toSec();
+    // The watchdog says stop (a lifeline silent, outside the geofence): obey while it says so.
+    if (watchdog_stop_ && t - watchdog_stamp_ <= 0.5) {
+      stopAll(now, "watchdog stop");
+      return;
+    }
     const bool pose_fresh = have_pose_ && t - pose_stamp_ <= input_timeout_;
     SupervisorInput in;
     in.stamp = t;
@@ -386,9 +426,7 @@ class MissionNodelet : public nodelet::Nodelet {
     g.canopy_end = canopy_end_;
     g.canopy_stamp = canopy_stamp_;
     const ToolGateDecision d = gate_->evaluate(g);
-    std_msgs::Bool spray;
-    spray.data = d.on;
-    sprayer_pub_.publish(spray);
+    publishTool(now, d.on, d.reason);
     gate_reason_ = d.reason;
 
     orchard_msgs::MissionState st;
@@ -481,6 +519,9 @@ class MissionNodelet : public nodelet::Nodelet {
   double rate_ = 20.0, input_timeout_ = 0.5, obstacle_max_age_ = 1.0, replan_interval_ = 1.0,
          lookahead_ = 12.0, finished_at_ = -1.0;
   bool shutdown_when_finished_ = false;
+  double tool_valid_for_ = 0.2;
+  bool watchdog_stop_ = false;
+  double watchdog_stamp_ = -1e9;
   bool use_semantic_ = true;
   std::shared_ptr<const orchard_map::OrchardMap> map_;
   Mission mission_;
@@ -523,8 +564,8 @@ class MissionNodelet : public nodelet::Nodelet {
   Label detected_ = Label::kOpenField, semantic_map_ = Label::kOpenField;
   bool semantic_consistent_ = false;
   nav_msgs::Path driven_;
-  ros::Publisher cmd_pub_, twist_pub_, sprayer_pub_, state_pub_, heartbeat_pub_, path_pub_,
-      avoid_pub_, driven_pub_;
+  ros::Publisher cmd_pub_, twist_pub_, sprayer_pub_, tool_pub_, state_pub_, heartbeat_pub_,
+      path_pub_, avoid_pub_, driven_pub_;
   std::vector<ros::Subscriber> subs_;
   ros::Timer timer_;
   ros::WallTimer diag_timer_;

@@ -192,6 +192,15 @@ Planner::Planner(const OrchardMap& map, const TractorSpec& tractor, PlannerParam
       map_segments_.push_back({st.points[i - 1], st.points[i], params_.clearance});
     }
   }
+  if (params_.geofence_margin >= 0.0 && !map.zones().empty())
+    fence_.emplace(map, params_.geofence_margin);
+}
+
+bool Planner::outsideGeofence(const Pose2& pose) const {
+  if (!fence_) return false;
+  for (const auto& c : footprint_.corners(pose))
+    if (!fence_->contains(c)) return true;
+  return false;
 }
 
 Planner::~Planner() = default;
@@ -204,7 +213,7 @@ bool Planner::collidesWithMap(const Pose2& pose) const {
     if (orchard_common::distanceToSegment(pose.p(), seg.a, seg.b) > reach + seg.radius) continue;
     if (rectSegmentDistance(rect, seg.a, seg.b) < seg.radius) return true;
   }
-  return false;
+  return outsideGeofence(pose);
 }
 
 bool Planner::collides(const Pose2& pose) const {

@@ -23,9 +23,15 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   stack's map still has them: the semantic supervisor's consequences in lane c01|c02
   (cleared_lane.py: inconsistency, row features off, sprayer off, recovery), the sprayer
   judged by /sim/sprayer.
-- kill: at t = 25 s in the lane (sprayer on) the mission supervisor process is killed
-  (SIGKILL): the valve is off within 0.2 s (sim time) and the tractor stops (speed < 0.05
-  m/s within v / 0.5 m/s^2 + 1 s: the simulated tractor's braking limit plus the margin).
+- kill: at t = 25 s in the lane (sprayer on) the process of ~target (/mission: the mission
+  supervisor, /localiser: the localiser's standalone nodelet, i.e. its nodelet manager) gets
+  ~signal (KILL, or STOP: a hang). The watchdog, in its own process, commands stop and the
+  stamped sprayer off within 0.2 s (sim time) of the signal, the valve is off, the tractor
+  stops (speed < 0.05 m/s within v / 0.5 m/s^2 + 1 s: the simulated tractor's braking limit
+  plus the margin), and the watchdog is alive at the end. Meanwhile the checker forges
+  sprayer-on commands (stamped and Bool) from t = 20 s on: the valve ignores every one of
+  them (counted as rejected), so it stays off after the kill. At t = 15 s, driving, it sends
+  an operator pose 5 m off on /initialpose: refused, the estimate does not jump.
 """
 import math
 import os
@@ -40,8 +46,10 @@ import rosnode
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PoseWithCovarianceStamped
 from orchard_msgs.msg import (DriveCommand, LocalisationSupervisorState, MissionState,
-                              SemanticState, SprayerState)
+                              SemanticState, SprayerState, ToolCommand)
+from std_msgs.msg import Bool
 
 import cleared_lane
 
@@ -65,6 +73,14 @@ class MissionRun(unittest.TestCase):
         rospy.Subscriber('/sim/sprayer', SprayerState, cls.sprayer.append)
         rospy.Subscriber('/drive/command', DriveCommand, cls.cmds.append)
         cls.kill_time = None
+        cls.estimates, cls.tools = [], []
+        rospy.Subscriber('/localisation/odometry', Odometry, cls.estimates.append)
+        rospy.Subscriber('/implement/sprayer_command', ToolCommand, cls.tools.append)
+        forge_tool = rospy.Publisher('/implement/sprayer_command', ToolCommand, queue_size=10)
+        forge_bool = rospy.Publisher('/implement/sprayer', Bool, queue_size=10)
+        initialpose = rospy.Publisher('/initialpose', PoseWithCovarianceStamped, queue_size=1,
+                                      latch=True)
+        cls.initialpose_time = None
         limit = rospy.get_param('~sim_duration', 150.0)
         wall_deadline = time.time() + rospy.get_param('~wall_timeout', 280.0)
         while time.time() < wall_deadline:
@@ -72,20 +88,42 @@ class MissionRun(unittest.TestCase):
             if not cls.truth:
                 continue
             t = cls.truth[-1].header.stamp.to_sec() - SIM_T0
+            if cls.case == 'kill' and cls.initialpose_time is None and t >= 15.0:
+                p = PoseWithCovarianceStamped()
+                p.header.frame_id = 'map'
+                p.header.stamp = rospy.Time.now()
+                q = cls.truth[-1].pose.pose
+                p.pose.pose.position.x = q.position.x + 5.0
+                p.pose.pose.position.y = q.position.y
+                p.pose.pose.orientation = q.orientation
+                initialpose.publish(p)
+                cls.initialpose_time = t
+            if cls.case == 'kill' and t >= 20.0:
+                forged = ToolCommand(tool='sprayer', on=True, valid_for=1.0, reason='forged')
+                forged.header.stamp = rospy.Time.now()
+                forge_tool.publish(forged)
+                forge_bool.publish(Bool(data=True))
             if cls.case == 'kill' and cls.kill_time is None and t >= 25.0:
-                cls.kill_time = cls.kill_mission()
+                cls.kill_time = cls.signal_target()
             if cls.done(t) or t >= limit:
                 break
 
     @classmethod
-    def kill_mission(cls):
+    def signal_target(cls):
+        cls.target = rospy.get_param('~target', '/mission')
+        cls.signal = getattr(signal, 'SIG' + rospy.get_param('~signal', 'KILL'))
         master = rosgraph.Master('/check_mission_run')
-        uri = rosnode.get_api_uri(master, '/mission')
-        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid('/check_mission_run')
-        assert code == 1, 'cannot get the pid of /mission'
+        uri = rosnode.get_api_uri(master, cls.target)
+        code, _, cls.pid = xmlrpc.client.ServerProxy(uri).getPid('/check_mission_run')
+        assert code == 1, 'cannot get the pid of %s' % cls.target
         t = rospy.get_time() - SIM_T0
-        os.kill(pid, signal.SIGKILL)
+        os.kill(cls.pid, cls.signal)
         return t
+
+    @classmethod
+    def tearDownClass(cls):
+        if cls.case == 'kill' and cls.kill_time is not None and cls.signal == signal.SIGSTOP:
+            os.kill(cls.pid, signal.SIGCONT)  # let roslaunch end it
 
     @classmethod
     def done(cls, t):
@@ -221,7 +259,41 @@ class MissionRun(unittest.TestCase):
             self.states)
 
     def check_kill(self):
-        self.assertIsNotNone(self.kill_time, 'the supervisor was not killed')
+        self.assertIsNotNone(self.kill_time, 'the target was not signalled')
+        k = self.kill_time
+        # The watchdog (its own process): stop and stamped sprayer off within 0.2 s.
+        def first_from_watchdog(msgs, pred):
+            ts = [self.t(m) - k for m in msgs if self.t(m) >= k and pred(m) and
+                  m._connection_header['callerid'] == '/mission_watchdog']
+            return min(ts) if ts else None
+        stop = first_from_watchdog(self.cmds, lambda m: m.speed == 0.0)
+        off = first_from_watchdog(self.tools, lambda m: not m.on)
+        print('kill %s (SIG%s): watchdog stop after %s s, sprayer off after %s s' % (
+            self.target, 'STOP' if self.signal == signal.SIGSTOP else 'KILL', stop, off))
+        self.assertIsNotNone(stop, 'the watchdog never commanded stop')
+        self.assertLessEqual(stop, 0.2)
+        self.assertIsNotNone(off, 'the watchdog never commanded the sprayer off')
+        self.assertLessEqual(off, 0.2)
+        self.assertTrue(rosnode.rosnode_ping('/mission_watchdog', max_count=1),
+                        'the watchdog is not alive')
+        # Forged commands: all ignored by the valve (rejected, never applied).
+        self.assertGreater(self.sprayer[-1].rejected_commands, 20, 'forged commands not seen')
+        # The operator pose sent while driving: refused, the estimate does not jump.
+        self.assertIsNotNone(self.initialpose_time)
+        errs = []
+        truth = [(m.header.stamp.to_sec(), m.pose.pose.position) for m in self.truth]
+        j = 0
+        for e in self.estimates:
+            te = e.header.stamp.to_sec()
+            if not self.initialpose_time < te - SIM_T0 < k:
+                continue
+            while j + 1 < len(truth) and truth[j + 1][0] <= te:
+                j += 1
+            errs.append(math.hypot(e.pose.pose.position.x - truth[j][1].x,
+                                   e.pose.pose.position.y - truth[j][1].y))
+        self.assertTrue(errs, 'no estimate between the operator pose and the kill')
+        print('kill: estimate error after the refused operator pose: max %.3f m' % max(errs))
+        self.assertLess(max(errs), 0.5, 'the operator pose moved the estimate while driving')
         before = [s for s in self.sprayer if self.kill_time - 2.0 < self.t(s) < self.kill_time]
         self.assertTrue(before and any(s.on for s in before), 'sprayer was not on before the kill')
         # The valve's dead-man is 0.2 s (orchard_sim ~sprayer_timeout) from the last command it

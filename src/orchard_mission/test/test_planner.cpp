@@ -133,6 +133,59 @@ TEST(Planner, HeadlandTurnsOfTheDefaultMissionTrailerAndNot) {
   }
 }
 
+// A headland too shallow for a forward-only (trailer) turn between adjacent lanes: rows end at
+// y = 40, the mapped headland ends at y = 44, the geofence 3 m beyond it. Without the fence
+// the planner's turn is a loop far out of the mapped area (what happened on a layout nobody
+// tuned for); with it there is no turn, and the mission path says which one -- a halt inside
+// the fence, not a detour.
+TEST(Planner, NoTurnLeavesTheGeofence) {
+  const auto map = OrchardMap::loadString(R"(name: shallow
+datum: {utm_zone: 32, hemisphere: N, easting: 700000.0, northing: 6170000.0}
+rows:
+  - {id: a, start: [0.0, 0.0], end: [0.0, 40.0], tree_spacing: 2.0, trunk_radius: 0.1,
+     canopy_radius: 0.6, canopy_height: [0.5, 2.5]}
+  - {id: b, start: [3.5, 0.0], end: [3.5, 40.0], tree_spacing: 2.0, trunk_radius: 0.1,
+     canopy_radius: 0.6, canopy_height: [0.5, 2.5]}
+  - {id: c, start: [7.0, 0.0], end: [7.0, 40.0], tree_spacing: 2.0, trunk_radius: 0.1,
+     canopy_radius: 0.6, canopy_height: [0.5, 2.5]}
+zones:
+  - {label: headland, polygon: [[-20, -25], [27, -25], [27, 0], [-20, 0]]}
+  - {label: dense_trees, polygon: [[-1.75, 0], [8.75, 0], [8.75, 40], [-1.75, 40]]}
+  - {label: headland, polygon: [[-1.75, 40], [8.75, 40], [8.75, 44], [-1.75, 44]]}
+)",
+                                          "shallow.yaml");
+  om::TractorSpec t;
+  t.trailer = true;
+  ASSERT_EQ(map.lanes().size(), 2u);
+  const auto& la = map.lanes()[0];
+  const auto& lb = map.lanes()[1];
+  om::PlannerParams unfenced;
+  unfenced.geofence_margin = -1.0;
+  om::Planner free_planner(map, t, unfenced);
+  const auto loop = free_planner.headlandTurn(la, true, lb, false, 2.0);
+  ASSERT_TRUE(loop.has_value()) << "without a fence the turn exists";
+  om::Planner fenced(map, t);
+  ASSERT_NE(fenced.geofence(), nullptr);
+  double beyond = 0.0;
+  for (const auto& p : loop->points)
+    beyond = std::max(beyond, fenced.geofence()->outside({p.x, p.y}));
+  std::printf("[ figures  ] unfenced turn goes %.1f m beyond the geofence\n", beyond);
+  EXPECT_GT(beyond, 1.0) << "the test map must need a detour";
+  const auto turn = fenced.headlandTurn(la, true, lb, false, 2.0);
+  if (turn) {  // a turn that fits is fine; one that leaves is not
+    for (const auto& p : turn->points)
+      ASSERT_FALSE(fenced.outsideGeofence(p.pose())) << p.x << " " << p.y;
+  }
+  EXPECT_FALSE(turn.has_value()) << "a forward-only turn of 3.5 m cannot fit in 4 m + 3 m";
+  auto mission = om::defaultMission(map, t);
+  try {
+    fenced.missionPath(mission);
+    FAIL() << "the mission path left the geofence or found a turn that does not fit";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("turn"), std::string::npos) << e.what();
+  }
+}
+
 class SampledTurn : public ::testing::TestWithParam<bool> {};
 
 TEST_P(SampledTurn, AroundAnObstacleInTheHeadland) {

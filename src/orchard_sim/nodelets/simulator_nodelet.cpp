@@ -6,9 +6,11 @@
 #include <nodelet/nodelet.h>
 #include <orchard_msgs/DriveCommand.h>
 #include <orchard_msgs/SprayerState.h>
+#include <orchard_msgs/ToolCommand.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
 #include <std_msgs/Bool.h>
+#include <std_msgs/Header.h>
 #include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -36,7 +38,11 @@ class SimulatorNodelet : public nodelet::Nodelet {
     pnh.param("truth_tf", truth_tf_, true);
     pnh.param("shutdown_when_finished", shutdown_when_finished_, false);
     pnh.param("wait_for_subscriber", wait_for_subscriber_, false);
+    pnh.param("end_with_mission", end_with_mission_, false);
     pnh.param("sprayer_timeout", sprayer_timeout_, 0.2);
+    pnh.param<std::string>("sprayer_input", sprayer_input_, "stamped");
+    pnh.param("sprayer_publishers", sprayer_publishers_,
+              std::vector<std::string>{"/mission", "/mission_watchdog"});
     std::string lms200_pty, gnss_pty;
     pnh.param<std::string>("lms200_pty", lms200_pty, "");
     pnh.param<std::string>("gnss_pty", gnss_pty, "");
@@ -111,8 +117,26 @@ class SimulatorNodelet : public nodelet::Nodelet {
     if (closed_loop_) {
       cmd_sub_ = nh.subscribe(t.command, 10, &SimulatorNodelet::onCommand, this);
     }
-    sprayer_sub_ = nh.subscribe("implement/sprayer", 10, &SimulatorNodelet::onSprayer, this);
+    if (sprayer_input_ != "stamped" && sprayer_input_ != "bool") {
+      NODELET_ERROR_STREAM("simulator: ~sprayer_input = '"
+                           << sprayer_input_
+                           << "': must be stamped or bool; the valve stays closed");
+      sprayer_input_ = "none";
+    }
+    if (sprayer_input_ == "bool")
+      sprayer_sub_ = nh.subscribe("implement/sprayer", 10, &SimulatorNodelet::onSprayer, this);
+    if (sprayer_input_ == "stamped")
+      sprayer_sub_ =
+          nh.subscribe("implement/sprayer_command", 10, &SimulatorNodelet::onSprayerCommand, this);
     sprayer_pub_ = nh.advertise<orchard_msgs::SprayerState>("sim/sprayer", 50);
+    // The episode ends 2 s after the mission supervisor says it finished (its heartbeat's
+    // frame_id "finished"): the test bed's end of a run, nothing the stack relies on.
+    if (end_with_mission_)
+      heartbeat_sub_ = nh.subscribe<std_msgs::Header>(
+          "mission/heartbeat", 10, [this](const std_msgs::Header::ConstPtr& h) {
+            if (sim_ && h->frame_id == "finished" && mission_finished_at_ < 0.0)
+              mission_finished_at_ = sim_->time();
+          });
     t0_ = ros::Time(kSimEpoch);
     static_tf_.sendTransform(staticMounts(params_, frames_, t0_));
     wall_start_ = ros::WallTime::now();
@@ -124,20 +148,46 @@ class SimulatorNodelet : public nodelet::Nodelet {
     ++commands_;
   }
 
-  void onSprayer(const std_msgs::Bool::ConstPtr& b) {
-    sprayer_commanded_ = b->data;
-    sprayer_received_ = sim_->time();
+  // The valve controller accepts commands from ~sprayer_publishers only (node names: the
+  // mission supervisor and its watchdog); others are counted and logged, never applied.
+  bool acceptedPublisher(const std::string& name) {
+    if (sprayer_publishers_.empty()) return true;
+    for (const auto& p : sprayer_publishers_)
+      if (p == name) return true;
+    ++sprayer_rejected_;
+    NODELET_WARN_STREAM_THROTTLE(5.0, "simulated valve: ignored a sprayer command from '"
+                                          << name << "' (accepted: ~sprayer_publishers)");
+    return false;
   }
 
-  // The sprayer as a plant: a dead-man valve (open only while the last command said on and
-  // is younger than ~sprayer_timeout of simulated time), judged at the true pose.
+  void onSprayer(const ros::MessageEvent<std_msgs::Bool const>& ev) {
+    if (!sim_ || !acceptedPublisher(ev.getPublisherName())) return;
+    sprayer_commanded_ = ev.getMessage()->data;
+    sprayer_until_ = sim_->time() + sprayer_timeout_;
+  }
+
+  void onSprayerCommand(const ros::MessageEvent<orchard_msgs::ToolCommand const>& ev) {
+    if (!sim_ || !acceptedPublisher(ev.getPublisherName())) return;
+    const auto& c = *ev.getMessage();
+    if (c.tool != "sprayer" || !(c.valid_for > 0.0f)) return;
+    const double stamp = (c.header.stamp - t0_).toSec();
+    if (stamp < sprayer_stamp_) return;  // older than the one applied
+    sprayer_stamp_ = stamp;
+    sprayer_commanded_ = c.on;
+    sprayer_until_ = stamp + std::min<double>(c.valid_for, 1.0);
+  }
+
+  // The sprayer as a plant: a dead-man valve, open only while the last accepted command said
+  // on and has not expired (stamped: stamp + valid_for; Bool: ~sprayer_timeout after
+  // arrival, in simulated time), judged at the true pose.
   void publishSprayer(const Outgoing& msgs) {
     for (const auto& o : msgs.truth) {
       const double t = (o.header.stamp - t0_).toSec();
       orchard_msgs::SprayerState s;
       s.header = o.header;
       s.commanded = sprayer_commanded_;
-      s.on = sprayer_commanded_ && t - sprayer_received_ <= sprayer_timeout_;
+      s.on = sprayer_commanded_ && t <= sprayer_until_;
+      s.rejected_commands = sprayer_rejected_;
       const orchard_map::Point2 p(o.pose.pose.position.x, o.pose.pose.position.y);
       const orchard_map::Label l = loaded_.map->labelAt(p);
       s.allowed_here =
@@ -174,6 +224,14 @@ class SimulatorNodelet : public nodelet::Nodelet {
       }
       started_ = true;
       wall_start_ = now;
+    }
+    if (end_with_mission_ && mission_finished_at_ >= 0.0 && !finished_logged_ &&
+        sim_->time() > mission_finished_at_ + 2.0) {
+      finished_logged_ = true;
+      NODELET_INFO_STREAM("mission finished at t = "
+                          << mission_finished_at_ << " s: scenario finished at t = " << sim_->time()
+                          << " s");
+      if (shutdown_when_finished_) ros::requestShutdown();
     }
     if (sim_->finished()) {
       if (!finished_logged_) {
@@ -317,6 +375,8 @@ class SimulatorNodelet : public nodelet::Nodelet {
     stat.add("overruns", overruns_);
     stat.add("sprayer_on", sprayer_on_);
     stat.add("sprayer_unsafe_events", sprayer_unsafe_events_);
+    stat.add("sprayer_input", sprayer_input_);
+    stat.add("sprayer_rejected_commands", sprayer_rejected_);
     if (serial_) {
       stat.add("lms200_streaming", serial_->scanner().streaming());
       stat.add("lms200_baud", serial_->scanner().baud());
@@ -334,11 +394,16 @@ class SimulatorNodelet : public nodelet::Nodelet {
   std::string error_;
   double factor_ = 4.0;
   bool closed_loop_ = false, truth_tf_ = true, shutdown_when_finished_ = false;
-  bool finished_logged_ = false;
+  bool finished_logged_ = false, end_with_mission_ = false;
+  double mission_finished_at_ = -1.0;
+  ros::Subscriber heartbeat_sub_;
   bool wait_for_subscriber_ = false, started_ = false;
   ros::WallTime subscribed_at_;
   long commands_ = 0, overruns_ = 0;
-  double sprayer_timeout_ = 0.2, sprayer_received_ = -1e9;
+  double sprayer_timeout_ = 0.2, sprayer_until_ = -1e9, sprayer_stamp_ = -1e9;
+  std::string sprayer_input_ = "stamped";
+  std::vector<std::string> sprayer_publishers_;
+  std::uint32_t sprayer_rejected_ = 0;
   bool sprayer_commanded_ = false, sprayer_on_ = false, sprayer_unsafe_ = false;
   std::uint32_t sprayer_unsafe_events_ = 0;
   ros::Subscriber sprayer_sub_;

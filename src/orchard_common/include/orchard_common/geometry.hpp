@@ -21,6 +21,9 @@ double signedArea(const Polygon2& poly);
 /// Point in polygon (boundary counts as inside), Boost.Geometry.
 bool contains(const Polygon2& poly, const Point2& p);
 
+/// Distance from p to the polygon's area: 0 inside or on the boundary (Boost.Geometry).
+double distanceToPolygon(const Polygon2& poly, const Point2& p);
+
 /// Empty if the polygon is a valid simple polygon, otherwise why not (Boost.Geometry is_valid).
 std::string polygonProblem(const Polygon2& poly);
 

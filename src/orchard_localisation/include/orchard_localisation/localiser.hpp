@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -254,6 +255,11 @@ class Localiser {
   /// Explicit initialisation (pose of base_link in map and its covariance).
   void initialise(double t, const Eigen::Vector3d& pose, const Eigen::Matrix3d& covariance);
   bool initialised() const;
+  /// Why an operator's pose (/initialpose) must not re-initialise the filter now, or nullopt
+  /// when it may: before the first initialisation, when the supervisor gives no position
+  /// (lost), or while the tractor stands (|estimated speed| <= max_speed, m/s). A pose given
+  /// while driving would teleport the estimate under a moving tractor.
+  std::optional<std::string> initialPoseRefusal(double max_speed) const;
 
   LocaliserEstimate estimate() const;
   std::vector<ResidualReport> residuals() const;

@@ -17,6 +17,7 @@
 #include <optional>
 #include <vector>
 
+#include "orchard_map/geofence.hpp"
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/mission.hpp"
 #include "orchard_mission/path.hpp"
@@ -78,6 +79,10 @@ struct PlannerParams {
   std::vector<double> via_offsets = {1.5, 2.0, 2.5, 3.0, 3.5};
   /// m the headland turn goes beyond the ends of the rows it crosses (settling straight).
   double approach = 4.0;
+  /// Geofence: every corner of the footprint stays within this margin (m) of the map's zones
+  /// (orchard_map::Geofence; the watchdog's config/watchdog.yaml gives the same margin for
+  /// base_link). Negative: no geofence. A map without zones has none either.
+  double geofence_margin = 3.0;
 };
 
 /// Outcome of an avoidance request (SPEC.md: no obstacle -> direct path or no path;
@@ -104,10 +109,14 @@ class Planner {
   const Footprint& footprint() const { return footprint_; }
   bool reverseAllowed() const { return !tractor_.trailer; }
 
-  /// Footprint at pose touches a trunk/row (inflated by clearance), a structure or an obstacle.
+  /// Footprint at pose touches a trunk/row (inflated by clearance), a structure or an
+  /// obstacle, or leaves the geofence.
   bool collides(const Pose2& pose) const;
-  /// Same, map only (no obstacle query).
+  /// Same, map and geofence only (no obstacle query).
   bool collidesWithMap(const Pose2& pose) const;
+  /// A corner of the footprint at pose is outside the geofence (false without one).
+  bool outsideGeofence(const Pose2& pose) const;
+  const orchard_map::Geofence* geofence() const { return fence_ ? &*fence_ : nullptr; }
   /// Any sample of the path (checked every check_step) collides.
   bool pathCollides(const Path& path) const;
   /// First s in [s_from, s_to] (checked every check_step) where the footprint collides, or
@@ -156,6 +165,7 @@ class Planner {
     double radius;
   };
   std::vector<Segment2> map_segments_;  ///< rows (trunk radius) and structures (0), inflated
+  std::optional<orchard_map::Geofence> fence_;
 };
 
 }  // namespace orchard_mission

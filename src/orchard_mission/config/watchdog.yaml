@@ -1,0 +1,14 @@
+# The mission watchdog (orchard_mission/Watchdog, launch/watchdog.launch): it commands stop
+# and sprayer off while any lifeline is silent or the estimated pose is outside the geofence.
+# Times are ROS time (the simulator's /clock in simulation). Validated at start-up: a broken
+# file is an error naming file, field and value, and the watchdog then holds stop.
+rate: 50.0                 # Hz: checks, and stop + sprayer off commands while tripped
+lifelines:                 # a topic (any type) whose silence longer than timeout trips it
+  # 20 Hz heartbeat: 3 beats missed; reaction = timeout + one check period <= 0.2 s
+  - {name: mission supervisor, topic: mission/heartbeat, timeout: 0.15, mission: true}
+  # the localiser's 50 Hz estimate (also proves its process and nodelet manager alive)
+  - {name: localiser, topic: localisation/odometry, timeout: 0.15}
+geofence:
+  enabled: true
+  margin: 3.0              # m beyond the map's zones (headlands, blocks, mapped roads)
+  pose_topic: localisation/odometry

@@ -1,0 +1,76 @@
+// The watchdog's logic (orchard_mission/Watchdog runs it in a process and launch of its own):
+// it trips -- stop, sprayer off -- when a lifeline falls silent (the mission supervisor's
+// heartbeat, the localiser's output; each topic and timeout from config/watchdog.yaml) or
+// when the estimated pose leaves the geofence (the map's zones plus a margin). A lifeline
+// counts from its first message: before that the node it watches has not started, and the
+// drive's own dead-man holds. A mission supervisor that said "finished" and then went silent
+// is the expected end: the stop is held, but reported as such. ROS-free; time from the
+// arguments (the ROS clock: simulated or bag time in simulation).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "orchard_common/geometry.hpp"
+#include "orchard_map/geofence.hpp"
+
+namespace orchard_common {
+class DataNode;
+}
+
+namespace orchard_mission {
+
+struct Lifeline {
+  std::string name;       ///< what it proves alive, for the operator ("localiser")
+  std::string topic;      ///< any message type; its arrival is the heartbeat
+  double timeout = 0.15;  ///< s of silence that trip the watchdog
+  bool mission = false;   ///< the mission supervisor's heartbeat (frame_id "finished" at the end)
+};
+
+struct WatchdogConfig {
+  double rate = 50.0;  ///< Hz: checks, and stop + sprayer off commands while tripped
+  std::vector<Lifeline> lifelines;
+  bool geofence = true;
+  double geofence_margin = 3.0;  ///< m beyond the map's zones
+  std::string pose_topic = "localisation/odometry";
+
+  /// Validated: every error names the file, field and value (orchard_common::DataFileError).
+  static WatchdogConfig load(const orchard_common::DataNode& root);
+  static WatchdogConfig loadFile(const std::string& path);
+  static WatchdogConfig loadString(const std::string& yaml, const std::string& source);
+};
+
+struct WatchdogStatus {
+  bool stop = false;                 ///< command stop and sprayer off now
+  bool expected_end = false;         ///< the mission finished and its supervisor exited
+  std::vector<std::string> reasons;  ///< one per tripped condition, for logs and diagnostics
+  std::string summary() const;       ///< reasons joined, or "all lifelines alive"
+};
+
+class Watchdog {
+ public:
+  /// `fence` may be empty when config.geofence is false; throws std::invalid_argument if the
+  /// config wants a geofence and none is given.
+  Watchdog(WatchdogConfig config, std::optional<orchard_map::Geofence> fence);
+
+  const WatchdogConfig& config() const { return config_; }
+  /// A message on lifeline i at time t; `finished`: the mission heartbeat said so.
+  void heard(std::size_t i, double t, bool finished = false);
+  /// The estimated pose at time t (for the geofence).
+  void pose(double t, const orchard_common::Point2& p);
+  WatchdogStatus check(double now) const;
+  /// Seconds since lifeline i was last heard (infinity if never).
+  double silence(std::size_t i, double now) const;
+  bool heardOnce(std::size_t i) const { return last_.at(i).has_value(); }
+
+ private:
+  WatchdogConfig config_;
+  std::optional<orchard_map::Geofence> fence_;
+  std::vector<std::optional<double>> last_;
+  bool finished_ = false;
+  std::optional<orchard_common::Point2> pose_;
+  double outside_ = 0.0;
+};
+
+}  // namespace orchard_mission
