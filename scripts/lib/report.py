@@ -47,6 +47,28 @@ def load_map(path):
     return m, to_utm
 
 
+WATCHDOG_CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'src',
+                               'orchard_mission', 'config', 'watchdog.yaml')
+
+
+def outside_geofence(m, xy, margin):
+    """Metres beyond the working area (the map's zones grown by margin) of each point: the
+    watchdog's geofence (orchard_map::Geofence), for the report's own check."""
+    from matplotlib.path import Path
+    best = np.full(len(xy), np.inf)
+    for z in m.get('zones') or []:
+        poly = np.asarray(z['polygon'], dtype=float)
+        inside = Path(poly).contains_points(xy, radius=1e-9) | Path(poly[::-1]).contains_points(
+            xy, radius=1e-9)
+        a, b = poly, np.roll(poly, -1, axis=0)
+        ab = b - a
+        t = np.clip(((xy[:, None, :] - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12),
+                    0.0, 1.0)
+        d = np.linalg.norm(xy[:, None, :] - (a + t[..., None] * ab), axis=-1).min(axis=1)
+        best = np.minimum(best, np.where(inside, 0.0, d))
+    return np.maximum(best - margin, 0.0)
+
+
 def read_bag(path):
     data = {'truth': [], 'fix': [], 'status': [], 'labels': [], 'faults': [], 'counts': {},
             'stamps': {}, 'antenna': (0.0, 0.0)}
@@ -177,6 +199,14 @@ def main():
         dist = float(np.sum(np.hypot(np.diff(truth[:, 1]), np.diff(truth[:, 2]))))
         metrics['duration_s'] = float(truth[-1, 0] - truth[0, 0])
         metrics['distance_m'] = dist
+        with open(WATCHDOG_CONFIG) as f:
+            fence = yaml.safe_load(f)['geofence']
+        fence_map, _ = load_map(a.stack_map) if a.stack_map else (m, None)
+        out = outside_geofence(fence_map, truth[::10, 1:3], float(fence['margin']))
+        metrics['geofence'] = {'margin_m': float(fence['margin']),
+                               'max_outside_m': float(out.max()),
+                               'time_outside_s': float(np.sum(out > 0) * np.median(
+                                   np.diff(truth[::10, 0])) if len(out) > 1 else 0.0)}
     gps_err = None
     if d['fix']:
         fix = np.array(d['fix'])
@@ -319,6 +349,9 @@ def main():
     if 'duration_s' in metrics:
         print('  duration %.0f s, distance %.0f m' % (metrics['duration_s'],
                                                       metrics['distance_m']))
+        g = metrics['geofence']
+        print('  geofence (map zones + %.1f m): %.2f m outside at most, %.1f s outside' % (
+            g['margin_m'], g['max_outside_m'], g['time_outside_s']))
     for topic, r in rates.items():
         print('  %-16s %6.1f Hz' % (topic, r))
     if 'gnss_error_by_quality' in metrics:

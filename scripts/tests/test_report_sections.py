@@ -8,8 +8,10 @@ metrics.json must hold exactly those numbers. A bag with none of the sections' t
 leave them out (no key, no figure).
 """
 import json
+import math
 import os
 import subprocess
+import sys
 
 import pytest
 
@@ -204,3 +206,16 @@ def test_the_report_draws_where_the_stack_map_differs_from_the_world(tmp_path):
     # The same map twice: nothing to draw, no key.
     metrics, _, _ = run_report(tmp_path, full=False, world=MAP, stack=MAP)
     assert 'map_difference' not in metrics
+
+
+def test_geofence_distance_is_that_of_the_watchdogs_fence():
+    np = pytest.importorskip('numpy')
+    sys.path.insert(0, os.path.join(ROOT, 'scripts', 'lib'))
+    import report
+    # The same two zones and points as the C++ gtest Geofence.InsideZonesAndWithinTheMarginIsInside
+    # (margin 2 m): inside, within the margin, 1 m and 3 m beyond, and beyond a corner.
+    m = {'zones': [{'polygon': [[0, 0], [10, 0], [10, 20], [0, 20]]},
+                   {'polygon': [[16, 0], [30, 0], [30, 20], [16, 20]]}]}
+    xy = np.array([[5, 10], [11.5, 10], [13, 10], [5, 25], [35, 26]], float)
+    out = report.outside_geofence(m, xy, 2.0)
+    assert np.allclose(out, [0.0, 0.0, 1.0, 3.0, math.hypot(5.0, 6.0) - 2.0])

@@ -29,6 +29,7 @@ add_library(${PROJECT_NAME}_core
   src/path.cpp
   src/planner.cpp
   src/rules.cpp
+  src/self_start.cpp
   src/tool_gate.cpp
   src/tracker.cpp
   src/watchdog.cpp
@@ -63,6 +64,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_moving_obstacles.cpp
     test/test_planner.cpp
     test/test_rules.cpp
+    test/test_self_start.cpp
     test/test_tool_gate.cpp
     test/test_tracker.cpp
     test/test_watchdog.cpp
@@ -79,6 +81,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/mission_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/localiser_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/localiser_hang.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_self_start.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_under_load.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_cherry_cleared.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error_replay.test DEPENDENCIES ${PROJECT_NAME}_nodelets)

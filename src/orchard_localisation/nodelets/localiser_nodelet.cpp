@@ -18,11 +18,13 @@
 #include <orchard_msgs/SemanticState.h>
 #include <orchard_msgs/SteeringAngle.h>
 #include <orchard_msgs/WheelTicks.h>
+#include <ros/callback_queue.h>
 #include <ros/package.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/LaserScan.h>
 #include <sensor_msgs/NavSatFix.h>
+#include <std_msgs/Header.h>
 #include <tf2/LinearMath/Quaternion.h>
 #include <tf2/LinearMath/Transform.h>
 #include <tf2/utils.h>
@@ -32,6 +34,7 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -59,6 +62,9 @@ std::string semanticName(int state) {
 
 class LocaliserNodelet : public nodelet::Nodelet {
  public:
+  ~LocaliserNodelet() override {
+    if (heartbeat_spinner_) heartbeat_spinner_->stop();
+  }
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
@@ -83,6 +89,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
       configure(pnh);
     } catch (const std::exception& e) {
       error_ = e.what();
+      failed_ = true;
       NODELET_ERROR_STREAM("localiser not started: " << error_);
       return;
     }
@@ -97,6 +104,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
     // The mounts come from /tf_static; the localiser starts when they are known (or, after
     // ~mount_timeout, with the parameters' values).
     mount_timer_ = nh.createWallTimer(ros::WallDuration(0.1), &LocaliserNodelet::tryStart, this);
+    startHeartbeat(nh, pnh);
     started_wall_ = ros::WallTime::now();
   }
 
@@ -237,6 +245,7 @@ class LocaliserNodelet : public nodelet::Nodelet {
       localiser_ = std::make_unique<Localiser>(map_, config_);
     } catch (const std::exception& e) {
       error_ = e.what();
+      failed_ = true;
       NODELET_ERROR_STREAM("localiser not started: " << error_);
       mount_timer_.stop();
       return;
@@ -262,6 +271,47 @@ class LocaliserNodelet : public nodelet::Nodelet {
   }
 
   // --- inputs ---------------------------------------------------------------------------
+  // The watchdog's lifeline (localisation/heartbeat, std_msgs/Header): published from a thread
+  // of its own at ~heartbeat_rate of ROS time while the processing thread turns -- it kicks a
+  // wall-clock timestamp every 20 ms between its callbacks. So a killed or stopped process
+  // falls silent at once, a processing thread that hangs (deadlock, endless loop) after
+  // ~hang_timeout of wall time, and a long but finite processing step (a re-filtering, a
+  // scan's row fit on a loaded machine) does not trip the watchdog.
+  void startHeartbeat(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+    double rate = 50.0;
+    pnh.param("heartbeat_rate", rate, rate);
+    pnh.param("hang_timeout", hang_timeout_, hang_timeout_);
+    if (!(rate >= 5.0 && rate <= 1000.0) || !(hang_timeout_ > 0.05 && hang_timeout_ <= 10.0)) {
+      error_ = "parameters ~heartbeat_rate = " + std::to_string(rate) + " Hz (5..1000) and " +
+               "~hang_timeout = " + std::to_string(hang_timeout_) + " s (0.05..10) out of range";
+      failed_ = true;
+      NODELET_ERROR_STREAM("localiser: " << error_ << ": no heartbeat");
+      return;
+    }
+    heartbeat_pub_ = nh.advertise<std_msgs::Header>("localisation/heartbeat", 10);
+    last_kick_ = ros::WallTime::now().toSec();
+    kick_timer_ = nh.createWallTimer(ros::WallDuration(0.02), [this](const ros::WallTimerEvent&) {
+      last_kick_ = ros::WallTime::now().toSec();
+    });
+    ros::NodeHandle hb(nh);
+    hb.setCallbackQueue(&heartbeat_queue_);
+    heartbeat_timer_ = hb.createTimer(ros::Duration(1.0 / rate), [this](const ros::TimerEvent&) {
+      const ros::Time now = ros::Time::now();
+      if (now.isZero() || failed_) return;
+      const double stalled = ros::WallTime::now().toSec() - last_kick_;
+      if (stalled > hang_timeout_) {
+        NODELET_ERROR_STREAM_THROTTLE(
+            5.0, "localiser: processing stalled for " << stalled << " s: heartbeat withheld");
+        return;
+      }
+      std_msgs::Header h;
+      h.stamp = now;
+      heartbeat_pub_.publish(h);
+    });
+    heartbeat_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &heartbeat_queue_);
+    heartbeat_spinner_->start();
+  }
+
   void onInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
     Eigen::Matrix3d cov;
     const int idx[3] = {0, 1, 5};
@@ -600,6 +650,14 @@ class LocaliserNodelet : public nodelet::Nodelet {
   std::string laser_frame_ = "laser", gps_frame_ = "gps_antenna";
   bool publish_tf_ = true, use_semantic_ = true;
   double initialpose_max_speed_ = 0.1;
+  double hang_timeout_ = 0.5;
+  std::atomic<double> last_kick_{0.0};
+  std::atomic<bool> failed_{false};
+  ros::CallbackQueue heartbeat_queue_;
+  std::unique_ptr<ros::AsyncSpinner> heartbeat_spinner_;
+  ros::Publisher heartbeat_pub_;
+  ros::Timer heartbeat_timer_;
+  ros::WallTimer kick_timer_;
   long initialposes_accepted_ = 0, initialposes_refused_ = 0;
   std::string last_refusal_;
   double publish_rate_ = 50.0, state_rate_ = 10.0, transform_tolerance_ = 0.1, mount_timeout_ = 3.0;

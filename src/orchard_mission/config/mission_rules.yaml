@@ -45,3 +45,11 @@ localisation_modes:
 # states' rows, and this overlay (no tools: map dense trees but sensors headland, no spraying).
 semantic_supervisor:
   inconsistent: {max_speed: treatment, tools: false, avoid: false}
+
+# Self-start without an operator pose (orchard_mission self_start.hpp): while the localiser is
+# initialising (GNSS position, heading from straight driving), a straight alignment creep at
+# `speed` (m/s) for at most `max_distance` (m), only while the laser sees the corridor ahead of
+# the footprint (+ side_margin each side) free for the rest of the creep + clear_ahead (m) and
+# the semantic state is one of `semantic`. Remove the block for no self-start.
+self_start: {speed: 0.3, max_distance: 8.0, clear_ahead: 3.0, side_margin: 0.3,
+             semantic: [open_field, headland, dense_trees, sparse_trees]}

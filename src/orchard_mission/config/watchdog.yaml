@@ -6,9 +6,13 @@ rate: 50.0                 # Hz: checks, and stop + sprayer off commands while t
 lifelines:                 # a topic (any type) whose silence longer than timeout trips it
   # 20 Hz heartbeat: 3 beats missed; reaction = timeout + one check period <= 0.2 s
   - {name: mission supervisor, topic: mission/heartbeat, timeout: 0.15, mission: true}
-  # the localiser's 50 Hz estimate (also proves its process and nodelet manager alive)
-  - {name: localiser, topic: localisation/odometry, timeout: 0.15}
+  # the localiser's 50 Hz heartbeat: its process (and nodelet manager) alive and its
+  # processing thread turning (withheld after ~hang_timeout 0.5 s of wall time without)
+  - {name: localiser, topic: localisation/heartbeat, timeout: 0.15}
 geofence:
   enabled: true
   margin: 3.0              # m beyond the map's zones (headlands, blocks, mapped roads)
+  # the planner keeps every corner of the footprint within this (<= margin): the rest is the
+  # room for tracking errors before the watchdog stops the tractor
+  plan_margin: 1.5
   pose_topic: localisation/odometry

@@ -24,6 +24,7 @@
 #include <orchard_msgs/ToolCommand.h>
 #include <ros/package.h>
 #include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_msgs/Bool.h>
@@ -45,6 +46,7 @@
 #include "orchard_mission/obstacle_cells.hpp"
 #include "orchard_mission/planner.hpp"
 #include "orchard_mission/rules.hpp"
+#include "orchard_mission/self_start.hpp"
 #include "orchard_mission/tool_gate.hpp"
 #include "orchard_mission/tracker.hpp"
 #include "orchard_mission/watchdog.hpp"
@@ -125,6 +127,10 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     subs_.push_back(nh.subscribe("obstacle_grid/occupied", 2, &MissionNodelet::onObstacles, this));
     subs_.push_back(nh.subscribe("watchdog/stop", 10, &MissionNodelet::onWatchdog, this));
+    if (self_start_) {  // the alignment creep's own view: the laser and the wheel odometry
+      subs_.push_back(nh.subscribe("scan", 5, &MissionNodelet::onScan, this));
+      subs_.push_back(nh.subscribe("odom", 20, &MissionNodelet::onOdom, this));
+    }
     timer_ =
         nh.createTimer(ros::Duration(1.0 / std::max(rate_, 1.0)), &MissionNodelet::onTimer, this);
   }
@@ -157,6 +163,8 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("stop_margin", margin, margin);
     double laser_x = 1.9;
     pnh.param("sensor_x", laser_x, laser_x);
+    scan_.mount_x = laser_x;
+    self_start_ = rules.selfStart();
     SupervisorParams sp;
     const double ahead = sensing_range - (Footprint::of(mission_.tractor).front - laser_x);
     sp.speed_cap = sensingSpeedLimit(ahead, deceleration, reaction, walker, margin);
@@ -171,7 +179,7 @@ class MissionNodelet : public nodelet::Nodelet {
                            ros::package::getPath("orchard_mission") + "/config/watchdog.yaml");
     const WatchdogConfig wc = WatchdogConfig::loadFile(watchdog_config);
     PlannerParams pp;
-    pp.geofence_margin = wc.geofence ? wc.geofence_margin : -1.0;
+    pp.geofence_margin = wc.geofence ? wc.plan_margin : -1.0;
     planner_ = std::make_unique<Planner>(*map_, mission_.tractor, pp);
     ObstacleCellParams cp;
     pnh.param("obstacle_resolution", cp.resolution, cp.resolution);
@@ -240,6 +248,57 @@ class MissionNodelet : public nodelet::Nodelet {
     canopy_start_ = start;
     canopy_end_ = end;
     canopy_stamp_ = m->header.stamp.toSec();
+  }
+
+  void onScan(const sensor_msgs::LaserScan::ConstPtr& m) {
+    scan_.angle_min = m->angle_min;
+    scan_.angle_increment = m->angle_increment;
+    scan_.range_min = m->range_min;
+    scan_.range_max = m->range_max;
+    scan_.ranges = m->ranges;
+    scan_stamp_ = m->header.stamp.toSec();
+  }
+
+  void onOdom(const nav_msgs::Odometry::ConstPtr& m) {
+    const Point2 p(m->pose.pose.position.x, m->pose.pose.position.y);
+    if (creeping_ && odom_last_) creep_driven_ += (p - *odom_last_).norm();
+    odom_last_ = p;
+  }
+
+  // Self-start: no pose yet and the localiser initialising -> the alignment creep where safe
+  // (SelfStart core); true when it decided this tick.
+  bool selfStart(const ros::Time& now, double t) {
+    if (!self_start_ || have_pose_ || t - localisation_stamp_ > input_timeout_ * 4 ||
+        localisation_mode_ != "initialising")
+      return false;
+    const Footprint f = Footprint::of(mission_.tractor);
+    SelfStartInput in;
+    in.driven = creep_driven_;
+    in.scan_fresh = t - scan_stamp_ <= input_timeout_;
+    const double rest =
+        std::max(0.0, self_start_->max_distance - creep_driven_) + self_start_->clear_ahead;
+    in.corridor_free = in.scan_fresh && corridorFree(scan_, f.front, f.front + rest,
+                                                     f.half_width + self_start_->side_margin);
+    in.use_semantic = use_semantic_;
+    in.semantic_fresh = use_semantic_ && t - semantic_stamp_ <= input_timeout_ * 2;
+    in.semantic = detected_;
+    const SelfStartDecision d = selfStartStep(*self_start_, in);
+    creeping_ = d.speed > 0.0;
+    if (d.kind != self_start_kind_) NODELET_INFO_STREAM("mission supervisor: " << d.status);
+    self_start_kind_ = d.kind;
+    self_start_status_ = d.status;
+    publishCommand(now, d.speed, 0.0, !creeping_);
+    publishTool(now, false, d.status);
+    orchard_msgs::MissionState st;
+    st.header.stamp = now;
+    st.mode = "initialising";
+    st.task = d.status;
+    st.max_speed = self_start_->speed;
+    st.obstacle_behaviour = orchard_msgs::MissionState::OBSTACLE_HALT;
+    st.path_status = orchard_msgs::MissionState::PATH_NONE;
+    state_pub_.publish(st);
+    mode_ = st.mode;
+    return true;
   }
 
   void onWatchdog(const std_msgs::Bool::ConstPtr& m) {
@@ -324,6 +383,8 @@ class MissionNodelet : public nodelet::Nodelet {
       stopAll(now, "watchdog stop");
       return;
     }
+    if (selfStart(now, t)) return;
+    creeping_ = false;
     const bool pose_fresh = have_pose_ && t - pose_stamp_ <= input_timeout_;
     SupervisorInput in;
     in.stamp = t;
@@ -496,6 +557,10 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     if (finished_) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mission finished");
+    } else if (mode_ == "initialising") {
+      stat.summary(self_start_kind_ == "gave_up" ? diagnostic_msgs::DiagnosticStatus::ERROR
+                                                 : diagnostic_msgs::DiagnosticStatus::WARN,
+                   self_start_status_);
     } else if (mode_ == "stopped" || mode_ == "halted") {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "mode " + mode_);
     } else {
@@ -520,6 +585,12 @@ class MissionNodelet : public nodelet::Nodelet {
          lookahead_ = 12.0, finished_at_ = -1.0;
   bool shutdown_when_finished_ = false;
   double tool_valid_for_ = 0.2;
+  std::optional<SelfStartParams> self_start_;
+  ScanView scan_;
+  double scan_stamp_ = -1e9, creep_driven_ = 0.0;
+  std::optional<Point2> odom_last_;
+  bool creeping_ = false;
+  std::string self_start_status_, self_start_kind_;
   bool watchdog_stop_ = false;
   double watchdog_stamp_ = -1e9;
   bool use_semantic_ = true;

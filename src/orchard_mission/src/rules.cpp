@@ -125,7 +125,7 @@ double SpeedLimit::resolve(double treatment_speed, double max_speed) const {
 }
 
 Rules Rules::load(const DataNode& root) {
-  root.allowOnly({"table", "localisation_modes", "semantic_supervisor"});
+  root.allowOnly({"table", "localisation_modes", "semantic_supervisor", "self_start"});
   Rules r;
   std::array<std::array<int, kNumTaskStates>, orchard_map::kNumLabels> set{};
   for (auto& row : set) row.fill(-1);
@@ -182,6 +182,7 @@ Rules Rules::load(const DataNode& root) {
   const DataNode inc = sem["inconsistent"];
   inc.allowOnly({"max_speed", "tools", "avoid"});
   r.inconsistent_ = parseOverlay(inc, "inconsistent");
+  if (const auto ss = root.optional("self_start")) r.self_start_ = SelfStartParams::load(*ss);
   if (r.inconsistent_.tools)
     inc["tools"].fail("must be false (SPEC.md: no tools on inconsistency)");
   return r;

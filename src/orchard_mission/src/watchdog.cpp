@@ -37,9 +37,10 @@ WatchdogConfig WatchdogConfig::load(const DataNode& root) {
   if (missions != 1)
     lines.fail("exactly one lifeline must be the mission supervisor's heartbeat (mission: true)");
   const DataNode g = root["geofence"];
-  g.allowOnly({"enabled", "margin", "pose_topic"});
+  g.allowOnly({"enabled", "margin", "plan_margin", "pose_topic"});
   c.geofence = g["enabled"].asBool();
   c.geofence_margin = g["margin"].asDouble(0.0, 1000.0);
+  c.plan_margin = g["plan_margin"].asDouble(0.0, c.geofence_margin);
   c.pose_topic = g["pose_topic"].asString();
   return c;
 }

@@ -32,6 +32,15 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   sprayer-on commands (stamped and Bool) from t = 20 s on: the valve ignores every one of
   them (counted as rejected), so it stays off after the kill. At t = 15 s, driving, it sends
   an operator pose 5 m off on /initialpose: refused, the estimate does not jump.
+- self_start: no operator pose; the tractor stands 8 m short of lane c01|c02's entry. The
+  mission reports `initialising` and creeps straight (<= 0.35 m/s: the rules' 0.3 m/s and
+  the simulated drive's overshoot) until the localiser has a pose: within 60 s, within
+  0.3 m of the truth; then the mission drives into the lane (past y = 20 m).
+- under_load: the fault-free cherry lane with every core loaded (stress-ng): none of the
+  odometry sensors (encoder, steering, gyro) is ever excluded, the watchdog commands stop for
+  less than 0.5 s in all, and the lane is driven (past y = 60 m). GPS exclusions are printed,
+  not asserted: the simulated GNSS under the cherry canopies gives single-point and DGPS fixes
+  metres off, which the diagnosis rightly excludes.
 """
 import math
 import os
@@ -140,6 +149,10 @@ class MissionRun(unittest.TestCase):
             return cls.arrived is not None and t > cls.arrived + 4.0
         if cls.case == 'kill':
             return cls.kill_time is not None and t > cls.kill_time + 8.0
+        if cls.case == 'self_start':
+            return p.y > 22.0
+        if cls.case == 'under_load':
+            return p.y > 70.0
         return False
 
     # --- helpers ------------------------------------------------------------------------
@@ -257,6 +270,42 @@ class MissionRun(unittest.TestCase):
             [(m.header.stamp.to_sec(), m.pose.pose.position.y) for m in self.truth],
             self.semantic, self.loc, [(s.header.stamp.to_sec(), s.on) for s in self.sprayer],
             self.states)
+
+    def check_self_start(self):
+        self.assertTrue(self.estimates, 'the localiser never gave a pose')
+        t_loc = self.t(self.estimates[0])
+        init = [s for s in self.states if s.mode == 'initialising']
+        self.assertTrue(init, 'the mission never reported initialising')
+        print('self_start: %s' % init[-1].task)
+        creep = [abs(m.twist.twist.linear.x) for m in self.truth if self.t(m) < t_loc]
+        self.assertTrue(creep and max(creep) > 0.1, 'the tractor did not creep')
+        self.assertLessEqual(max(creep), 0.35, 'faster than a creep before the pose')
+        # Position error 1 s after the first pose (the filter has converged on the fixes).
+        e = next(m for m in self.estimates if self.t(m) >= t_loc + 1.0)
+        q = min(self.truth, key=lambda m: abs(self.t(m) - self.t(e))).pose.pose.position
+        err = math.hypot(e.pose.pose.position.x - q.x, e.pose.pose.position.y - q.y)
+        print('self_start: localised at t = %.1f s, %.2f m from the truth, crept %.1f m' % (
+            t_loc, err, q.y + 12.0))
+        self.assertLessEqual(t_loc, 60.0)
+        self.assertLessEqual(err, 0.3)
+        self.assertGreater(self.truth[-1].pose.pose.position.y, 20.0, 'the lane was not driven')
+        self.assert_sprayer_safe()
+
+    def check_under_load(self):
+        excluded = {}
+        for m in self.loc:
+            for name, ok in zip(m.sensors, m.valid):
+                if not ok:
+                    excluded[name] = excluded.get(name, 0) + 1
+        stops = [c for c in self.cmds if c._connection_header['callerid'] == '/mission_watchdog']
+        print('under_load: supervisor states with a sensor excluded (10 Hz): %s; watchdog stop '
+              'commands %d (50 Hz); reached y = %.1f m' % (
+                  excluded, len(stops), self.truth[-1].pose.pose.position.y))
+        for name in ('encoder', 'steering', 'gyro'):
+            self.assertNotIn(name, excluded, '%s excluded without a fault under load' % name)
+        self.assertLess(len(stops), 25, 'the watchdog stopped the tractor for >= 0.5 s')
+        self.assertGreater(self.truth[-1].pose.pose.position.y, 60.0, 'the lane was not driven')
+        self.assert_sprayer_safe()
 
     def check_kill(self):
         self.assertIsNotNone(self.kill_time, 'the target was not signalled')

@@ -134,8 +134,8 @@ TEST(Planner, HeadlandTurnsOfTheDefaultMissionTrailerAndNot) {
 }
 
 // A headland too shallow for a forward-only (trailer) turn between adjacent lanes: rows end at
-// y = 40, the mapped headland ends at y = 44, the geofence 3 m beyond it. Without the fence
-// the planner's turn is a loop far out of the mapped area (what happened on a layout nobody
+// y = 40, the mapped headland ends at y = 44, the planner's geofence 1.5 m beyond it. Without the
+// fence the planner's turn is a loop far out of the mapped area (what happened on a layout nobody
 // tuned for); with it there is no turn, and the mission path says which one -- a halt inside
 // the fence, not a detour.
 TEST(Planner, NoTurnLeavesTheGeofence) {
@@ -176,7 +176,7 @@ zones:
     for (const auto& p : turn->points)
       ASSERT_FALSE(fenced.outsideGeofence(p.pose())) << p.x << " " << p.y;
   }
-  EXPECT_FALSE(turn.has_value()) << "a forward-only turn of 3.5 m cannot fit in 4 m + 3 m";
+  EXPECT_FALSE(turn.has_value()) << "a forward-only turn of 3.5 m cannot fit in 4 m + 1.5 m";
   auto mission = om::defaultMission(map, t);
   try {
     fenced.missionPath(mission);

@@ -36,7 +36,7 @@ const char* kValid = R"(rate: 50.0
 lifelines:
   - {name: mission supervisor, topic: mission/heartbeat, timeout: 0.15, mission: true}
   - {name: localiser, topic: localisation/odometry, timeout: 0.15}
-geofence: {enabled: true, margin: 3.0, pose_topic: localisation/odometry}
+geofence: {enabled: true, margin: 3.0, plan_margin: 1.5, pose_topic: localisation/odometry}
 )";
 
 std::string edit(std::string text, const std::string& from, const std::string& to) {
@@ -130,6 +130,8 @@ TEST(Watchdog, ConfigErrorsNameFieldAndValue) {
   EXPECT_NE(e.find("lifelines[1].topic"), std::string::npos) << e;
   e = loadError(edit(kValid, "margin: 3.0", "margin: -1"));
   EXPECT_NE(e.find("geofence.margin"), std::string::npos) << e;
+  e = loadError(edit(kValid, "plan_margin: 1.5", "plan_margin: 4.0"));  // beyond the margin
+  EXPECT_NE(e.find("geofence.plan_margin"), std::string::npos) << e;
   e = loadError(edit(kValid, "rate: 50.0", "rate: 50.0\nrat: 5"));
   EXPECT_NE(e.find("rat"), std::string::npos) << e;
   EXPECT_THROW(Watchdog(WatchdogConfig::loadString(kValid, "ok.yaml"), std::nullopt),

@@ -1,7 +1,10 @@
 # State of the mission execution supervisor (SPEC.md section 5).
-string OBSTACLE_NONE=none          # no obstacle handling needed
-string OBSTACLE_AVOID=avoid        # avoidance manoeuvres allowed
-string OBSTACLE_HALT=halt          # stop and wait until the obstacle is gone
+# obstacle_behaviour: none (no obstacle handling needed), avoid (avoidance manoeuvres
+# allowed), halt (stop and wait until the obstacle is gone). A string constant takes the rest
+# of its line, so the comments stand above.
+string OBSTACLE_NONE=none
+string OBSTACLE_AVOID=avoid
+string OBSTACLE_HALT=halt
 string PATH_DIRECT=direct
 string PATH_AVOIDANCE=avoidance
 string PATH_NONE=none

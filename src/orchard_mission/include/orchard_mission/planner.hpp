@@ -80,9 +80,10 @@ struct PlannerParams {
   /// m the headland turn goes beyond the ends of the rows it crosses (settling straight).
   double approach = 4.0;
   /// Geofence: every corner of the footprint stays within this margin (m) of the map's zones
-  /// (orchard_map::Geofence; the watchdog's config/watchdog.yaml gives the same margin for
-  /// base_link). Negative: no geofence. A map without zones has none either.
-  double geofence_margin = 3.0;
+  /// (orchard_map::Geofence; config/watchdog.yaml `plan_margin`, below the `margin` at which
+  /// the watchdog stops base_link: the rest is room for tracking errors). Negative: no
+  /// geofence. A map without zones has none either.
+  double geofence_margin = 1.5;
 };
 
 /// Outcome of an avoidance request (SPEC.md: no obstacle -> direct path or no path;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "orchard_map/orchard_map.hpp"
+#include "orchard_mission/self_start.hpp"
 
 namespace orchard_common {
 class DataNode;
@@ -85,6 +86,8 @@ class Rules {
   /// Throws std::invalid_argument naming every mode of `names` the file does not cover (the
   /// nodelet calls it with the localisation supervisor's mode names).
   void requireModes(const std::vector<std::string>& names) const;
+  /// The alignment creep without an operator pose (`self_start:`); nullopt: no self-start.
+  const std::optional<SelfStartParams>& selfStart() const { return self_start_; }
 
   /// The action: the (semantic, task) cell of the map state when the semantic supervisor
   /// declares map and detection consistent (`semantic_consistent`, its table and holds);
@@ -99,6 +102,7 @@ class Rules {
   std::array<std::array<RuleCell, kNumTaskStates>, orchard_map::kNumLabels> table_{};
   std::vector<ModeRule> modes_;
   ModeRule inconsistent_;
+  std::optional<SelfStartParams> self_start_;
 };
 
 }  // namespace orchard_mission

@@ -33,6 +33,8 @@ struct WatchdogConfig {
   std::vector<Lifeline> lifelines;
   bool geofence = true;
   double geofence_margin = 3.0;  ///< m beyond the map's zones
+  /// m the planner keeps the footprint's corners within (<= geofence_margin)
+  double plan_margin = 1.5;
   std::string pose_topic = "localisation/odometry";
 
   /// Validated: every error names the file, field and value (orchard_common::DataFileError).
