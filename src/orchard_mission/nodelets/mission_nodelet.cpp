@@ -198,7 +198,16 @@ class MissionNodelet : public nodelet::Nodelet {
     gate_ = std::make_unique<ToolGate>(*map_);
     tracker_ = std::make_unique<PathTracker>(mission_.tractor);
     const ros::WallTime t0 = ros::WallTime::now();
-    mission_path_ = planner_->missionPath(mission_, &task_start_s_);
+    // The plannable part: a task that cannot be planned (a turn that does not fit inside the
+    // geofence) ends the mission there -- it drives what it can, then halts and reports.
+    mission_path_ = planner_->missionPath(mission_, &task_start_s_, &unplannable_);
+    if (!unplannable_.empty()) {
+      if (task_start_s_.empty()) throw std::runtime_error(unplannable_);
+      NODELET_ERROR_STREAM("mission supervisor: " << unplannable_ << ": the mission stops after "
+                                                  << task_start_s_.size() << " of "
+                                                  << mission_.tasks.size() << " tasks");
+      mission_.tasks.resize(task_start_s_.size());
+    }
     NODELET_INFO_STREAM("mission " << mission_.source << ": " << mission_.tasks.size() << " tasks, "
                                    << mission_path_.length() << " m planned in "
                                    << (ros::WallTime::now() - t0).toSec() << " s");
@@ -371,7 +380,8 @@ class MissionNodelet : public nodelet::Nodelet {
     const ros::Time now = ros::Time::now();
     std_msgs::Header hb;
     hb.stamp = now;
-    hb.frame_id = finished_ ? "finished" : "";  // the watchdog: a later silence is expected
+    // The watchdog: a later silence is expected (not after a halt at an unplannable task).
+    hb.frame_id = finished_ && unplannable_.empty() ? "finished" : "";
     heartbeat_pub_.publish(hb);
     if (!error_.empty()) {
       stopAll(now, "not started: " + error_);
@@ -464,7 +474,8 @@ class MissionNodelet : public nodelet::Nodelet {
     const double speed = dc.speed;
     publishCommand(now, dc.speed, dc.steering_angle, dc.reduced_engine_rpm);
     last_command_ = commandName(out.command);
-    if (finished_ && shutdown_when_finished_ && t - finished_at_ > 2.0) ros::requestShutdown();
+    if (finished_ && unplannable_.empty() && shutdown_when_finished_ && t - finished_at_ > 2.0)
+      ros::requestShutdown();
 
     ToolGateInput g;
     g.now = t;
@@ -496,6 +507,10 @@ class MissionNodelet : public nodelet::Nodelet {
     st.task_index = out.state.task_index;
     st.semantic_state = out.state.semantic_state;
     st.mode = out.state.mode;
+    if (finished_ && !unplannable_.empty()) {  // halted where the plannable part ends
+      st.mode = "stopped";
+      st.task = unplannable_;
+    }
     st.allowed_services = out.state.allowed_services;
     st.max_speed = out.state.max_speed;
     st.obstacle_behaviour = out.state.obstacle_behaviour;
@@ -555,7 +570,9 @@ class MissionNodelet : public nodelet::Nodelet {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, error_);
       return;
     }
-    if (finished_) {
+    if (finished_ && !unplannable_.empty()) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "halted: " + unplannable_);
+    } else if (finished_) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mission finished");
     } else if (mode_ == "initialising") {
       stat.summary(self_start_kind_ == "gave_up" ? diagnostic_msgs::DiagnosticStatus::ERROR
@@ -591,6 +608,7 @@ class MissionNodelet : public nodelet::Nodelet {
   std::optional<Point2> odom_last_;
   bool creeping_ = false;
   std::string self_start_status_, self_start_kind_;
+  std::string unplannable_;  ///< why the mission ends before its last task (empty: it does not)
   bool watchdog_stop_ = false;
   double watchdog_stamp_ = -1e9;
   bool use_semantic_ = true;

@@ -196,6 +196,15 @@ Planner::Planner(const OrchardMap& map, const TractorSpec& tractor, PlannerParam
     fence_.emplace(map, params_.geofence_margin);
 }
 
+bool Planner::pathLeavesGeofence(const Path& path) const {
+  if (!fence_ || path.empty()) return false;
+  for (double s = 0.0;; s += params_.check_step) {
+    const double ss = std::min(s, path.length());
+    if (outsideGeofence(path.at(ss).pose())) return true;
+    if (ss >= path.length()) return false;
+  }
+}
+
 bool Planner::outsideGeofence(const Pose2& pose) const {
   if (!fence_) return false;
   for (const auto& c : footprint_.corners(pose))
@@ -483,9 +492,17 @@ AvoidanceResult Planner::avoid(const Path& current, double s_now, const Pose2& p
   return res;
 }
 
-Path Planner::missionPath(const Mission& mission, std::vector<double>* task_start_s) const {
+Path Planner::missionPath(const Mission& mission, std::vector<double>* task_start_s,
+                          std::string* stop_reason) const {
   Path path;
   if (task_start_s) task_start_s->clear();
+  if (stop_reason) stop_reason->clear();
+  // A task that cannot be planned: an error, or the end of the plannable part.
+  std::optional<std::string> failed;
+  auto fail = [&](const std::string& why) {
+    if (!stop_reason) throw std::runtime_error(why);
+    failed = why;
+  };
   const auto& lanes = map_.lanes();
   auto endPose = [&]() -> std::optional<Pose2> {
     if (path.empty()) return std::nullopt;
@@ -501,11 +518,19 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
         // Previous task was a go-to: the transit to the lane entry ends it (the lane task
         // starts at the entry, so along-lane distances stay lead_in + rows).
         auto tr = connect(*end, entry);
-        if (!tr) throw std::runtime_error("missionPath: no transit to " + t.name);
+        if (!tr) {
+          fail("missionPath: no transit to " + t.name);
+          break;
+        }
         path.append(*tr);
         if (task_start_s) task_start_s->back() = path.length();
       }
-      path.append(lanePath(lanes[t.lane], t.forward, mission.lead_in, params_.step));
+      Path lane = lanePath(lanes[t.lane], t.forward, mission.lead_in, params_.step);
+      if (pathLeavesGeofence(lane)) {  // its lead-in or lead-out beyond the working area
+        fail("missionPath: " + t.name + " leaves the geofence (lead-in/out beyond the zones)");
+        break;
+      }
+      path.append(lane);
     } else if (t.type == TaskType::kTurn) {
       const Task& a = mission.tasks.at(t.from_task);
       const Task& b = mission.tasks.at(t.to_task);
@@ -513,7 +538,10 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
         throw std::runtime_error("missionPath: " + t.name + " is not between two lanes");
       }
       auto turn = headlandTurn(lanes[a.lane], a.forward, lanes[b.lane], b.forward, mission.lead_in);
-      if (!turn) throw std::runtime_error("missionPath: no collision-free " + t.name);
+      if (!turn) {
+        fail("missionPath: no collision-free " + t.name + " inside the geofence");
+        break;
+      }
       path.append(*turn);
     } else {
       const auto end = endPose();
@@ -525,9 +553,16 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
       }
       if (!t.goal_has_heading) goal.yaw = std::atan2(goal.y - end->y, goal.x - end->x);
       auto tr = connect(*end, goal);
-      if (!tr) throw std::runtime_error("missionPath: no collision-free route for " + t.name);
+      if (!tr) {
+        fail("missionPath: no collision-free route for " + t.name);
+        break;
+      }
       path.append(*tr);
     }
+  }
+  if (failed) {
+    if (task_start_s) task_start_s->pop_back();  // the task that could not be planned
+    *stop_reason = *failed;
   }
   return path;
 }

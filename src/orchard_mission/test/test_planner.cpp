@@ -134,7 +134,7 @@ TEST(Planner, HeadlandTurnsOfTheDefaultMissionTrailerAndNot) {
 }
 
 // A headland too shallow for a forward-only (trailer) turn between adjacent lanes: rows end at
-// y = 40, the mapped headland ends at y = 44, the planner's geofence 1.5 m beyond it. Without the
+// y = 40, the mapped headland ends at y = 46, the planner's geofence 1.5 m beyond it. Without the
 // fence the planner's turn is a loop far out of the mapped area (what happened on a layout nobody
 // tuned for); with it there is no turn, and the mission path says which one -- a halt inside
 // the fence, not a detour.
@@ -151,7 +151,7 @@ rows:
 zones:
   - {label: headland, polygon: [[-20, -25], [27, -25], [27, 0], [-20, 0]]}
   - {label: dense_trees, polygon: [[-1.75, 0], [8.75, 0], [8.75, 40], [-1.75, 40]]}
-  - {label: headland, polygon: [[-1.75, 40], [8.75, 40], [8.75, 44], [-1.75, 44]]}
+  - {label: headland, polygon: [[-1.75, 40], [8.75, 40], [8.75, 46], [-1.75, 46]]}
 )",
                                           "shallow.yaml");
   om::TractorSpec t;
@@ -176,7 +176,7 @@ zones:
     for (const auto& p : turn->points)
       ASSERT_FALSE(fenced.outsideGeofence(p.pose())) << p.x << " " << p.y;
   }
-  EXPECT_FALSE(turn.has_value()) << "a forward-only turn of 3.5 m cannot fit in 4 m + 1.5 m";
+  EXPECT_FALSE(turn.has_value()) << "a forward-only turn of 3.5 m cannot fit in 6 m + 1.5 m";
   auto mission = om::defaultMission(map, t);
   try {
     fenced.missionPath(mission);
@@ -184,6 +184,14 @@ zones:
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("turn"), std::string::npos) << e.what();
   }
+  // What the mission supervisor plans: the first lane, and why it stops there.
+  std::vector<double> starts;
+  std::string why;
+  const om::Path part = fenced.missionPath(mission, &starts, &why);
+  EXPECT_EQ(starts.size(), 1u) << "only the first lane can be planned";
+  EXPECT_NE(why.find(mission.tasks[1].name), std::string::npos) << why;
+  EXPECT_NEAR(part.points.back().y, 40.0 + mission.lead_in, 0.05) << "ends at the lane's exit";
+  for (const auto& p : part.points) ASSERT_FALSE(fenced.outsideGeofence(p.pose()));
 }
 
 class SampledTurn : public ::testing::TestWithParam<bool> {};

@@ -117,6 +117,8 @@ class Planner {
   bool collidesWithMap(const Pose2& pose) const;
   /// A corner of the footprint at pose is outside the geofence (false without one).
   bool outsideGeofence(const Pose2& pose) const;
+  /// A sample of the path (every check_step) is outside the geofence.
+  bool pathLeavesGeofence(const Path& path) const;
   const orchard_map::Geofence* geofence() const { return fence_ ? &*fence_ : nullptr; }
   /// Any sample of the path (checked every check_step) collides.
   bool pathCollides(const Path& path) const;
@@ -150,8 +152,12 @@ class Planner {
   /// The mission as one path (lanes, turns, go-tos), with the start s of every task (a lane
   /// task starts at its entry pose, lead_in before the rows; a transit from a go-to to the
   /// next lane belongs to the go-to);
-  /// throws std::runtime_error naming the task when no turn/transit is found.
-  Path missionPath(const Mission& mission, std::vector<double>* task_start_s = nullptr) const;
+  /// throws std::runtime_error naming the task when no turn/transit is found -- unless
+  /// `stop_reason` is given: then the path ends with the last task that could be planned
+  /// (task_start_s lists those only) and *stop_reason says which task could not and why
+  /// (empty when every task was planned). The mission then halts there and reports.
+  Path missionPath(const Mission& mission, std::vector<double>* task_start_s = nullptr,
+                   std::string* stop_reason = nullptr) const;
 
  private:
   std::optional<Path> sample(const Pose2& a, const Pose2& b) const;
