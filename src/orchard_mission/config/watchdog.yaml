@@ -3,6 +3,9 @@
 # Times are ROS time (the simulator's /clock in simulation). Validated at start-up: a broken
 # file is an error naming file, field and value, and the watchdog then holds stop.
 rate: 50.0                 # Hz: checks, and stop + sprayer off commands while tripped
+# s a lifeline may stay unheard after the watchdog starts (the nodes starting); after that a
+# never-heard lifeline trips it (a respawned watchdog cannot hear a node that died before)
+startup_grace: 5.0
 lifelines:                 # a topic (any type) whose silence longer than timeout trips it
   # 20 Hz heartbeat: 3 beats missed; reaction = timeout + one check period <= 0.2 s
   - {name: mission supervisor, topic: mission/heartbeat, timeout: 0.15, mission: true}

@@ -34,10 +34,12 @@
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 
 #include <cmath>
+#include <iomanip>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <pluginlib/class_list_macros.hpp>
+#include <sstream>
 
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/mission.hpp"
@@ -178,6 +180,17 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("watchdog_config", watchdog_config,
                            ros::package::getPath("orchard_mission") + "/config/watchdog.yaml");
     const WatchdogConfig wc = WatchdogConfig::loadFile(watchdog_config);
+    // ... and the mission's own guard inside the watchdog's: off its path, it halts before
+    // its stopping point would be beyond the watchdog's fence.
+    // Its fence lies halfway between the planner's and the watchdog's, so that the stop (and
+    // the estimate's error) stays inside the watchdog's.
+    if (wc.geofence) stop_fence_.emplace(*map_, 0.5 * (wc.plan_margin + wc.geofence_margin));
+    deceleration_ = deceleration;
+    reaction_ = reaction;
+    pnh.param("fence_off_path", fence_off_path_, fence_off_path_);
+    if (!(fence_off_path_ > 0.0))
+      throw std::invalid_argument("parameter ~fence_off_path = " + std::to_string(fence_off_path_) +
+                                  " m: must be > 0");
     PlannerParams pp;
     pp.geofence_margin = wc.geofence ? wc.plan_margin : -1.0;
     planner_ = std::make_unique<Planner>(*map_, mission_.tractor, pp);
@@ -471,6 +484,22 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     DriveCommandData dc = driveCommand(out, tr, mission_.tractor);
     if (!pose_fresh) dc.speed = 0.0;  // no fresh pose: stand still
+    if (stop_fence_ && pose_fresh && !fence_halt_) {
+      const double v = std::abs(dc.speed) > std::abs(speed_) ? dc.speed : speed_;
+      const double beyond =
+          stopBeyondFence(*stop_fence_, {pose_.x, pose_.y}, pose_.yaw, v, lateral_error_,
+                          fence_off_path_, reaction_, deceleration_);
+      if (beyond > 0.0) {
+        fence_halt_ = true;
+        std::ostringstream o;
+        o << std::fixed << std::setprecision(2) << "halted before the geofence: " << lateral_error_
+          << " m off the path at (" << pose_.x << ", " << pose_.y << "), braking at " << v
+          << " m/s would end " << beyond << " m beyond it; an operator must take over";
+        fence_reason_ = o.str();
+        NODELET_ERROR_STREAM("mission supervisor: " << fence_reason_);
+      }
+    }
+    if (fence_halt_) dc.speed = 0.0;
     const double speed = dc.speed;
     publishCommand(now, dc.speed, dc.steering_angle, dc.reduced_engine_rpm);
     last_command_ = commandName(out.command);
@@ -510,6 +539,10 @@ class MissionNodelet : public nodelet::Nodelet {
     if (finished_ && !unplannable_.empty()) {  // halted where the plannable part ends
       st.mode = "stopped";
       st.task = unplannable_;
+    }
+    if (fence_halt_) {
+      st.mode = "stopped";
+      st.task = fence_reason_;
     }
     st.allowed_services = out.state.allowed_services;
     st.max_speed = out.state.max_speed;
@@ -570,7 +603,9 @@ class MissionNodelet : public nodelet::Nodelet {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, error_);
       return;
     }
-    if (finished_ && !unplannable_.empty()) {
+    if (fence_halt_) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, fence_reason_);
+    } else if (finished_ && !unplannable_.empty()) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "halted: " + unplannable_);
     } else if (finished_) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mission finished");
@@ -608,6 +643,10 @@ class MissionNodelet : public nodelet::Nodelet {
   std::optional<Point2> odom_last_;
   bool creeping_ = false;
   std::string self_start_status_, self_start_kind_;
+  std::optional<orchard_map::Geofence> stop_fence_;
+  double deceleration_ = 0.8, reaction_ = 0.6, fence_off_path_ = 0.5;
+  bool fence_halt_ = false;
+  std::string fence_reason_;
   std::string unplannable_;  ///< why the mission ends before its last task (empty: it does not)
   bool watchdog_stop_ = false;
   double watchdog_stamp_ = -1e9;

@@ -14,9 +14,10 @@ namespace orchard_mission {
 using orchard_common::DataNode;
 
 WatchdogConfig WatchdogConfig::load(const DataNode& root) {
-  root.allowOnly({"rate", "lifelines", "geofence"});
+  root.allowOnly({"rate", "startup_grace", "lifelines", "geofence"});
   WatchdogConfig c;
   c.rate = root["rate"].asDouble(5.0, 1000.0);
+  c.startup_grace = root["startup_grace"].asDouble(0.5, 600.0);
   const DataNode lines = root["lifelines"];
   const std::size_t n = lines.size(1);
   for (std::size_t i = 0; i < n; ++i) {
@@ -60,6 +61,18 @@ std::string WatchdogStatus::summary() const {
   return s;
 }
 
+double stopBeyondFence(const orchard_map::Geofence& fence, const orchard_common::Point2& p,
+                       double yaw, double speed, double lateral_error, double max_lateral,
+                       double reaction, double deceleration) {
+  if (std::abs(lateral_error) <= max_lateral) return 0.0;
+  const double v = std::abs(speed);
+  const double d = v * reaction + v * v / (2.0 * std::max(deceleration, 1e-3));
+  const double sign = speed < 0.0 ? -1.0 : 1.0;
+  const orchard_common::Point2 stop =
+      p + sign * d * orchard_common::Point2(std::cos(yaw), std::sin(yaw));
+  return std::max(fence.outside(stop), fence.outside(p));
+}
+
 Watchdog::Watchdog(WatchdogConfig config, std::optional<orchard_map::Geofence> fence)
     : config_(std::move(config)), fence_(std::move(fence)), last_(config_.lifelines.size()) {
   if (config_.geofence && !fence_)
@@ -70,8 +83,10 @@ void Watchdog::heard(std::size_t i, double t, bool finished) {
   auto& last = last_.at(i);
   // The clock went back by more than a second (a bag looped, the simulator restarted): what
   // was heard before belongs to another time line; every lifeline starts afresh.
-  if (last && t < *last - 1.0)
+  if (last && t < *last - 1.0) {
     for (auto& l : last_) l.reset();
+    started_.reset();
+  }
   if (!last || t > *last) last = t;
   if (config_.lifelines[i].mission) finished_ = finished;
 }
@@ -89,9 +104,18 @@ double Watchdog::silence(std::size_t i, double now) const {
 WatchdogStatus Watchdog::check(double now) const {
   WatchdogStatus s;
   bool mission_silent = false;
+  if (!started_ || now < *started_) started_ = now;
   for (std::size_t i = 0; i < last_.size(); ++i) {
     const Lifeline& l = config_.lifelines[i];
-    if (!last_[i]) continue;  // not started yet
+    if (!last_[i]) {  // not started yet -- or gone before the watchdog (re)started
+      if (now - *started_ <= config_.startup_grace) continue;
+      std::ostringstream o;
+      o << std::fixed << std::setprecision(1) << l.name << ": no " << l.topic << " since the "
+        << "watchdog started " << now - *started_ << " s ago";
+      s.reasons.push_back(o.str());
+      s.stop = true;
+      continue;
+    }
     const double quiet = now - *last_[i];
     if (quiet <= l.timeout) continue;
     std::ostringstream o;

@@ -31,7 +31,9 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   plus the margin), and the watchdog is alive at the end. Meanwhile the checker forges
   sprayer-on commands (stamped and Bool) from t = 20 s on: the valve ignores every one of
   them (counted as rejected), so it stays off after the kill. At t = 15 s, driving, it sends
-  an operator pose 5 m off on /initialpose: refused, the estimate does not jump.
+  an operator pose 5 m off on /initialpose: refused, the estimate does not jump. With
+  ~kill_watchdog, 3 s after the kill the watchdog itself is killed: roslaunch respawns it,
+  and the new one, never hearing the dead supervisor, commands stop after its start-up grace.
 - self_start: no operator pose; the tractor stands 8 m short of lane c01|c02's entry. The
   mission reports `initialising` and creeps straight (<= 0.35 m/s: the rules' 0.3 m/s and
   the simulated drive's overshoot) until the localiser has a pose: within 60 s, within
@@ -90,6 +92,7 @@ class MissionRun(unittest.TestCase):
         initialpose = rospy.Publisher('/initialpose', PoseWithCovarianceStamped, queue_size=1,
                                       latch=True)
         cls.initialpose_time = None
+        cls.watchdog_kill = None
         limit = rospy.get_param('~sim_duration', 150.0)
         wall_deadline = time.time() + rospy.get_param('~wall_timeout', 280.0)
         while time.time() < wall_deadline:
@@ -114,17 +117,27 @@ class MissionRun(unittest.TestCase):
                 forge_bool.publish(Bool(data=True))
             if cls.case == 'kill' and cls.kill_time is None and t >= 25.0:
                 cls.kill_time = cls.signal_target()
+            if (cls.case == 'kill' and cls.kill_time is not None and cls.watchdog_kill is None
+                    and rospy.get_param('~kill_watchdog', False) and t >= cls.kill_time + 3.0):
+                cls.watchdog_pid = cls.pid_of('/mission_watchdog')
+                cls.watchdog_kill = rospy.get_time() - SIM_T0
+                os.kill(cls.watchdog_pid, signal.SIGKILL)
             if cls.done(t) or t >= limit:
                 break
+
+    @classmethod
+    def pid_of(cls, node):
+        master = rosgraph.Master('/check_mission_run')
+        uri = rosnode.get_api_uri(master, node, skip_cache=True)
+        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid('/check_mission_run')
+        assert code == 1, 'cannot get the pid of %s' % node
+        return pid
 
     @classmethod
     def signal_target(cls):
         cls.target = rospy.get_param('~target', '/mission')
         cls.signal = getattr(signal, 'SIG' + rospy.get_param('~signal', 'KILL'))
-        master = rosgraph.Master('/check_mission_run')
-        uri = rosnode.get_api_uri(master, cls.target)
-        code, _, cls.pid = xmlrpc.client.ServerProxy(uri).getPid('/check_mission_run')
-        assert code == 1, 'cannot get the pid of %s' % cls.target
+        cls.pid = cls.pid_of(cls.target)
         t = rospy.get_time() - SIM_T0
         os.kill(cls.pid, cls.signal)
         return t
@@ -148,6 +161,8 @@ class MissionRun(unittest.TestCase):
                 cls.arrived = t
             return cls.arrived is not None and t > cls.arrived + 4.0
         if cls.case == 'kill':
+            if rospy.get_param('~kill_watchdog', False):
+                return cls.watchdog_kill is not None and t > cls.watchdog_kill + 9.0
             return cls.kill_time is not None and t > cls.kill_time + 8.0
         if cls.case == 'self_start':
             return p.y > 22.0
@@ -325,6 +340,18 @@ class MissionRun(unittest.TestCase):
         self.assertLessEqual(off, 0.2)
         self.assertTrue(rosnode.rosnode_ping('/mission_watchdog', max_count=1),
                         'the watchdog is not alive')
+        if self.watchdog_kill is not None:
+            # Respawned (a new process) and stopping for the supervisor it never heard: after
+            # its start-up grace (5 s, config/watchdog.yaml) + the respawn (< 2 s).
+            self.assertNotEqual(self.pid_of('/mission_watchdog'), self.watchdog_pid,
+                                'the watchdog was not respawned')
+            w = self.watchdog_kill
+            late = first_from_watchdog(
+                [c for c in self.cmds if self.t(c) > w + 0.5], lambda m: m.speed == 0.0)
+            print('kill: watchdog killed at %.1f s, the respawned one stops %.1f s later' % (
+                w, (k + late - w) if late is not None else -1))
+            self.assertIsNotNone(late, 'the respawned watchdog never commanded stop')
+            self.assertLessEqual(k + late - w, 7.5)
         # Forged commands: all ignored by the valve (rejected, never applied).
         self.assertGreater(self.sprayer[-1].rejected_commands, 20, 'forged commands not seen')
         # The operator pose sent while driving: refused, the estimate does not jump.

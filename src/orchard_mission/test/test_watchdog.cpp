@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -8,6 +9,7 @@
 #include "orchard_mission/watchdog.hpp"
 
 using orchard_common::DataFileError;
+using orchard_mission::stopBeyondFence;
 using orchard_mission::Watchdog;
 using orchard_mission::WatchdogConfig;
 
@@ -33,6 +35,7 @@ std::string loadError(const std::string& yaml) {
 }
 
 const char* kValid = R"(rate: 50.0
+startup_grace: 5.0
 lifelines:
   - {name: mission supervisor, topic: mission/heartbeat, timeout: 0.15, mission: true}
   - {name: localiser, topic: localisation/odometry, timeout: 0.15}
@@ -55,6 +58,19 @@ TEST(Watchdog, ShippedConfigReactsWithinTwoTenthsOfASecond) {
   ASSERT_GE(c.lifelines.size(), 2u);
   for (const auto& l : c.lifelines) EXPECT_LE(l.timeout + 1.0 / c.rate, 0.2) << l.name;
   EXPECT_TRUE(c.geofence);
+}
+
+TEST(Watchdog, NeverHeardLifelineTripsAfterTheStartupGrace) {
+  Watchdog w = shipped();
+  EXPECT_FALSE(w.check(100.0).stop) << "the nodes may still be starting";
+  for (int k = 0; k <= 98; ++k) w.heard(1, 100.0 + 0.05 * k);  // the localiser beats
+  EXPECT_FALSE(w.check(104.9).stop) << w.check(104.9).summary();
+  w.heard(1, 105.0);
+  const auto s = w.check(105.1);  // respawned after the mission supervisor died: never heard
+  ASSERT_TRUE(s.stop);
+  EXPECT_NE(s.summary().find("mission supervisor: no mission/heartbeat since the watchdog"),
+            std::string::npos)
+      << s.summary();
 }
 
 TEST(Watchdog, SilentLifelineTripsAfterItsTimeoutAndReleasesWhenBack) {
@@ -116,6 +132,23 @@ TEST(Watchdog, PoseOutsideTheGeofenceStops) {
   const auto s = w.check(1.01);
   ASSERT_TRUE(s.stop);
   EXPECT_NE(s.summary().find("3.00 m outside"), std::string::npos) << s.summary();
+}
+
+// The mission's guard: off the path and heading out, it halts while the stopping point is
+// still inside; on its path it leaves the fence to the planner.
+TEST(Watchdog, MissionHaltsOffItsPathBeforeTheFence) {
+  const auto config = WatchdogConfig::loadFile(kConfig);
+  const orchard_map::Geofence fence(orchard_map::OrchardMap::loadFile(kMap),
+                                    config.geofence_margin);
+  // North headland of the default orchard ends at y = 104 (x = 40), fence at 107. Heading
+  // north at 2 m/s from y = 102: 0.6 s x 2 + 4 / 1.6 = 3.7 m -> stops at 105.7, inside.
+  EXPECT_EQ(stopBeyondFence(fence, {40, 102}, M_PI / 2, 2.0, 1.0, 0.5, 0.6, 0.8), 0.0);
+  // From y = 104: stops at 107.7, 0.7 m beyond.
+  EXPECT_NEAR(stopBeyondFence(fence, {40, 104}, M_PI / 2, 2.0, 1.0, 0.5, 0.6, 0.8), 0.7, 1e-9);
+  // On its path (lateral 0.1 m): the planner's margin holds, no halt.
+  EXPECT_EQ(stopBeyondFence(fence, {40, 104}, M_PI / 2, 2.0, 0.1, 0.5, 0.6, 0.8), 0.0);
+  // Reversing north-facing at 1 m/s moves south: from y = 104 it stays inside.
+  EXPECT_EQ(stopBeyondFence(fence, {40, 104}, M_PI / 2, -1.0, 1.0, 0.5, 0.6, 0.8), 0.0);
 }
 
 TEST(Watchdog, ConfigErrorsNameFieldAndValue) {

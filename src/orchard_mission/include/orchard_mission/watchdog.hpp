@@ -2,10 +2,12 @@
 // it trips -- stop, sprayer off -- when a lifeline falls silent (the mission supervisor's
 // heartbeat, the localiser's output; each topic and timeout from config/watchdog.yaml) or
 // when the estimated pose leaves the geofence (the map's zones plus a margin). A lifeline
-// counts from its first message: before that the node it watches has not started, and the
-// drive's own dead-man holds. A mission supervisor that said "finished" and then went silent
-// is the expected end: the stop is held, but reported as such. ROS-free; time from the
-// arguments (the ROS clock: simulated or bag time in simulation).
+// counts from its first message; one never heard within `startup_grace` of the watchdog's
+// own start trips it too (a watchdog respawned after the node it watches died never hears
+// it), before that the node may still be starting and the drive's own dead-man holds. A mission
+// supervisor that said "finished" and then went silent is the expected end: the stop is held, but
+// reported as such. ROS-free; time from the arguments (the ROS clock: simulated or bag time in
+// simulation).
 #pragma once
 
 #include <optional>
@@ -29,7 +31,8 @@ struct Lifeline {
 };
 
 struct WatchdogConfig {
-  double rate = 50.0;  ///< Hz: checks, and stop + sprayer off commands while tripped
+  double rate = 50.0;          ///< Hz: checks, and stop + sprayer off commands while tripped
+  double startup_grace = 5.0;  ///< s a lifeline may be unheard after the watchdog starts
   std::vector<Lifeline> lifelines;
   bool geofence = true;
   double geofence_margin = 3.0;  ///< m beyond the map's zones
@@ -49,6 +52,14 @@ struct WatchdogStatus {
   std::vector<std::string> reasons;  ///< one per tripped condition, for logs and diagnostics
   std::string summary() const;       ///< reasons joined, or "all lifelines alive"
 };
+
+/// The mission supervisor's own guard, inside the watchdog's: a tractor off its path
+/// (|lateral_error| > max_lateral, m; on its path the planner's plan_margin holds) that,
+/// braking now (reaction s at `speed`, then `deceleration` m/s^2, straight along yaw), would
+/// come to a stop beyond the fence. Returns the metres beyond (0: it stops inside).
+double stopBeyondFence(const orchard_map::Geofence& fence, const orchard_common::Point2& p,
+                       double yaw, double speed, double lateral_error, double max_lateral,
+                       double reaction, double deceleration);
 
 class Watchdog {
  public:
@@ -70,6 +81,7 @@ class Watchdog {
   WatchdogConfig config_;
   std::optional<orchard_map::Geofence> fence_;
   std::vector<std::optional<double>> last_;
+  mutable std::optional<double> started_;  ///< first check: the watchdog's own start
   bool finished_ = false;
   std::optional<orchard_common::Point2> pose_;
   double outside_ = 0.0;
