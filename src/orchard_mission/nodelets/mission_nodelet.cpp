@@ -52,6 +52,7 @@
 #include "orchard_mission/tool_gate.hpp"
 #include "orchard_mission/tracker.hpp"
 #include "orchard_mission/watchdog.hpp"
+#include "tool_command.hpp"
 
 namespace orchard_mission {
 
@@ -332,13 +333,7 @@ class MissionNodelet : public nodelet::Nodelet {
     std_msgs::Bool b;
     b.data = on;
     sprayer_pub_.publish(b);
-    orchard_msgs::ToolCommand c;
-    c.header.stamp = now;
-    c.tool = "sprayer";
-    c.on = on;
-    c.valid_for = static_cast<float>(tool_valid_for_);
-    c.reason = reason;
-    tool_pub_.publish(c);
+    tool_pub_.publish(sprayerCommand(now, on, tool_valid_for_, reason));
   }
 
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& m) {

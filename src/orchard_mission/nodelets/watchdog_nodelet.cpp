@@ -26,6 +26,7 @@
 
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/watchdog.hpp"
+#include "tool_command.hpp"
 
 namespace orchard_mission {
 
@@ -157,13 +158,7 @@ class WatchdogNodelet : public nodelet::Nodelet {
     std_msgs::Bool off;
     off.data = false;
     sprayer_pub_.publish(off);
-    orchard_msgs::ToolCommand tc;
-    tc.header.stamp = now;
-    tc.tool = "sprayer";
-    tc.on = false;
-    tc.valid_for = 1.0;
-    tc.reason = "watchdog: " + s.summary();
-    tool_pub_.publish(tc);
+    tool_pub_.publish(sprayerCommand(now, false, 1.0, "watchdog: " + s.summary()));
   }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
