@@ -181,10 +181,9 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("watchdog_config", watchdog_config,
                            ros::package::getPath("orchard_mission") + "/config/watchdog.yaml");
     const WatchdogConfig wc = WatchdogConfig::loadFile(watchdog_config);
-    // ... and the mission's own guard inside the watchdog's: off its path, it halts before
-    // its stopping point would be beyond the watchdog's fence.
-    // Its fence lies halfway between the planner's and the watchdog's, so that the stop (and
-    // the estimate's error) stays inside the watchdog's.
+    // ... and the mission's own guard inside it: off its path, the mission halts before its
+    // stopping point would be beyond a fence halfway between the planner's and the
+    // watchdog's, so that the stop (and the estimate's error) stays inside the watchdog's.
     if (wc.geofence) stop_fence_.emplace(*map_, 0.5 * (wc.plan_margin + wc.geofence_margin));
     deceleration_ = deceleration;
     reaction_ = reaction;
@@ -479,13 +478,12 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     DriveCommandData dc = driveCommand(out, tr, mission_.tractor);
     if (!pose_fresh) dc.speed = 0.0;  // no fresh pose: stand still
-    if (stop_fence_ && pose_fresh && !fence_halt_) {
+    if (stop_fence_ && pose_fresh && fence_reason_.empty()) {
       const double v = std::abs(dc.speed) > std::abs(speed_) ? dc.speed : speed_;
       const double beyond =
           stopBeyondFence(*stop_fence_, {pose_.x, pose_.y}, pose_.yaw, v, lateral_error_,
                           fence_off_path_, reaction_, deceleration_);
       if (beyond > 0.0) {
-        fence_halt_ = true;
         std::ostringstream o;
         o << std::fixed << std::setprecision(2) << "halted before the geofence: " << lateral_error_
           << " m off the path at (" << pose_.x << ", " << pose_.y << "), braking at " << v
@@ -494,7 +492,7 @@ class MissionNodelet : public nodelet::Nodelet {
         NODELET_ERROR_STREAM("mission supervisor: " << fence_reason_);
       }
     }
-    if (fence_halt_) dc.speed = 0.0;
+    if (!fence_reason_.empty()) dc.speed = 0.0;  // latched: an operator takes over
     const double speed = dc.speed;
     publishCommand(now, dc.speed, dc.steering_angle, dc.reduced_engine_rpm);
     last_command_ = commandName(out.command);
@@ -535,7 +533,7 @@ class MissionNodelet : public nodelet::Nodelet {
       st.mode = "stopped";
       st.task = unplannable_;
     }
-    if (fence_halt_) {
+    if (!fence_reason_.empty()) {
       st.mode = "stopped";
       st.task = fence_reason_;
     }
@@ -598,7 +596,7 @@ class MissionNodelet : public nodelet::Nodelet {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, error_);
       return;
     }
-    if (fence_halt_) {
+    if (!fence_reason_.empty()) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, fence_reason_);
     } else if (finished_ && !unplannable_.empty()) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "halted: " + unplannable_);
@@ -640,9 +638,8 @@ class MissionNodelet : public nodelet::Nodelet {
   std::string self_start_status_, self_start_kind_;
   std::optional<orchard_map::Geofence> stop_fence_;
   double deceleration_ = 0.8, reaction_ = 0.6, fence_off_path_ = 0.5;
-  bool fence_halt_ = false;
-  std::string fence_reason_;
-  std::string unplannable_;  ///< why the mission ends before its last task (empty: it does not)
+  std::string fence_reason_;  ///< why the fence guard halted the mission (empty: it did not)
+  std::string unplannable_;   ///< why the mission ends before its last task (empty: it does not)
   bool watchdog_stop_ = false;
   double watchdog_stamp_ = -1e9;
   bool use_semantic_ = true;

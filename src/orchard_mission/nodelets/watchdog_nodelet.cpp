@@ -1,6 +1,6 @@
 // The mission watchdog (orchard_mission::Watchdog decides), run in a process and a launch of
 // its own (launch/watchdog.launch, respawned). While it is tripped -- a lifeline silent (the
-// mission supervisor's heartbeat, the localiser's estimate; any message type), or the
+// mission supervisor's heartbeat, the localiser's heartbeat; any message type), or the
 // estimated pose outside the geofence -- it commands at ~rate: stop on drive/command and
 // cmd_vel, sprayer off on implement/sprayer (Bool) and implement/sprayer_command (stamped,
 // orchard_msgs/ToolCommand), and says so on watchdog/stop (std_msgs/Bool, every check) and
@@ -102,7 +102,7 @@ class WatchdogNodelet : public nodelet::Nodelet {
   }
 
   void onPose(const nav_msgs::Odometry::ConstPtr& m) {
-    watchdog_->pose(m->header.stamp.toSec(), {m->pose.pose.position.x, m->pose.pose.position.y});
+    watchdog_->pose({m->pose.pose.position.x, m->pose.pose.position.y});
   }
 
   void onTimer(const ros::TimerEvent&) {

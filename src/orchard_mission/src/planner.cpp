@@ -197,12 +197,10 @@ Planner::Planner(const OrchardMap& map, const TractorSpec& tractor, PlannerParam
 }
 
 bool Planner::pathLeavesGeofence(const Path& path) const {
-  if (!fence_ || path.empty()) return false;
-  for (double s = 0.0;; s += params_.check_step) {
-    const double ss = std::min(s, path.length());
-    if (outsideGeofence(path.at(ss).pose())) return true;
-    if (ss >= path.length()) return false;
-  }
+  if (!fence_) return false;
+  return firstSample(path, 0.0, path.length(),
+                     [this](const Pose2& p) { return outsideGeofence(p); })
+      .has_value();
 }
 
 bool Planner::outsideGeofence(const Pose2& pose) const {
@@ -231,25 +229,24 @@ bool Planner::collides(const Pose2& pose) const {
 }
 
 bool Planner::pathCollides(const Path& path) const {
-  if (path.empty()) return false;
-  for (double s = 0.0;; s += params_.check_step) {
-    const double ss = std::min(s, path.length());
-    if (collides(path.at(ss).pose())) return true;
-    if (ss >= path.length()) break;
-  }
-  return false;
+  return firstCollision(path, 0.0, path.length()).has_value();
 }
 
-std::optional<double> Planner::firstCollision(const Path& path, double s_from, double s_to) const {
+std::optional<double> Planner::firstSample(const Path& path, double s_from, double s_to,
+                                           const std::function<bool(const Pose2&)>& hit) const {
   if (path.empty()) return std::nullopt;
   s_from = std::clamp(s_from, 0.0, path.length());
   s_to = std::clamp(s_to, s_from, path.length());
   for (double s = s_from;; s += params_.check_step) {
     const double ss = std::min(s, s_to);
-    if (collides(path.at(ss).pose())) return ss;
+    if (hit(path.at(ss).pose())) return ss;
     if (ss >= s_to) break;
   }
   return std::nullopt;
+}
+
+std::optional<double> Planner::firstCollision(const Path& path, double s_from, double s_to) const {
+  return firstSample(path, s_from, s_to, [this](const Pose2& p) { return collides(p); });
 }
 
 Path Planner::curve(const Pose2& a, const Pose2& b) const {

@@ -91,7 +91,7 @@ void Watchdog::heard(std::size_t i, double t, bool finished) {
   if (config_.lifelines[i].mission) finished_ = finished;
 }
 
-void Watchdog::pose(double /*t*/, const orchard_common::Point2& p) {
+void Watchdog::pose(const orchard_common::Point2& p) {
   pose_ = p;
   outside_ = fence_ ? fence_->outside(p) : 0.0;
 }
@@ -101,7 +101,7 @@ double Watchdog::silence(std::size_t i, double now) const {
   return last ? now - *last : std::numeric_limits<double>::infinity();
 }
 
-WatchdogStatus Watchdog::check(double now) const {
+WatchdogStatus Watchdog::check(double now) {
   WatchdogStatus s;
   bool mission_silent = false;
   if (!started_ || now < *started_) started_ = now;

@@ -80,7 +80,7 @@ TEST(Watchdog, SilentLifelineTripsAfterItsTimeoutAndReleasesWhenBack) {
     const double t = 10.0 + 0.05 * k;  // 20 Hz until t = 12.0
     w.heard(0, t);
     w.heard(1, t);
-    w.pose(t, {12.0, 40.0});
+    w.pose({12.0, 40.0});
     ASSERT_FALSE(w.check(t + 0.01).stop) << w.check(t + 0.01).summary();
   }
   // The localiser stops at 12.0 (killed or SIGSTOPped); the mission goes on beating.
@@ -126,9 +126,9 @@ TEST(Watchdog, PoseOutsideTheGeofenceStops) {
   w.heard(0, 1.0);
   w.heard(1, 1.0);
   // The default orchard: the south headland ends at y = -14, the mapped road begins at -22.
-  w.pose(1.0, {40.0, -16.5});  // 2.5 m beyond the headland: inside the 3 m margin
+  w.pose({40.0, -16.5});  // 2.5 m beyond the headland: inside the 3 m margin
   EXPECT_FALSE(w.check(1.01).stop);
-  w.pose(1.0, {40.0, 110.0});  // 6 m north of the north headland
+  w.pose({40.0, 110.0});  // 6 m north of the north headland
   const auto s = w.check(1.01);
   ASSERT_TRUE(s.stop);
   EXPECT_NE(s.summary().find("3.00 m outside"), std::string::npos) << s.summary();

@@ -15,6 +15,7 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <pluginlib/class_list_macros.hpp>
@@ -151,9 +152,10 @@ class SimulatorNodelet : public nodelet::Nodelet {
   // The valve controller accepts commands from ~sprayer_publishers only (node names: the
   // mission supervisor and its watchdog); others are counted and logged, never applied.
   bool acceptedPublisher(const std::string& name) {
-    if (sprayer_publishers_.empty()) return true;
-    for (const auto& p : sprayer_publishers_)
-      if (p == name) return true;
+    if (sprayer_publishers_.empty() ||
+        std::find(sprayer_publishers_.begin(), sprayer_publishers_.end(), name) !=
+            sprayer_publishers_.end())
+      return true;
     ++sprayer_rejected_;
     NODELET_WARN_STREAM_THROTTLE(5.0, "simulated valve: ignored a sprayer command from '"
                                           << name << "' (accepted: ~sprayer_publishers)");

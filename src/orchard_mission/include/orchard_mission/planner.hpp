@@ -13,6 +13,7 @@
 // distance map or the cells under the rectangle) for the sampling planner to stay fast.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -161,6 +162,10 @@ class Planner {
 
  private:
   std::optional<Path> sample(const Pose2& a, const Pose2& b) const;
+  /// First s in [s_from, s_to], sampled every check_step (both ends included), where `hit`
+  /// holds for the path's pose, or nullopt.
+  std::optional<double> firstSample(const Path& path, double s_from, double s_to,
+                                    const std::function<bool(const Pose2&)>& hit) const;
 
   const orchard_map::OrchardMap& map_;
   TractorSpec tractor_;

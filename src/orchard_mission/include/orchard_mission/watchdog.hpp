@@ -1,6 +1,6 @@
 // The watchdog's logic (orchard_mission/Watchdog runs it in a process and launch of its own):
 // it trips -- stop, sprayer off -- when a lifeline falls silent (the mission supervisor's
-// heartbeat, the localiser's output; each topic and timeout from config/watchdog.yaml) or
+// heartbeat, the localiser's heartbeat; each topic and timeout from config/watchdog.yaml) or
 // when the estimated pose leaves the geofence (the map's zones plus a margin). A lifeline
 // counts from its first message; one never heard within `startup_grace` of the watchdog's
 // own start trips it too (a watchdog respawned after the node it watches died never hears
@@ -70,9 +70,10 @@ class Watchdog {
   const WatchdogConfig& config() const { return config_; }
   /// A message on lifeline i at time t; `finished`: the mission heartbeat said so.
   void heard(std::size_t i, double t, bool finished = false);
-  /// The estimated pose at time t (for the geofence).
-  void pose(double t, const orchard_common::Point2& p);
-  WatchdogStatus check(double now) const;
+  /// The estimated pose (for the geofence; its freshness is the localiser lifeline's).
+  void pose(const orchard_common::Point2& p);
+  /// The verdict now; the first call is the watchdog's own start (startup_grace).
+  WatchdogStatus check(double now);
   /// Seconds since lifeline i was last heard (infinity if never).
   double silence(std::size_t i, double now) const;
   bool heardOnce(std::size_t i) const { return last_.at(i).has_value(); }
@@ -81,7 +82,7 @@ class Watchdog {
   WatchdogConfig config_;
   std::optional<orchard_map::Geofence> fence_;
   std::vector<std::optional<double>> last_;
-  mutable std::optional<double> started_;  ///< first check: the watchdog's own start
+  std::optional<double> started_;  ///< first check: the watchdog's own start
   bool finished_ = false;
   std::optional<orchard_common::Point2> pose_;
   double outside_ = 0.0;
