@@ -75,7 +75,15 @@ def section(plt, d, truth, t0, windows, outdir, metrics, figs, traj_ax=None):
                 np.degrees(np.sqrt(np.mean(head[sel] ** 2))))
         if faulty.any():
             m['worst_lateral_error_during_faults_m'] = float(np.max(np.abs(lat[faulty])))
+        # The first estimate: at once with an operator pose, after the self-start otherwise.
+        first = e[:, 0] <= e[0, 0] + 1.0
+        m['first_estimate_s'] = float(e[0, 0] - t0)
+        m['first_second_worst_position_error_m'] = float(
+            np.max(np.hypot(lat[first], along[first])))
         metrics['localisation'] = m
+        summary.append('  localisation: first estimate at t = %.1f s (%.2f m off at most in its '
+                       'first second)' % (m['first_estimate_s'],
+                                          m['first_second_worst_position_error_m']))
         summary.append('  localisation: lateral RMSE %.3f m (in rows, fault-free %s), heading '
                        'RMSE %.2f deg, worst position error %.2f m' % (
                            m['lateral_rmse_m'],

@@ -58,8 +58,10 @@ def section(plt, d, t0, outdir, metrics, figs):
     prob = np.array([s[6] for s in sem], dtype=float)
     if t0 == 0.0:
         t0 = float(st[0])
+    posed = map_state > 0  # 0: no localisation pose yet, the map unchecked (self-start)
     m = {'frames': int(len(sem)),
-         'inconsistent_share': float(np.mean(~consistent)),
+         'frames_without_pose': int(np.sum(~posed)),
+         'inconsistent_share': float(np.mean(~consistent[posed])) if posed.any() else None,
          'input_inconsistent_frames': int(np.sum(~input_ok)),
          'row_features_trusted_share': float(np.mean(trusted)),
          'estimated_share_by_label': {LABELS[k]: float(np.mean(est == k)) for k in LABELS}}
@@ -81,10 +83,12 @@ def section(plt, d, t0, outdir, metrics, figs):
         mc = confusion(truth[known], map_state[known])
         m['map_state_accuracy'] = float(np.trace(mc) / mc.sum()) if mc.sum() else None
         if n:
-            summary.append('  semantic: %d frames, accuracy %.3f, map at estimated pose %.3f, '
+            mapacc = m['map_state_accuracy']
+            summary.append('  semantic: %d frames, accuracy %.3f, map at estimated pose %s, '
                            'inconsistent %.1f %%' % (n, m['frame_accuracy'],
-                                                     m['map_state_accuracy'],
-                                                     100 * m['inconsistent_share']))
+                                                     '%.3f' % mapacc if mapacc is not None
+                                                     else 'n/a (no pose)',
+                                                     100 * (m['inconsistent_share'] or 0.0)))
             summary.append('  semantic recall: ' + ', '.join(
                 '%s %s' % (k, '%.3f' % v if v is not None else 'n/a')
                 for k, v in m['recall_by_class'].items()))
@@ -121,7 +125,7 @@ def section(plt, d, t0, outdir, metrics, figs):
                      'estimate columns)'))
     else:
         summary.append('  semantic: %d frames (no /sim/semantic_label: no accuracy), '
-                       'inconsistent %.1f %%' % (len(sem), 100 * m['inconsistent_share']))
+                       'inconsistent %.1f %%' % (len(sem), 100 * (m['inconsistent_share'] or 0.0)))
     metrics['semantic'] = m
 
     # Timeline against truth and the probabilities.

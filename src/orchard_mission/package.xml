@@ -29,6 +29,9 @@
   <test_depend>orchard_localisation</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
+  <test_depend>python3-pyproj</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>tf2_ros</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

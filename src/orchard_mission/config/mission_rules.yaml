@@ -50,6 +50,10 @@ semantic_supervisor:
 # initialising (GNSS position, heading from straight driving), a straight alignment creep at
 # `speed` (m/s) for at most `max_distance` (m), only while the laser sees the corridor ahead of
 # the footprint (+ side_margin each side) free for the rest of the creep + clear_ahead (m) and
-# the semantic state is one of `semantic`. Remove the block for no self-start.
+# the semantic state is one of `semantic` (before the pose the observer runs on the wheel
+# odometry, map unchecked). Every state by default: a tractor is parked in the yard (open
+# field), a headland or at a lane's entrance (end of row); what protects the creep is the
+# laser corridor and the distance cap. A farm's rules may leave states out (e.g. open_field
+# beside a public road). Remove the block for no self-start.
 self_start: {speed: 0.3, max_distance: 8.0, clear_ahead: 3.0, side_margin: 0.3,
-             semantic: [open_field, headland, dense_trees, sparse_trees]}
+             semantic: [open_field, headland, dense_trees, sparse_trees, end_of_row]}

@@ -252,12 +252,12 @@ class MissionNodelet : public nodelet::Nodelet {
     localisation_stamp_ = m->header.stamp.toSec();
   }
   void onSemantic(const orchard_msgs::SemanticState::ConstPtr& m) {
-    if (m->state < 1 || m->state > orchard_map::kNumLabels || m->map_state < 1 ||
+    // map_state 0: the observer has no localisation pose yet (self-start), the map unchecked
+    if (m->state < 1 || m->state > orchard_map::kNumLabels ||
         m->map_state > orchard_map::kNumLabels)
       return;
     detected_ = static_cast<Label>(m->state);
-    semantic_map_ = static_cast<Label>(m->map_state);
-    semantic_consistent_ = m->consistent;
+    semantic_consistent_ = m->consistent && m->map_state != 0;
     semantic_stamp_ = m->header.stamp.toSec();
   }
   // The sensed tree walls (canopy-sensing sprayer, ToolGate): y_wall_start / y_wall_end.
@@ -681,7 +681,7 @@ class MissionNodelet : public nodelet::Nodelet {
          semantic_stamp_ = -1e9, obstacle_stamp_ = -1e9, last_steering_ = 0.0, lateral_error_ = 0.0,
          last_driven_publish_ = -1e9;
   std::string localisation_mode_ = "lost", mode_, last_command_ = "stop", gate_reason_, error_;
-  Label detected_ = Label::kOpenField, semantic_map_ = Label::kOpenField;
+  Label detected_ = Label::kOpenField;
   bool semantic_consistent_ = false;
   nav_msgs::Path driven_;
   ros::Publisher cmd_pub_, twist_pub_, sprayer_pub_, tool_pub_, state_pub_, heartbeat_pub_,

@@ -35,15 +35,20 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   ~kill_watchdog, 3 s after the kill the watchdog itself is killed: roslaunch respawns it,
   and the new one, never hearing the dead supervisor, commands stop after its start-up grace.
 - self_start: no operator pose; the tractor stands 8 m short of lane c01|c02's entry. The
-  mission reports `initialising` and creeps straight (<= 0.35 m/s: the rules' 0.3 m/s and
+  semantic observer runs on the wheel odometry (map_state 0, not consistent) until the pose;
+  the mission reports `initialising` and creeps straight (<= 0.35 m/s: the rules' 0.3 m/s and
   the simulated drive's overshoot) until the localiser has a pose: within 60 s, within
   0.3 m of the truth; then the mission drives into the lane (past y = 20 m).
-- under_load: the fault-free cherry lane with every core loaded (stress-ng): none of the
-  odometry sensors (encoder, steering, gyro) is ever excluded, the watchdog commands stop for
-  less than 0.5 s in all, and the lane is driven (past y = 60 m). GPS exclusions are printed,
-  not asserted: the simulated GNSS under the cherry canopies gives single-point and DGPS fixes
-  metres off, which the diagnosis rightly excludes.
+- under_load: the cherry lane without any injected fault, every core loaded (stress-ng):
+  none of the odometry sensors (encoder, steering, gyro) is ever excluded, the watchdog
+  commands stop for less than 0.5 s in all, and the lane is driven (past y = 60 m). The GNSS
+  under the cherry canopies loses RTK fixed (the receiver itself reports single-point, DGPS
+  or float fixes, metres off), which the diagnosis rightly excludes: every GPS exclusion must
+  begin within 1.5 s after a fix that was really wrong -- more than 0.1 m (5 sigma of an RTK
+  fixed fix, 2 cm) from the true antenna position (map ~map_file, lever arm from tf) -- or
+  that the receiver reported as not RTK fixed (/gps/status).
 """
+import bisect
 import math
 import os
 import signal
@@ -58,8 +63,9 @@ import rospy
 import rostest
 from nav_msgs.msg import Odometry
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from orchard_msgs.msg import (DriveCommand, LocalisationSupervisorState, MissionState,
-                              SemanticState, SprayerState, ToolCommand)
+from orchard_msgs.msg import (DriveCommand, GnssStatus, LocalisationSupervisorState,
+                              MissionState, SemanticState, SprayerState, ToolCommand)
+from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import Bool
 
 import cleared_lane
@@ -78,6 +84,9 @@ class MissionRun(unittest.TestCase):
         rospy.Subscriber('/semantic/state', SemanticState, cls.semantic.append)
         rospy.Subscriber('/localisation/supervisor', LocalisationSupervisorState,
                          cls.loc.append)
+        cls.gnss, cls.fixes = [], []
+        rospy.Subscriber('/gps/status', GnssStatus, cls.gnss.append)
+        rospy.Subscriber('/gps/fix', NavSatFix, cls.fixes.append)
         cls.arrived = None
         rospy.Subscriber('/sim/ground_truth', Odometry, cls.truth.append)
         rospy.Subscriber('/mission/state', MissionState, cls.states.append)
@@ -292,6 +301,11 @@ class MissionRun(unittest.TestCase):
         init = [s for s in self.states if s.mode == 'initialising']
         self.assertTrue(init, 'the mission never reported initialising')
         print('self_start: %s' % init[-1].task)
+        # The semantic level took part: it observed (map unchecked) before the pose.
+        unposed = [m for m in self.semantic if self.t(m) < t_loc]
+        self.assertTrue(unposed, 'no semantic state before the pose (semantic level off?)')
+        self.assertFalse([m for m in unposed if m.map_state != 0 or m.consistent],
+                         'the map was checked without a pose')
         creep = [abs(m.twist.twist.linear.x) for m in self.truth if self.t(m) < t_loc]
         self.assertTrue(creep and max(creep) > 0.1, 'the tractor did not creep')
         self.assertLessEqual(max(creep), 0.35, 'faster than a creep before the pose')
@@ -318,9 +332,59 @@ class MissionRun(unittest.TestCase):
                   excluded, len(stops), self.truth[-1].pose.pose.position.y))
         for name in ('encoder', 'steering', 'gyro'):
             self.assertNotIn(name, excluded, '%s excluded without a fault under load' % name)
+        # GPS: an exclusion only after a wrong or receiver-declared degraded fix.
+        self.assertTrue(self.gnss and self.fixes, 'no /gps/status or /gps/fix')
+        errors = self.fix_errors()
+        wrong = [t for t, e in errors if e > 0.1]
+        degraded = sorted(wrong + [self.t(g) for g in self.gnss
+                                   if g.quality != GnssStatus.QUALITY_RTK_FIXED])
+        starts, was_ok = [], True
+        for m in self.loc:
+            ok = dict(zip(m.sensors, m.valid)).get('gps', True)
+            if was_ok and not ok:
+                starts.append(self.t(m))
+            was_ok = ok
+        print('under_load: GPS exclusions begin at %s; %d of %d fixes > 0.1 m off, %d not RTK '
+              'fixed' % (['%.1f' % t for t in starts], len(wrong), len(errors),
+                         sum(g.quality != GnssStatus.QUALITY_RTK_FIXED for g in self.gnss)))
+        for t in starts:
+            self.assertTrue([d for d in degraded if t - 1.5 <= d <= t],
+                            'GPS excluded at t = %.1f s after 1.5 s of good RTK fixed fixes' % t)
         self.assertLess(len(stops), 25, 'the watchdog stopped the tractor for >= 0.5 s')
         self.assertGreater(self.truth[-1].pose.pose.position.y, 60.0, 'the lane was not driven')
         self.assert_sprayer_safe()
+
+    def fix_errors(self):
+        """(t, m): each /gps/fix's distance from the true antenna position (map frame)."""
+        import tf2_ros
+        import yaml
+        from pyproj import Transformer
+        with open(rospy.get_param('~map_file')) as f:
+            datum = yaml.safe_load(f)['datum']
+        epsg = (32600 if datum['hemisphere'] == 'N' else 32700) + int(datum['utm_zone'])
+        to_utm = Transformer.from_crs('EPSG:4326', 'EPSG:%d' % epsg, always_xy=True)
+        buf = tf2_ros.Buffer()
+        tf2_ros.TransformListener(buf)
+        lever = buf.lookup_transform('base_link', 'gps_antenna', rospy.Time(0),
+                                     rospy.Duration(5.0)).transform.translation
+        truth_t = [self.t(m) for m in self.truth]
+        out = []
+        for fx in self.fixes:
+            t = self.t(fx)
+            i = bisect.bisect_left(truth_t, t)
+            if i >= len(truth_t) or abs(truth_t[i] - t) > 0.05:
+                continue
+            q = self.truth[i].pose.pose
+            # antenna = position + R(q) lever (3-D: the antenna is high, the tractor tilts)
+            w, x, y, z = q.orientation.w, q.orientation.x, q.orientation.y, q.orientation.z
+            ax = q.position.x + ((1 - 2 * (y * y + z * z)) * lever.x +
+                                 2 * (x * y - w * z) * lever.y + 2 * (x * z + w * y) * lever.z)
+            ay = q.position.y + (2 * (x * y + w * z) * lever.x +
+                                 (1 - 2 * (x * x + z * z)) * lever.y + 2 * (y * z - w * x) * lever.z)
+            e, n = to_utm.transform(fx.longitude, fx.latitude)
+            out.append((t, math.hypot(e - datum['easting'] - ax, n - datum['northing'] - ay)))
+        self.assertGreater(len(out), 0.8 * len(self.fixes), 'fixes without ground truth')
+        return out
 
     def check_kill(self):
         self.assertIsNotNone(self.kill_time, 'the target was not signalled')

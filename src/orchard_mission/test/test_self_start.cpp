@@ -55,12 +55,18 @@ TEST(SelfStart, CreepsOnlyWhenSafeAndGivesUpAfterItsDistance) {
   in.corridor_free = false;
   EXPECT_EQ(selfStartStep(p, in).speed, 0.0);
   in.corridor_free = true;
-  in.semantic = Label::kEndOfRow;  // not in the shipped list
-  d = selfStartStep(p, in);
+  in.semantic = Label::kEndOfRow;  // a lane's entrance: in the shipped list
+  EXPECT_DOUBLE_EQ(selfStartStep(p, in).speed, p.speed);
+  in.semantic_fresh = false;  // semantic level on but silent: wait
+  EXPECT_EQ(selfStartStep(p, in).speed, 0.0);
+  in.semantic_fresh = true;
+  SelfStartParams no_row_ends = p;  // a farm's rules without creep at row ends
+  no_row_ends.states = {Label::kOpenField, Label::kHeadland};
+  d = selfStartStep(no_row_ends, in);
   EXPECT_EQ(d.speed, 0.0);
   EXPECT_NE(d.status.find("end_of_row"), std::string::npos) << d.status;
   in.use_semantic = false;  // no semantic level: the laser decides
-  EXPECT_GT(selfStartStep(p, in).speed, 0.0);
+  EXPECT_GT(selfStartStep(no_row_ends, in).speed, 0.0);
   in.scan_fresh = false;
   EXPECT_EQ(selfStartStep(p, in).speed, 0.0);
   in.scan_fresh = true;

@@ -4,7 +4,9 @@
 // semantic supervisor (semantic_supervisor.hpp) compares the estimate with the map at the
 // estimated pose. Messages in and out; the decisions are the cores'.
 //
-// Subscribes: scan, stereo/points, localisation/odometry (pose, speed, yaw rate).
+// Subscribes: scan, stereo/points, localisation/odometry (pose, speed, yaw rate), odom (the
+// wheel odometry: before the localiser has a pose -- self-start -- the observer runs on it,
+// without the map check: map_state 0, consistent and row_features_trusted false).
 // Publishes: semantic/state (orchard_msgs/SemanticState, every field of INTERFACES.md plus
 // the extensions), semantic/indicators, /diagnostics.
 // Parameters: see the README table "orchard_semantic/Semantic".
@@ -64,6 +66,7 @@ class SemanticNodelet : public nodelet::Nodelet {
     scan_sub_ = nh.subscribe("scan", 20, &SemanticNodelet::onScan, this);
     cloud_sub_ = nh.subscribe("stereo/points", 2, &SemanticNodelet::onCloud, this);
     pose_sub_ = nh.subscribe("localisation/odometry", 20, &SemanticNodelet::onPose, this);
+    odom_sub_ = nh.subscribe("odom", 20, &SemanticNodelet::onOdom, this);
   }
 
  private:
@@ -106,6 +109,15 @@ class SemanticNodelet : public nodelet::Nodelet {
     pose_stamp_ = m->header.stamp;
   }
 
+  // Wheel odometry (odom frame): the observer's motion and wall memory before the first pose.
+  void onOdom(const nav_msgs::Odometry::ConstPtr& m) {
+    odom_pose_ = {m->pose.pose.position.x, m->pose.pose.position.y,
+                  tf2::getYaw(m->pose.pose.orientation)};
+    odom_speed_ = m->twist.twist.linear.x;
+    odom_yaw_rate_ = m->twist.twist.angular.z;
+    odom_stamp_ = m->header.stamp;
+  }
+
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
     Eigen::Isometry3d T;
     try {
@@ -132,7 +144,16 @@ class SemanticNodelet : public nodelet::Nodelet {
       ++stale_pose_frames_;
       return;  // no pose: no map state, no row end; wait for the localisation
     }
-    if (pose_stamp_.isZero()) return;
+    // No localisation pose yet (self-start): the wheel odometry, the map unchecked.
+    const bool unlocalised = pose_stamp_.isZero();
+    if (unlocalised &&
+        (odom_stamp_.isZero() || std::abs((m->header.stamp - odom_stamp_).toSec()) > pose_max_age_))
+      return;
+    if (unlocalised != was_unlocalised_) memory_->reset();  // odom and map frames differ
+    was_unlocalised_ = unlocalised;
+    const Pose2& pose = unlocalised ? odom_pose_ : pose_;
+    const double speed = unlocalised ? odom_speed_ : speed_;
+    const double yaw_rate = unlocalised ? odom_yaw_rate_ : yaw_rate_;
     PlanarScan scan;
     scan.ranges = m->ranges;
     scan.angle_min = m->angle_min;
@@ -144,21 +165,26 @@ class SemanticNodelet : public nodelet::Nodelet {
                              std::abs((m->header.stamp - cloud_stamp_).toSec()) <= cloud_max_age_;
     if (!cloud_fresh) ++frames_without_cloud_;
     const auto t0 = std::chrono::steady_clock::now();
-    const IndicatorFrame f = computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose_,
-                                               params_, memory_.get(), m->header.stamp.toSec());
+    const IndicatorFrame f = computeIndicators(scan, cloud_fresh ? cloud_ : kNoCloud, pose, params_,
+                                               memory_.get(), m->header.stamp.toSec());
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::vector<double> all = f.values();
     std::vector<double> frame;
     frame.reserve(indices_.size());
     for (std::size_t i : indices_) frame.push_back(all[i]);
     const int w = model_->outputSymbol(frame);
-    const int v = model_->inputSymbol(speed_, yaw_rate_);
+    const int v = model_->inputSymbol(speed, yaw_rate);
     const StepStatus status = observer_->step(v, w);
     if (status == StepStatus::kInconsistent) ++inconsistent_;
     const int z = observer_->mostProbableFiltered();
-    const auto& sup =
-        supervisor_->update(m->header.stamp.toSec(), static_cast<orchard_map::Label>(z),
-                            orchard_map::Point2(pose_.x, pose_.y));
+    SemanticSupervisorOutput unchecked;  // no pose: the map is not consulted, nothing trusted
+    unchecked.state = static_cast<orchard_map::Label>(z);
+    unchecked.consistent = unchecked.compatible = false;
+    const SemanticSupervisorOutput& sup =
+        unlocalised
+            ? unchecked
+            : supervisor_->update(m->header.stamp.toSec(), static_cast<orchard_map::Label>(z),
+                                  orchard_map::Point2(pose_.x, pose_.y));
     orchard_msgs::SemanticState s;
     s.header.stamp = m->header.stamp;
     s.header.frame_id = "map";
@@ -167,7 +193,7 @@ class SemanticNodelet : public nodelet::Nodelet {
     for (int q = 1; q <= kNumStates; ++q)
       if (observer_->filtered()[static_cast<std::size_t>(q - 1)] > 1e-3)
         s.possible_states.push_back(static_cast<std::uint8_t>(q));
-    s.map_state = static_cast<std::uint8_t>(sup.map_state);
+    s.map_state = unlocalised ? 0 : static_cast<std::uint8_t>(sup.map_state);
     s.consistent = sup.consistent;
     s.input_consistent = status != StepStatus::kInconsistent;
     s.row_features_trusted = sup.row_localiser_allowed;
@@ -210,7 +236,9 @@ class SemanticNodelet : public nodelet::Nodelet {
     std::ostringstream text;
     text << orchard_map::labelName(static_cast<orchard_map::Label>(s.state)) << " "
          << static_cast<int>(100.0f * s.probabilities[s.state - 1] + 0.5f) << "%"
-         << (s.consistent ? "" : " (map: " + std::string(orchard_map::labelName(map_state)) + ")");
+         << (s.map_state == 0 ? " (no pose: map unchecked)"
+             : s.consistent   ? ""
+                              : " (map: " + std::string(orchard_map::labelName(map_state)) + ")");
     m.text = text.str();
     marker_pub_.publish(m);
   }
@@ -235,7 +263,12 @@ class SemanticNodelet : public nodelet::Nodelet {
                            "dense_trees", "sparse_trees", "end_of_row"};
     if (frames_ == 0) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN,
-                   "no frame yet (needs /scan and a pose)");
+                   "no frame yet (needs /scan and a pose or wheel odometry)");
+    } else if (was_unlocalised_) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN,
+                   std::string("no localisation pose: observing on the wheel odometry, the map "
+                               "unchecked: sensors say ") +
+                       names[last_state_]);
     } else if (!last_consistent_) {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN,
                    std::string("inconsistent with the map: sensors say ") + names[last_state_]);
@@ -262,9 +295,10 @@ class SemanticNodelet : public nodelet::Nodelet {
   IndicatorParams params_;
   std::unique_ptr<WallMemory> memory_;  ///< the wall indicators' memory (resets on time jumps)
   bool mount_known_ = false;
-  Pose2 pose_;
-  double speed_ = 0.0, yaw_rate_ = 0.0;
-  ros::Time pose_stamp_, cloud_stamp_;
+  Pose2 pose_, odom_pose_;
+  double speed_ = 0.0, yaw_rate_ = 0.0, odom_speed_ = 0.0, odom_yaw_rate_ = 0.0;
+  ros::Time pose_stamp_, cloud_stamp_, odom_stamp_;
+  bool was_unlocalised_ = false;
   std::vector<Eigen::Vector3f> cloud_;
   long frames_ = 0, inconsistent_ = 0, frames_without_cloud_ = 0, stale_pose_frames_ = 0,
        tf_misses_ = 0;
@@ -274,7 +308,7 @@ class SemanticNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Publisher state_pub_, ind_pub_, marker_pub_;
-  ros::Subscriber scan_sub_, cloud_sub_, pose_sub_;
+  ros::Subscriber scan_sub_, cloud_sub_, pose_sub_, odom_sub_;
   ros::WallTimer diag_timer_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
 };

@@ -86,7 +86,15 @@ class SemanticReplay(unittest.TestCase):
             self.assertEqual(len(m.probabilities), 5)
             self.assertAlmostEqual(sum(m.probabilities), 1.0, places=3)
             self.assertIn(m.state, m.possible_states)
-            self.assertTrue(1 <= m.map_state <= 5)
+            # 0: no localisation pose yet (the observer on the wheel odometry), only at the start
+            self.assertTrue(0 <= m.map_state <= 5)
+        first = next(i for i, m in enumerate(self.est) if m.map_state != 0)
+        self.assertLess(self.est[first].header.stamp.to_sec() - self.est[0].header.stamp.to_sec(),
+                        5.0, 'no map state in the first 5 s')
+        self.assertFalse([m for m in self.est[first:] if m.map_state == 0],
+                         'map_state 0 after the localiser had a pose')
+        self.assertFalse([m for m in self.est[:first] if m.consistent or m.row_features_trusted],
+                         'consistent or row features trusted without a pose')
         p = self.pairs()
         agree = sum(m.map_state == lab for m, lab in p) / len(p)
         print('map_state equals the true label in %.3f of the frames' % agree)
