@@ -15,8 +15,10 @@ from matplotlib.ticker import MaxNLocator
 
 TOPICS = ('/mission/state', '/mission/path', '/mission/driven_path', '/sim/sprayer',
           '/drive/command')
-HALT_MODES = ('halted', 'stopped')  # the tractor stands: obstacle halt, localisation lost
-MODE_ORDER = ('running', 'avoiding', 'halted', 'stopped', 'paused', 'finished')
+# the tractor stands: obstacle halt, a stall waited out or for the operator, localisation lost
+HALT_MODES = ('halted', 'waiting', 'stalled', 'stopped')
+MODE_ORDER = ('running', 'avoiding', 'halted', 'waiting', 'stalled', 'stopped', 'paused',
+              'finished')
 OBSTACLE_ORDER = ('none', 'avoid', 'halt')
 PATH_ORDER = ('none', 'direct', 'avoidance')
 
@@ -28,6 +30,13 @@ def collect(topic, msg, data):
             (msg.header.stamp.to_sec(), msg.task, int(msg.task_index), int(msg.semantic_state),
              msg.mode, list(msg.allowed_services), float(msg.max_speed),
              msg.obstacle_behaviour, msg.path_status))
+        # progress fields (absent in bags of older stacks)
+        data.setdefault('progress', []).append(
+            (msg.header.stamp.to_sec(), int(getattr(msg, 'tasks_done', 0)),
+             int(getattr(msg, 'tasks_total', 0)), float(getattr(msg, 'distance_done', 0.0)),
+             float(getattr(msg, 'distance_total', 0.0)), bool(getattr(msg, 'stalled', False)),
+             float(getattr(msg, 'stalled_for', 0.0)), getattr(msg, 'blocking_reason', ''),
+             float(getattr(msg, 'expected_remaining', -1.0))))
     elif topic == '/mission/path':
         data['mission_path_msg'] = msg  # the last one; converted in section()
     elif topic == '/mission/driven_path':
@@ -216,6 +225,39 @@ def section(plt, d, truth, t0, m, draw_map, outdir, metrics, figs):
                            out['last_task_index'], out['last_task'], out['tasks_reached'],
                            out['time_halted_s'], out['halts'], out['longest_halt_s'],
                            out['avoidance_episodes'], out['time_on_last_task_s']))
+    if d.get('progress') and d['progress'][-1][2] > 0:
+        pr = d['progress']
+        stalls = []  # (reported at, stalled since, reason)
+        for k, p in enumerate(pr):
+            if p[5] and (k == 0 or not pr[k - 1][5]):
+                stalls.append((p[0], p[0] - p[6], p[7]))
+        out['tasks_done'], out['tasks_total'] = pr[-1][1], pr[-1][2]
+        out['distance_done_m'], out['distance_total_m'] = pr[-1][3], pr[-1][4]
+        out['stalls'] = len(stalls)
+        out['stall_reasons'] = [r for _, _, r in stalls[:10]]
+        durations = []
+        for t_rep, since, _ in stalls:
+            ends = [p[0] for p in pr if p[0] > t_rep and not p[5]]
+            durations.append((ends[0] if ends else pr[-1][0]) - since)
+        out['longest_stall_s'] = float(max(durations, default=0.0))
+        # the longest time the tractor really stood (truth), the mission not finished
+        longest_stand = 0.0
+        if len(truth) > 1:
+            active = np.interp(truth[:, 0], st, [0.0 if md == 'finished' else 1.0 for md in modes])
+            anchor = 0
+            for k in range(1, len(truth)):
+                if (np.hypot(*(truth[k, 1:3] - truth[anchor, 1:3])) > 0.5 or
+                        active[k] < 0.5):
+                    anchor = k
+                longest_stand = max(longest_stand, truth[k, 0] - truth[anchor, 0])
+        out['longest_standing_s'] = float(longest_stand)
+        summary.append('  progress: %d of %d tasks, %.0f of %.0f m; %d stalls (longest %.0f s), '
+                       'longest standing %.0f s' % (
+                           out['tasks_done'], out['tasks_total'], out['distance_done_m'],
+                           out['distance_total_m'], out['stalls'], out['longest_stall_s'],
+                           out['longest_standing_s']))
+        for r in out['stall_reasons'][:3]:
+            summary.append('    ' + r)
     if 'sprayed_distance_m' in out or 'sprayer_unsafe_events' in out:
         summary.append('  sprayer: sprayed %.1f m of %.1f m allowed, unsafe events %d%s' % (
             out.get('sprayed_distance_m', float('nan')),

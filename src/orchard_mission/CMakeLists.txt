@@ -6,7 +6,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(catkin REQUIRED COMPONENTS diagnostic_updater geometry_msgs nav_msgs nodelet
   orchard_common orchard_map orchard_msgs pluginlib roscpp roslib sensor_msgs std_msgs tf2
-  tf2_geometry_msgs topic_tools)
+  tf2_geometry_msgs topic_tools visualization_msgs)
 find_package(Eigen3 REQUIRED)
 find_package(ompl REQUIRED)
 
@@ -14,7 +14,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   CATKIN_DEPENDS diagnostic_updater geometry_msgs nav_msgs nodelet orchard_common orchard_map
-    orchard_msgs roscpp sensor_msgs std_msgs topic_tools
+    orchard_msgs roscpp sensor_msgs std_msgs topic_tools visualization_msgs
   DEPENDS EIGEN3 OMPL
 )
 
@@ -23,6 +23,7 @@ include_directories(include SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS}
 # ROS-free core. OMPL stays in src/planner.cpp.
 add_library(${PROJECT_NAME}_core
   src/mission.cpp
+  src/mission_automaton.cpp
   src/mission_supervisor.cpp
   src/moving_obstacles.cpp
   src/obstacle_cells.cpp
@@ -30,6 +31,7 @@ add_library(${PROJECT_NAME}_core
   src/planner.cpp
   src/rules.cpp
   src/self_start.cpp
+  src/stall.cpp
   src/tool_gate.cpp
   src/tracker.cpp
   src/watchdog.cpp
@@ -60,11 +62,13 @@ install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_${PROJECT_NAME}_core
     test/test_mission.cpp
+    test/test_mission_automaton.cpp
     test/test_mission_supervisor.cpp
     test/test_moving_obstacles.cpp
     test/test_planner.cpp
     test/test_rules.cpp
     test/test_self_start.cpp
+    test/test_stall.cpp
     test/test_tool_gate.cpp
     test/test_tracker.cpp
     test/test_watchdog.cpp
@@ -82,6 +86,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/localiser_kill.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/localiser_hang.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_self_start.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_stall.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_under_load.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_cherry_cleared.test DEPENDENCIES ${PROJECT_NAME}_nodelets)

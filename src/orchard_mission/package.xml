@@ -22,16 +22,18 @@
   <depend>tf2</depend>
   <depend>tf2_geometry_msgs</depend>
   <depend>topic_tools</depend>
+  <depend>visualization_msgs</depend>
   <depend>eigen</depend>
   <depend>ompl</depend>
   <test_depend>gtest</test_depend>
   <test_depend>orchard_sim</test_depend>
-  <test_depend>orchard_localisation</test_depend>
+  <exec_depend>orchard_localisation</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>
   <test_depend>python3-pyproj</test_depend>
   <test_depend>python3-yaml</test_depend>
   <test_depend>tf2_ros</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

@@ -510,7 +510,8 @@ class LocaliserNodelet : public nodelet::Nodelet {
     for (bool b : s.validity()) st.valid.push_back(b);
     st.rows_fused = localiser_->rowFeaturesFused();
     st.mode = s.mode();
-    if (!localiser_->initialised()) st.mode = "initialising";
+    if (!localiser_->initialised())
+      st.mode = orchard_msgs::LocalisationSupervisorState::MODE_INITIALISING;
     st.motion_model = localiser_->estimate().motion_model;
     state_pub_.publish(st);
     orchard_msgs::Residuals r;

@@ -38,6 +38,7 @@ localisation_modes:
   gps_only:       {max_speed: 1.5, tools: true, avoid: true}     # position without heading aid
   position_only:  {max_speed: 0.8, tools: false, avoid: false}   # rows only
   lost:           {max_speed: 0.0, tools: false, avoid: false, stop: true}
+  initialising:   {max_speed: 0.0, tools: false, avoid: false, stop: true}  # no pose yet
 
 # Semantic supervisor: what applies while it declares the map and the sensors inconsistent
 # (/semantic/state consistent = false; its compatibility table and holds are in
@@ -57,3 +58,20 @@ semantic_supervisor:
 # beside a public road). Remove the block for no self-start.
 self_start: {speed: 0.3, max_distance: 8.0, clear_ahead: 3.0, side_margin: 0.3,
              semantic: [open_field, headland, dense_trees, sparse_trees, end_of_row]}
+
+# Stalls (orchard_mission stall.hpp): no progress of min_progress (m) along the mission path for
+# `timeout` s in a semantic state is a stall, reported on /mission/state (stalled, blocking)
+# and /diagnostics (ERROR); then the alternatives in `try` are used in turn, each for
+# `timeout` s: replan (a fresh plan round what blocks; only where the table allows avoiding),
+# wait_idle (halt with the engine at idle while something blocks), and last ask_operator
+# (stop until an operator resolves it: /mission/resume). Progress ends a stall. Every state
+# must be given; `try` ends with ask_operator. In rows people are waited for (the table halts
+# there); in the headland and open field a stall is tried round first.
+stall:
+  min_progress: 0.5
+  states:
+    open_field:   {timeout: 20, try: [replan, wait_idle, ask_operator]}
+    headland:     {timeout: 20, try: [replan, wait_idle, ask_operator]}
+    dense_trees:  {timeout: 45, try: [wait_idle, ask_operator]}
+    sparse_trees: {timeout: 45, try: [wait_idle, ask_operator]}
+    end_of_row:   {timeout: 30, try: [wait_idle, ask_operator]}

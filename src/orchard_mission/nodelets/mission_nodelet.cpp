@@ -5,12 +5,13 @@
 //
 // Subscribes: localisation/odometry, localisation/supervisor, semantic/state,
 // obstacle_grid/occupied (PointCloud2, map frame), watchdog/stop (while true: stop, sprayer
-// off). Publishes: drive/command
+// off), mission/resume (std_msgs/Empty: an operator resolved a stall). Publishes: drive/command
 // (orchard_msgs/DriveCommand), cmd_vel (geometry_msgs/Twist, legacy stacks),
 // implement/sprayer (std_msgs/Bool, every tick), implement/sprayer_command (the same decision
 // stamped, orchard_msgs/ToolCommand with ~tool_valid_for), mission/state, mission/path (latched),
 // mission/avoidance_path, mission/driven_path, mission/heartbeat (for the watchdog),
-// /diagnostics. Parameters: see the README table "orchard_mission/Mission".
+// mission/marker (progress text for rviz), /diagnostics (ERROR with the reason on a stall).
+// Parameters: see the README table "orchard_mission/Mission".
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
@@ -28,10 +29,12 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_msgs/Bool.h>
+#include <std_msgs/Empty.h>
 #include <std_msgs/Header.h>
 #include <tf2/LinearMath/Quaternion.h>
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <visualization_msgs/Marker.h>
 
 #include <cmath>
 #include <iomanip>
@@ -41,6 +44,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <sstream>
 
+#include "orchard_common/data_file.hpp"
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/mission.hpp"
 #include "orchard_mission/mission_supervisor.hpp"
@@ -102,6 +106,7 @@ class MissionNodelet : public nodelet::Nodelet {
     path_pub_ = nh.advertise<nav_msgs::Path>("mission/path", 1, true);
     avoid_pub_ = nh.advertise<nav_msgs::Path>("mission/avoidance_path", 1, true);
     driven_pub_ = nh.advertise<nav_msgs::Path>("mission/driven_path", 1);
+    marker_pub_ = nh.advertise<visualization_msgs::Marker>("mission/marker", 2);
     pnh.param<std::string>("map_frame", frame_, "map");
     pnh.param("rate", rate_, 20.0);
     pnh.param("input_timeout", input_timeout_, 0.5);
@@ -130,6 +135,7 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     subs_.push_back(nh.subscribe("obstacle_grid/occupied", 2, &MissionNodelet::onObstacles, this));
     subs_.push_back(nh.subscribe("watchdog/stop", 10, &MissionNodelet::onWatchdog, this));
+    subs_.push_back(nh.subscribe("mission/resume", 2, &MissionNodelet::onResume, this));
     if (self_start_) {  // the alignment creep's own view: the laser and the wheel odometry
       subs_.push_back(nh.subscribe("scan", 5, &MissionNodelet::onScan, this));
       subs_.push_back(nh.subscribe("odom", 20, &MissionNodelet::onOdom, this));
@@ -153,9 +159,24 @@ class MissionNodelet : public nodelet::Nodelet {
     mission_ = mission_file.empty() ? defaultMission(*map_, tractor)
                                     : loadMissionFile(mission_file, *map_);
     Rules rules = Rules::loadFile(rules_file);
-    std::vector<std::string> modes{"full",     "no_gps",        "dead_reckoning",
-                                   "gps_only", "position_only", "lost"};
-    pnh.param("localisation_modes", modes, modes);
+    if (!rules.stall())
+      throw std::invalid_argument(rules_file +
+                                  ": no `stall:` block (a stall must never be sat out silently)");
+    std::string automaton_file;
+    pnh.param<std::string>(
+        "automaton_file", automaton_file,
+        ros::package::getPath("orchard_mission") + "/config/mission_automaton.yaml");
+    MissionAutomaton automaton = MissionAutomaton::loadFile(automaton_file);
+    // The rules must cover every mode the localisation supervisor can report: the modes of
+    // its automaton file, and `initialising` (before its first pose).
+    std::string loc_file;
+    pnh.param<std::string>(
+        "localisation_supervisor_file", loc_file,
+        ros::package::getPath("orchard_localisation") + "/config/localisation_supervisor.yaml");
+    std::vector<std::string> modes{orchard_msgs::LocalisationSupervisorState::MODE_INITIALISING};
+    const orchard_common::DataNode loc = orchard_common::DataNode::loadFile(loc_file);
+    for (std::size_t i = 0; i < loc["modes"].size(1); ++i)
+      modes.push_back(loc["modes"].at(i)["name"].asString());
     rules.requireModes(modes);
     // Speed cap: stop within what the sensors see, before a walker coming head on (README).
     double sensing_range = 8.0, deceleration = 0.8, reaction = 0.6, walker = 1.4, margin = 0.5;
@@ -174,7 +195,8 @@ class MissionNodelet : public nodelet::Nodelet {
     NODELET_INFO_STREAM("mission supervisor: speed cap "
                         << sp.speed_cap << " m/s (stops within " << ahead
                         << " m ahead of the front, walker " << walker << " m/s)");
-    supervisor_ = std::make_unique<MissionSupervisor>(rules, mission_.tractor, sp);
+    supervisor_ =
+        std::make_unique<MissionSupervisor>(rules, std::move(automaton), mission_.tractor, sp);
     // The geofence the watchdog enforces (one file, config/watchdog.yaml): no planned path
     // leaves it, every corner of the footprint inside.
     std::string watchdog_config;
@@ -291,7 +313,7 @@ class MissionNodelet : public nodelet::Nodelet {
   // (SelfStart core); true when it decided this tick.
   bool selfStart(const ros::Time& now, double t) {
     if (!self_start_ || have_pose_ || t - localisation_stamp_ > input_timeout_ * 4 ||
-        localisation_mode_ != "initialising")
+        localisation_mode_ != orchard_msgs::LocalisationSupervisorState::MODE_INITIALISING)
       return false;
     const Footprint f = Footprint::of(mission_.tractor);
     SelfStartInput in;
@@ -321,6 +343,37 @@ class MissionNodelet : public nodelet::Nodelet {
     state_pub_.publish(st);
     mode_ = st.mode;
     return true;
+  }
+
+  // The operator resolved a stall (or wants the count restarted).
+  void onResume(const std_msgs::Empty::ConstPtr&) {
+    resume_requested_ = true;
+    NODELET_INFO("mission supervisor: resumed by the operator (/mission/resume)");
+  }
+
+  // Text above the tractor in rviz: task, progress, expected end, what blocks.
+  void publishProgressMarker(const ros::Time& now, const orchard_msgs::MissionState& st) {
+    visualization_msgs::Marker m;
+    m.header.stamp = now;
+    m.header.frame_id = "base_link";
+    m.ns = "mission_progress";
+    m.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+    m.pose.position.z = 5.0;
+    m.pose.orientation.w = 1.0;
+    m.scale.z = 0.7;
+    m.color.a = 1.0f;
+    m.color.r = 1.0f;
+    m.color.g = st.stalled ? 0.3f : 1.0f;
+    m.color.b = st.stalled ? 0.3f : 1.0f;
+    m.lifetime = ros::Duration(2.0);
+    std::ostringstream o;
+    o << std::fixed << std::setprecision(0) << st.mode << ": task " << st.tasks_done + 1 << "/"
+      << st.tasks_total << " " << st.task << ", " << st.distance_done << "/" << st.distance_total
+      << " m";
+    if (st.expected_remaining >= 0.0f) o << ", " << st.expected_remaining / 60.0f << " min to go";
+    if (!st.blocking_reason.empty()) o << "\n" << st.blocking_reason;
+    m.text = o.str();
+    marker_pub_.publish(m);
   }
 
   void onWatchdog(const std_msgs::Bool::ConstPtr& m) {
@@ -410,10 +463,9 @@ class MissionNodelet : public nodelet::Nodelet {
     in.task_name = mission_.tasks.empty() ? "" : mission_.tasks[in.task_index].name;
     in.task_type = mission_.tasks.empty() ? TaskType::kLane : mission_.tasks[in.task_index].type;
     in.finished = finished_;
+    // The localisation's mode as it says (the rules cover each); no fresh pose or mode: lost.
     in.localisation_mode =
-        pose_fresh && t - localisation_stamp_ <= input_timeout_ * 4
-            ? (localisation_mode_ == "initialising" ? "lost" : localisation_mode_)
-            : "lost";
+        pose_fresh && t - localisation_stamp_ <= input_timeout_ * 4 ? localisation_mode_ : "lost";
     in.map_state = have_pose_ ? map_->labelAt({pose_.x, pose_.y}) : Label::kOpenField;
     const bool semantic_fresh = use_semantic_ && t - semantic_stamp_ <= input_timeout_ * 2;
     if (semantic_fresh) {
@@ -434,6 +486,10 @@ class MissionNodelet : public nodelet::Nodelet {
       if (const auto hit = planner_->firstCollision(current, s_now, s_now + lookahead_)) {
         obs.on_path = true;
         obs.distance = *hit - s_now;
+        const PathPoint q = current.at(*hit);
+        std::ostringstream w;
+        w << std::fixed << std::setprecision(1) << "at (" << q.x << ", " << q.y << ")";
+        obs.where = w.str();
       }
     }
     if (predict_moving_ && moving_ && obstacles_fresh && pose_fresh && !current.empty()) {
@@ -444,7 +500,8 @@ class MissionNodelet : public nodelet::Nodelet {
       if (obs.moving_conflict && !yielding_) ++yields_;
       yielding_ = obs.moving_conflict;
     }
-    if (obs.on_path && !avoiding_ && pose_fresh) {
+    // A plan round what blocks: for an obstacle on the path, or a stall's `replan`.
+    if ((obs.on_path || replan_requested_) && !avoiding_ && pose_fresh) {
       // Avoidance planning (up to the planner's 50 ms) runs on a worker thread so that this
       // loop (and its heartbeat) keeps its rate; the latest result is used while fresh.
       std::lock_guard<std::mutex> lock(plan_mutex_);
@@ -460,7 +517,18 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     in.obstacle = obs;
     in.on_avoidance_path = avoiding_;
+    in.progress = s_mission;
+    in.operator_stop = !fence_reason_.empty();
+    if (resume_requested_) supervisor_->resume(t);
+    resume_requested_ = false;
     const SupervisorOutput out = supervisor_->step(in);
+    replan_requested_ = out.replan_requested;
+    if (out.stall.stalled && out.stall.count != stalls_reported_) {
+      stalls_reported_ = out.stall.count;
+      NODELET_ERROR_STREAM("mission supervisor: " << out.stall.reason);
+    }
+    stall_ = out.stall;
+    rate_estimate_.update(t, s_mission);
     last_rule_speed_ = out.speed_limit;
     if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
       startAvoidance(s_mission);
@@ -542,8 +610,29 @@ class MissionNodelet : public nodelet::Nodelet {
     st.obstacle_behaviour = out.state.obstacle_behaviour;
     st.path_status =
         avoiding_ ? std::string(orchard_msgs::MissionState::PATH_AVOIDANCE) : out.state.path_status;
+    // Progress for the operator.
+    if (mission_start_ < 0.0) mission_start_ = t;
+    st.tasks_total = static_cast<std::uint32_t>(mission_.tasks.size());
+    st.tasks_done = finished_ ? st.tasks_total : static_cast<std::uint32_t>(in.task_index);
+    st.distance_total = static_cast<float>(mission_path_.length());
+    st.distance_done = static_cast<float>(std::min(s_mission, mission_path_.length()));
+    st.elapsed = static_cast<float>(t - mission_start_);
+    st.expected_remaining =
+        finished_ ? 0.0f
+                  : static_cast<float>(rate_estimate_.eta(mission_path_.length() - s_mission));
+    st.blocking_reason = !fence_reason_.empty()               ? fence_reason_
+                         : finished_ && !unplannable_.empty() ? unplannable_
+                                                              : out.blocking;
+    st.stalled = out.stall.stalled;
+    st.stalled_for = static_cast<float>(out.stall.stalled ? out.stall.duration : 0.0);
+    st.stalls = static_cast<std::uint32_t>(out.stall.count);
+    blocking_ = st.blocking_reason;
     state_pub_.publish(st);
     mode_ = st.mode;
+    if (marker_pub_.getNumSubscribers() > 0 && t - last_marker_ >= 0.5) {
+      last_marker_ = t;
+      publishProgressMarker(now, st);
+    }
     if (t - last_driven_publish_ > 1.0) {
       last_driven_publish_ = t;
       driven_.header.frame_id = frame_;
@@ -606,8 +695,10 @@ class MissionNodelet : public nodelet::Nodelet {
       stat.summary(self_start_kind_ == "gave_up" ? diagnostic_msgs::DiagnosticStatus::ERROR
                                                  : diagnostic_msgs::DiagnosticStatus::WARN,
                    self_start_status_);
-    } else if (mode_ == "stopped" || mode_ == "halted") {
-      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "mode " + mode_);
+    } else if (stall_.stalled) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, stall_.reason);
+    } else if (!blocking_.empty()) {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "mode " + mode_ + ": " + blocking_);
     } else {
       stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mode " + mode_);
     }
@@ -623,9 +714,18 @@ class MissionNodelet : public nodelet::Nodelet {
     stat.add("unmapped obstacle cells", obstacles_ ? obstacles_->size() : 0);
     stat.add("moving obstacles tracked", moving_ ? moving_->movingCount() : 0);
     stat.add("yields to moving obstacles", yields_);
+    stat.add("stalls", stall_.count);
   }
 
   std::string frame_;
+  // stalls and progress (StallMonitor in the supervisor; ProgressRate for the expected end)
+  bool replan_requested_ = false, resume_requested_ = false;
+  StallStatus stall_;
+  int stalls_reported_ = 0;
+  ProgressRate rate_estimate_;
+  double mission_start_ = -1.0, last_marker_ = -1.0;
+  std::string blocking_;
+  ros::Publisher marker_pub_;
   double rate_ = 20.0, input_timeout_ = 0.5, obstacle_max_age_ = 1.0, replan_interval_ = 1.0,
          lookahead_ = 12.0, finished_at_ = -1.0;
   bool shutdown_when_finished_ = false;

@@ -2,25 +2,13 @@
 #include "orchard_mission/mission_supervisor.hpp"
 
 #include <algorithm>
+#include <iomanip>
+#include <sstream>
 #include <utility>
 
 #include "orchard_mission/tracker.hpp"
 
 namespace orchard_mission {
-
-const char* commandName(Command c) {
-  switch (c) {
-    case Command::kContinue:
-      return "continue";
-    case Command::kAvoid:
-      return "avoid";
-    case Command::kHalt:
-      return "halt";
-    case Command::kStop:
-      return "stop";
-  }
-  return "?";
-}
 
 DriveCommandData driveCommand(const SupervisorOutput& sup, const TrackerOutput& track,
                               const TractorSpec& tractor) {
@@ -35,8 +23,19 @@ DriveCommandData driveCommand(const SupervisorOutput& sup, const TrackerOutput& 
   return d;
 }
 
-MissionSupervisor::MissionSupervisor(Rules rules, TractorSpec tractor, SupervisorParams params)
-    : rules_(std::move(rules)), tractor_(tractor), params_(params) {}
+MissionSupervisor::MissionSupervisor(Rules rules, MissionAutomaton automaton, TractorSpec tractor,
+                                     SupervisorParams params)
+    : rules_(std::move(rules)),
+      automaton_(std::move(automaton)),
+      tractor_(tractor),
+      params_(params),
+      mode_(automaton_.initialMode()) {
+  if (rules_.stall()) stall_.emplace(*rules_.stall());
+}
+
+void MissionSupervisor::resume(double stamp) {
+  if (stall_) stall_->resume(stamp);
+}
 
 TaskState MissionSupervisor::taskState(const SupervisorInput& in) {
   if (in.finished) return TaskState::kFinished;
@@ -62,49 +61,57 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
   if (in.obstacle.on_path || in.obstacle.moving_conflict) last_obstacle_stamp_ = in.stamp;
   const bool obstacle_recent = in.stamp - last_obstacle_stamp_ < params_.clear_time;
 
-  std::string path = "direct";
-  if (out.task_state == TaskState::kFinished) {
-    mode_ = "finished";
-    out.command = Command::kStop;
-    path = "none";
-  } else if (a.stop) {
-    mode_ = "stopped";
-    out.command = Command::kStop;
-    path = "none";
-  } else if (out.task_state == TaskState::kPaused) {
-    mode_ = "paused";
-    out.command = Command::kHalt;
-    path = "none";
-  } else if (in.obstacle.on_path || in.obstacle.moving_conflict ||
-             (mode_ == "halted" && obstacle_recent)) {
-    // Obstacle on the path followed, a mover about to cross it (or a halt not yet released).
-    if (a.obstacle == ObstacleBehaviour::kAvoid && in.obstacle.on_path &&
-        !in.obstacle.moving_conflict && in.obstacle.avoidance_found) {
-      mode_ = "avoiding";
-      out.command = Command::kAvoid;
-      path = "avoidance";
-    } else {
-      // halt (dense trees: never avoid), or avoid without a path, or `none`: stop safely.
-      mode_ = "halted";
-      out.command = Command::kHalt;
-      path = "none";
-    }
-  } else if (in.on_avoidance_path && a.obstacle == ObstacleBehaviour::kAvoid) {
-    mode_ = "avoiding";
-    out.command = Command::kContinue;
-    path = "avoidance";
-  } else if (in.on_avoidance_path) {
-    // Avoidance no longer allowed here (e.g. drove into trees, mode degraded): halt.
-    mode_ = "halted";
-    out.command = Command::kHalt;
-    path = "none";
-  } else {
-    mode_ = "running";
-    out.command = Command::kContinue;
+  // What keeps the tractor from progressing, for the operator and the stall report.
+  std::ostringstream why;
+  why << std::fixed << std::setprecision(1);
+  if (a.stop) {
+    why << "stopped by the rules";
+    for (const auto& r : a.reasons) why << ": " << r;
+  } else if (in.obstacle.moving_conflict) {
+    why << "a moving obstacle predicted to cross the path";
+  } else if (in.obstacle.on_path) {
+    why << "an obstacle on the path " << in.obstacle.distance << " m ahead";
+    if (a.obstacle != ObstacleBehaviour::kAvoid)
+      why << " (" << orchard_map::labelName(a.semantic) << ": halt until it is gone)";
+    else if (!in.obstacle.avoidance_found)
+      why << " (no avoidance path found)";
   }
+  if (why.tellp() > 0 && !in.obstacle.where.empty() && !a.stop) why << " " << in.obstacle.where;
+  out.blocking = why.str();
+
+  if (stall_) {
+    const bool active = out.task_state != TaskState::kFinished &&
+                        out.task_state != TaskState::kPaused && !a.stop && !in.operator_stop;
+    out.stall = stall_->update(in.stamp, in.progress, a.semantic, out.blocking, active);
+  }
+  const StallStatus& st = out.stall;
+  const bool obstacle = in.obstacle.on_path || in.obstacle.moving_conflict;
+  MissionConditions c;
+  c[Condition::kFinished] = out.task_state == TaskState::kFinished;
+  c[Condition::kStopRule] = a.stop;
+  c[Condition::kPaused] = out.task_state == TaskState::kPaused;
+  c[Condition::kOperatorNeeded] = st.stalled && st.action == StallAction::kAskOperator;
+  c[Condition::kStallWait] =
+      st.stalled && st.action == StallAction::kWaitIdle && (obstacle || obstacle_recent);
+  c[Condition::kStallReplan] = st.stalled && st.action == StallAction::kReplan;
+  c[Condition::kObstacle] = obstacle;
+  c[Condition::kOnPath] = in.obstacle.on_path;
+  c[Condition::kMover] = in.obstacle.moving_conflict;
+  c[Condition::kObstacleRecent] = obstacle_recent;
+  c[Condition::kAvoidAllowed] = a.obstacle == ObstacleBehaviour::kAvoid;
+  c[Condition::kAvoidanceFound] = in.obstacle.avoidance_found;
+  c[Condition::kOnAvoidancePath] = in.on_avoidance_path;
+  const Transition& tr = automaton_.step(mode_, c);
+  mode_ = tr.mode;
+  out.command = tr.command;
+  const std::string& path = tr.path;
+  out.replan_requested = c[Condition::kStallReplan];
+  if (out.blocking.empty() && !tr.moves() && !c[Condition::kFinished])
+    out.blocking = c[Condition::kPaused] ? "paused by the operator" : "halted (" + tr.mode + ")";
+  if (st.stalled) out.blocking = st.reason;
 
   const bool moving = out.command == Command::kContinue || out.command == Command::kAvoid;
-  out.reduced_rpm = !moving && a.reduced_rpm;
+  out.reduced_rpm = (!moving && a.reduced_rpm) || tr.idle;
   out.tools_allowed = a.tools_allowed && moving;
   MissionStateData& s = out.state;
   s.task = in.task_name;

@@ -176,13 +176,15 @@ bool DiscObstacles::footprintCollides(const Pose2& pose, const Footprint& f) con
 Planner::Planner(const OrchardMap& map, const TractorSpec& tractor, PlannerParams params)
     : map_(map), tractor_(tractor), params_(params), footprint_(Footprint::of(tractor)) {
   if (!(params_.step > 0.0) || !(params_.check_step > 0.0) || params_.clearance < 0.0 ||
-      !(params_.time_limit > 0.0) || params_.max_iterations == 0 || params_.restarts == 0 ||
-      !(params_.avoid_min_ahead > 0.0) || params_.avoid_max_ahead < params_.avoid_min_ahead ||
-      params_.avoid_return < 0.0) {
+      !(params_.time_limit > 0.0) || !(params_.mission_time_limit >= params_.time_limit) ||
+      params_.max_iterations == 0 || params_.restarts == 0 || !(params_.avoid_min_ahead > 0.0) ||
+      params_.avoid_max_ahead < params_.avoid_min_ahead || params_.avoid_return < 0.0) {
     throw std::invalid_argument(
         "Planner: step, check_step, time_limit, max_iterations, avoid_min_ahead must be > 0, "
-        "avoid_max_ahead >= avoid_min_ahead, clearance, avoid_return >= 0");
+        "mission_time_limit >= time_limit, avoid_max_ahead >= avoid_min_ahead, clearance, "
+        "avoid_return >= 0");
   }
+  time_limit_ = params_.time_limit;
   seedOnce(params_.seed);
   for (const auto& r : map.rows()) {
     map_segments_.push_back({r.start, r.end, r.trunk_radius + params_.clearance});
@@ -344,7 +346,7 @@ std::optional<Path> Planner::sample(const Pose2& a, const Pose2& b) const {
   for (unsigned run = 0; run < params_.restarts; ++run) {
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    const double remaining = params_.time_limit - elapsed;
+    const double remaining = time_limit_ - elapsed;
     if (remaining <= 0.0) break;
     if (run > 0) ss.clear();
     unsigned iterations = 0;
@@ -494,6 +496,21 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
   Path path;
   if (task_start_s) task_start_s->clear();
   if (stop_reason) stop_reason->clear();
+  // Planned once at start, not in real time: the iteration cap decides (restored after).
+  struct Budget {
+    double& limit;
+    double saved;
+    ~Budget() { limit = saved; }
+  } budget{time_limit_, time_limit_};
+  time_limit_ = params_.mission_time_limit;
+  // Forward first; reversing (where allowed) only for what does not fit forward.
+  auto forwardFirst = [this](const auto& plan) {
+    forward_only_ = true;
+    auto p = plan();
+    forward_only_ = false;
+    if (!p && !tractor_.trailer) p = plan();
+    return p;
+  };
   // A task that cannot be planned: an error, or the end of the plannable part.
   std::optional<std::string> failed;
   auto fail = [&](const std::string& why) {
@@ -514,7 +531,7 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
       if (end && std::hypot(end->x - entry.x, end->y - entry.y) > 0.05) {
         // Previous task was a go-to: the transit to the lane entry ends it (the lane task
         // starts at the entry, so along-lane distances stay lead_in + rows).
-        auto tr = connect(*end, entry);
+        auto tr = forwardFirst([&] { return connect(*end, entry); });
         if (!tr) {
           fail("missionPath: no transit to " + t.name);
           break;
@@ -534,7 +551,9 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
       if (a.type != TaskType::kLane || b.type != TaskType::kLane) {
         throw std::runtime_error("missionPath: " + t.name + " is not between two lanes");
       }
-      auto turn = headlandTurn(lanes[a.lane], a.forward, lanes[b.lane], b.forward, mission.lead_in);
+      auto turn = forwardFirst([&] {
+        return headlandTurn(lanes[a.lane], a.forward, lanes[b.lane], b.forward, mission.lead_in);
+      });
       if (!turn) {
         fail("missionPath: no collision-free " + t.name + " inside the geofence");
         break;
@@ -549,7 +568,7 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
         continue;
       }
       if (!t.goal_has_heading) goal.yaw = std::atan2(goal.y - end->y, goal.x - end->x);
-      auto tr = connect(*end, goal);
+      auto tr = forwardFirst([&] { return connect(*end, goal); });
       if (!tr) {
         fail("missionPath: no collision-free route for " + t.name);
         break;

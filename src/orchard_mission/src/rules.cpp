@@ -125,7 +125,7 @@ double SpeedLimit::resolve(double treatment_speed, double max_speed) const {
 }
 
 Rules Rules::load(const DataNode& root) {
-  root.allowOnly({"table", "localisation_modes", "semantic_supervisor", "self_start"});
+  root.allowOnly({"table", "localisation_modes", "semantic_supervisor", "self_start", "stall"});
   Rules r;
   std::array<std::array<int, kNumTaskStates>, orchard_map::kNumLabels> set{};
   for (auto& row : set) row.fill(-1);
@@ -183,6 +183,20 @@ Rules Rules::load(const DataNode& root) {
   inc.allowOnly({"max_speed", "tools", "avoid"});
   r.inconsistent_ = parseOverlay(inc, "inconsistent");
   if (const auto ss = root.optional("self_start")) r.self_start_ = SelfStartParams::load(*ss);
+  if (const auto st = root.optional("stall")) {
+    r.stall_ = StallParams::load(*st);
+    // A fresh plan round what blocks is an avoidance manoeuvre: only where the table allows one.
+    for (int l = 1; l <= orchard_map::kNumLabels; ++l) {
+      const auto& acts = r.stall_->rule(static_cast<Label>(l)).actions;
+      if (std::find(acts.begin(), acts.end(), StallAction::kReplan) == acts.end()) continue;
+      bool avoid = false;
+      for (const RuleCell& c : r.table_[static_cast<std::size_t>(l - 1)])
+        avoid = avoid || c.obstacle == ObstacleBehaviour::kAvoid;
+      if (!avoid)
+        (*st)["states"][orchard_map::labelName(static_cast<Label>(l))]["try"].fail(
+            "replan where the table never allows avoidance");
+    }
+  }
   if (r.inconsistent_.tools)
     inc["tools"].fail("must be false (SPEC.md: no tools on inconsistency)");
   return r;

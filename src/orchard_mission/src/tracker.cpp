@@ -13,10 +13,11 @@ namespace orchard_mission {
 PathTracker::PathTracker(const TractorSpec& tractor, TrackerParams params)
     : tractor_(tractor), params_(params) {
   if (!(params_.lookahead_min > 0.0) || params_.lookahead_max < params_.lookahead_min ||
-      !(params_.max_decel > 0.0) || !(params_.search_window > 0.0)) {
+      !(params_.max_decel > 0.0) || !(params_.search_window > 0.0) ||
+      !(params_.max_reverse_speed > 0.0)) {
     throw std::invalid_argument(
         "PathTracker: lookahead_min > 0, lookahead_max >= min, "
-        "max_decel > 0, search_window > 0");
+        "max_decel > 0, search_window > 0, max_reverse_speed > 0");
   }
 }
 
@@ -33,13 +34,21 @@ TrackerOutput PathTracker::update(const Pose2& pose, double current_speed, doubl
   }
   const auto& pts = path_.points;
   const Point2 p = pose.p();
-  // Progress: nearest segment within [s - 1, s + window] (never far back, so a path that
-  // passes near itself cannot capture the progress).
+  // The driving direction is the progress's (not the nearest point's: at a cusp the forward
+  // and the reverse stretch lie side by side), and it ends at the next cusp or the path end.
+  auto directionEnd = [&](std::size_t from, bool rev) {
+    for (std::size_t i = from; i < pts.size(); ++i)
+      if (pts[i].reverse != rev) return pts[i].s;
+    return path_.length();
+  };
+  bool reverse = pts[path_.indexAt(s_)].reverse;
+  double stop_s = directionEnd(path_.indexAt(s_), reverse);
+  // Progress: nearest segment within [s - 1, s + window] of this direction (never far back,
+  // so a path that passes near itself cannot capture the progress, nor across the cusp).
   double best_d = std::numeric_limits<double>::infinity();
   double best_s = s_;
-  std::size_t best_i = path_.indexAt(s_);
   for (std::size_t i = path_.indexAt(std::max(0.0, s_ - 1.0)); i + 1 < pts.size(); ++i) {
-    if (pts[i].s > s_ + params_.search_window) break;
+    if (pts[i].s > s_ + params_.search_window || pts[i].s >= stop_s) break;
     const Point2 a(pts[i].x, pts[i].y), b(pts[i + 1].x, pts[i + 1].y);
     const Point2 ab = b - a;
     const double l2 = ab.squaredNorm();
@@ -48,12 +57,23 @@ TrackerOutput PathTracker::update(const Pose2& pose, double current_speed, doubl
     if (d < best_d) {
       best_d = d;
       best_s = pts[i].s + t * (pts[i + 1].s - pts[i].s);
-      best_i = i;
     }
   }
-  s_ = std::max(s_, best_s);
+  s_ = std::min(std::max(s_, best_s), stop_s);
+  // At a cusp (reached within the goal tolerance, or passed along the travel direction): the
+  // next direction begins.
+  if (stop_s < path_.length()) {
+    const PathPoint cusp = path_.at(std::max(0.0, stop_s - 1e-6));
+    const double travel = cusp.yaw + (reverse ? M_PI : 0.0);
+    const double along =
+        (p - Point2(cusp.x, cusp.y)).dot(Point2(std::cos(travel), std::sin(travel)));
+    if (stop_s - s_ < params_.goal_tolerance || along > -params_.goal_tolerance) {
+      s_ = stop_s;
+      reverse = pts[path_.indexAt(s_)].reverse;
+      stop_s = directionEnd(path_.indexAt(s_), reverse);
+    }
+  }
   const PathPoint here = path_.at(s_);
-  const bool reverse = pts[std::min(best_i, pts.size() - 1)].reverse;
   {
     const Point2 d = p - Point2(here.x, here.y);
     const Point2 n(-std::sin(here.yaw), std::cos(here.yaw));
@@ -61,14 +81,6 @@ TrackerOutput PathTracker::update(const Pose2& pose, double current_speed, doubl
     out.heading_error = orchard_common::wrapAngle(pose.yaw - here.yaw);
   }
   out.s = s_;
-  // Distance to the end of this driving direction (cusp) or of the path.
-  double stop_s = path_.length();
-  for (std::size_t i = best_i; i < pts.size(); ++i) {
-    if (pts[i].reverse != reverse) {
-      stop_s = pts[i].s;
-      break;
-    }
-  }
   const Point2 end(pts.back().x, pts.back().y);
   if (stop_s >= path_.length() && (path_.length() - s_ < params_.goal_tolerance ||
                                    ((end - p).norm() < params_.goal_tolerance &&
@@ -108,6 +120,7 @@ TrackerOutput PathTracker::update(const Pose2& pose, double current_speed, doubl
   speed =
       std::min(speed, std::max(params_.min_speed, std::sqrt(2.0 * params_.max_decel * to_stop)));
   speed = std::max(0.0, speed);
+  if (reverse) speed = std::min(speed, params_.max_reverse_speed);
   if (reverse && tractor_.trailer) speed = 0.0;  // never reverse with a trailer
   out.speed = reverse ? -speed : speed;
   return out;

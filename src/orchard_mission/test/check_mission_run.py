@@ -39,6 +39,14 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   the mission reports `initialising` and creeps straight (<= 0.35 m/s: the rules' 0.3 m/s and
   the simulated drive's overshoot) until the localiser has a pose: within 60 s, within
   0.3 m of the truth; then the mission drives into the lane (past y = 20 m).
+- stall: a crate blocks dense-trees lane c01|c02 at y = 32 m for good. The tractor halts
+  before it (front >= 0.5 m away) and says why at once (/mission/state blocking_reason
+  names the obstacle within 1 s of standing); after the rules' dense-trees stall time
+  (~rules_file) without progress the stall is reported (stalled, ERROR on /diagnostics)
+  within 1 s of that time, waited out at idle (mode waiting, reduced rpm), and after the
+  same time again the tractor stops for the operator (mode stalled). The checker then
+  publishes /mission/resume: the mode leaves stalled, the tractor still does not drive
+  into the crate. The sprayer is off while standing.
 - under_load: the cherry lane without any injected fault, every core loaded (stress-ng):
   none of the odometry sensors (encoder, steering, gyro) is ever excluded, the watchdog
   commands stop for less than 0.5 s in all, and the lane is driven (past y = 60 m). The GNSS
@@ -66,7 +74,8 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from orchard_msgs.msg import (DriveCommand, GnssStatus, LocalisationSupervisorState,
                               MissionState, SemanticState, SprayerState, ToolCommand)
 from sensor_msgs.msg import NavSatFix
-from std_msgs.msg import Bool
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from std_msgs.msg import Bool, Empty
 
 import cleared_lane
 
@@ -87,6 +96,10 @@ class MissionRun(unittest.TestCase):
         cls.gnss, cls.fixes = [], []
         rospy.Subscriber('/gps/status', GnssStatus, cls.gnss.append)
         rospy.Subscriber('/gps/fix', NavSatFix, cls.fixes.append)
+        cls.diags = []
+        rospy.Subscriber('/diagnostics', DiagnosticArray, cls.diags.append)
+        resume = rospy.Publisher('/mission/resume', Empty, queue_size=1)
+        cls.resume_time = None
         cls.arrived = None
         rospy.Subscriber('/sim/ground_truth', Odometry, cls.truth.append)
         rospy.Subscriber('/mission/state', MissionState, cls.states.append)
@@ -124,6 +137,11 @@ class MissionRun(unittest.TestCase):
                 forged.header.stamp = rospy.Time.now()
                 forge_tool.publish(forged)
                 forge_bool.publish(Bool(data=True))
+            if (cls.case == 'stall' and cls.resume_time is None and cls.states and
+                    cls.states[-1].mode == 'stalled'):
+                time.sleep(1.0)
+                resume.publish(Empty())
+                cls.resume_time = rospy.get_time() - SIM_T0
             if cls.case == 'kill' and cls.kill_time is None and t >= 25.0:
                 cls.kill_time = cls.signal_target()
             if (cls.case == 'kill' and cls.kill_time is not None and cls.watchdog_kill is None
@@ -175,6 +193,8 @@ class MissionRun(unittest.TestCase):
             return cls.kill_time is not None and t > cls.kill_time + 8.0
         if cls.case == 'self_start':
             return p.y > 22.0
+        if cls.case == 'stall':
+            return cls.resume_time is not None and t > cls.resume_time + 6.0
         if cls.case == 'under_load':
             return p.y > 70.0
         return False
@@ -318,6 +338,57 @@ class MissionRun(unittest.TestCase):
         self.assertLessEqual(t_loc, 60.0)
         self.assertLessEqual(err, 0.3)
         self.assertGreater(self.truth[-1].pose.pose.position.y, 20.0, 'the lane was not driven')
+        self.assert_sprayer_safe()
+
+    def check_stall(self):
+        import yaml
+        with open(rospy.get_param('~rules_file')) as f:
+            timeout = float(yaml.safe_load(f)['stall']['states']['dense_trees']['timeout'])
+        self.assertIsNotNone(self.resume_time, 'never stopped for the operator')
+        # Standing: from the first time the tractor stood before the crate.
+        stand = next(self.t(m) for m in self.truth
+                     if m.pose.pose.position.y > 10.0 and abs(m.twist.twist.linear.x) < 0.02)
+        gap = min(32.0 - 0.2 - (m.pose.pose.position.y + FRONT) for m in self.truth)
+        print('stall: stood at t = %.1f s, %.2f m before the crate at the closest' % (stand, gap))
+        self.assertGreater(gap, 0.5, 'too close to the crate')
+        told = next((s for s in self.states if self.t(s) >= stand and s.blocking_reason), None)
+        self.assertIsNotNone(told, 'never said why it stands')
+        print('stall: blocking reason after %.2f s: %s' % (self.t(told) - stand,
+                                                           told.blocking_reason))
+        self.assertLessEqual(self.t(told) - stand, 1.0)
+        self.assertIn('obstacle', told.blocking_reason)
+        first = next((s for s in self.states if s.stalled), None)
+        self.assertIsNotNone(first, 'no stall reported')
+        # Progress stops a little before standing (the last 0.5 m of braking): within 1 s
+        # of the timeout after standing, and not before the timeout after the halt began.
+        delay = self.t(first) - stand
+        print('stall: reported %.1f s after standing (rules: %.0f s): %s' % (
+            delay, timeout, first.blocking_reason))
+        self.assertGreater(delay, timeout - 5.0)
+        self.assertLess(delay, timeout + 1.0)
+        self.assertEqual(first.mode, 'waiting')
+        errors = [st for d in self.diags for st in d.status
+                  if st.name.startswith('mission') and st.level == DiagnosticStatus.ERROR and
+                  'stall' in st.message]
+        self.assertTrue(errors, 'no ERROR on /diagnostics for the stall')
+        idle = [c.reduced_engine_rpm for c in self.cmds
+                if self.t(first) + 1.0 < self.t(c) < self.t(first) + timeout - 1.0 and
+                c._connection_header['callerid'] == '/mission']
+        self.assertTrue(idle and all(idle), 'not waiting at idle')
+        stalled = next(s for s in self.states if s.mode == 'stalled')
+        print('stall: stopped for the operator %.1f s after the report' % (
+            self.t(stalled) - self.t(first)))
+        self.assertAlmostEqual(self.t(stalled) - self.t(first), timeout, delta=1.0)
+        self.assertIn('/mission/resume', stalled.blocking_reason)
+        after = [s for s in self.states if self.t(s) > self.resume_time + 1.0]
+        self.assertTrue(after and all(s.mode != 'stalled' for s in after),
+                        'still stalled after /mission/resume')
+        self.assertGreaterEqual(after[-1].stalls, 1)
+        moving = [m for m in self.truth if self.t(m) > stand + 1.0 and
+                  abs(m.twist.twist.linear.x) > 0.05]
+        self.assertFalse(moving, 'drove on towards the crate')
+        on = [s for s in self.sprayer if self.t(s) > stand + 1.0 and s.on]
+        self.assertFalse(on, 'sprayer on while standing')
         self.assert_sprayer_safe()
 
     def check_under_load(self):

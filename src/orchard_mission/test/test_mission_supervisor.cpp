@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <string>
 
+#include "orchard_map/geofence.hpp"
 #include "orchard_mission/mission_supervisor.hpp"
 #include "orchard_mission/planner.hpp"
 #include "orchard_mission/tool_gate.hpp"
@@ -21,6 +22,7 @@ namespace {
 om::MissionSupervisor makeSupervisor() {
   return om::MissionSupervisor(
       om::Rules::loadFile(std::string(ORCHARD_CONFIG_DIR) + "/mission_rules.yaml"),
+      om::MissionAutomaton::loadFile(std::string(ORCHARD_CONFIG_DIR) + "/mission_automaton.yaml"),
       om::TractorSpec{}, om::SupervisorParams{1.0});
 }
 
@@ -208,19 +210,45 @@ TEST(MissionSupervisor, DriveCommandFromSupervisorAndTracker) {
   EXPECT_DOUBLE_EQ(om::driveCommand(out, track, tractor).speed, -1.0);
 }
 
-// Closed loop on the default map: default mission path (planner), pure pursuit on a kinematic
-// bicycle (steering rate 0.6 rad/s, acceleration 0.8 m/s^2 as orchard_sim's tractor), the
-// supervisor with the map's label at the true pose, the tool gate. SPEC.md result 1: the
-// passage follows the mapped preferred paths and the behaviour changes with the semantic state.
-TEST(MissionSupervisor, ClosedLoopDefaultMission) {
-  const auto map = orchard_map::OrchardMap::loadFile(std::string(ORCHARD_REPO_DIR) +
-                                                     "/maps/default_orchard.yaml");
-  om::TractorSpec tractor;
-  tractor.trailer = true;
-  const auto mission = om::defaultMission(map, tractor);
-  om::Planner planner(map, tractor);
+namespace {
+
+struct ClosedLoop {
+  double path_length = 0.0, spray_m = 0.0, max_lat_rows = 0.0, max_dense_speed = 0.0,
+         max_headland_speed = 0.0, time = 0.0;
+  int collisions = 0, spray_outside = 0, stalls = 0;
+  double beyond_plan_margin = 0.0;      ///< m of the footprint beyond the planner's 1.5 m at most
+  double outside_watchdog_fence = 0.0;  ///< m of base_link beyond the watchdog's 3 m
+  std::size_t tasks = 0, planned_tasks = 0;
+  bool finished = false, reversed = false;
+  std::string unplannable;
+  om::Pose2 first_contact{std::nan(""), std::nan(""), 0.0};
+  om::Pose2 worst_fence_pose{std::nan(""), std::nan(""), 0.0};
+  double worst_fence_s = 0.0;
+};
+
+// The default mission of `map` planned inside the geofence (plan margin 1.5 m, as the
+// nodelet), pure pursuit on a kinematic bicycle (steering rate 0.6 rad/s, acceleration
+// 0.8 m/s^2 as orchard_sim's tractor), the supervisor with the map's label at the true pose,
+// the tool gate, the stall monitor fed with the progress.
+ClosedLoop runClosedLoop(const orchard_map::OrchardMap& map, const om::TractorSpec& tractor) {
+  ClosedLoop r;
+  auto mission = om::defaultMission(map, tractor);
+  om::PlannerParams pp;
+  pp.geofence_margin = 1.5;
+  om::Planner planner(map, tractor, pp);
+  om::PlannerParams no_fence = pp;  // contacts with trees, trunks and structures only
+  no_fence.geofence_margin = -1.0;
+  const om::Planner contacts(map, tractor, no_fence);
+  const orchard_map::Geofence plan_fence(map, pp.geofence_margin), watchdog_fence(map, 3.0);
+  const om::Footprint fp = om::Footprint::of(tractor);
   std::vector<double> starts;
-  const om::Path path = planner.missionPath(mission, &starts);
+  const om::Path path = planner.missionPath(mission, &starts, &r.unplannable);
+  r.tasks = mission.tasks.size();
+  r.planned_tasks = starts.size();
+  mission.tasks.resize(starts.size());
+  r.path_length = path.length();
+  r.reversed = path.hasReverse();
+  if (starts.empty()) return r;
   const om::MissionProgress progress(mission, map, starts, path.length());
   om::PathTracker tracker(tractor);
   tracker.setPath(path);
@@ -229,13 +257,10 @@ TEST(MissionSupervisor, ClosedLoopDefaultMission) {
 
   om::Pose2 pose = path.points.front().pose();
   double v = 0.0, steer = 0.0, max_speed = 0.0;
-  double spray_m = 0.0, max_lat_rows = 0.0, max_dense_speed = 0.0, max_headland_speed = 0.0;
-  int collisions = 0, spray_outside = 0;
-  bool finished = false;
   const double dt = 0.01;
   om::DriveCommandData drive;
   bool spraying = false;
-  for (int k = 0; k < 300000 && !finished; ++k) {
+  for (int k = 0; k < 300000 && !r.finished; ++k) {
     const double t = k * dt;
     if (k % 10 == 0) {
       const auto prog = progress.at(tracker.progress());
@@ -248,10 +273,13 @@ TEST(MissionSupervisor, ClosedLoopDefaultMission) {
       i.task_type = mission.tasks[prog.task_index].type;
       i.finished = track.finished;
       i.map_state = i.detected_state = label;
+      i.progress = tracker.progress();
       const auto out = sup.step(i);
+      r.stalls = out.stall.count;
       max_speed = out.state.max_speed;
       drive = om::driveCommand(out, track, tractor);
-      finished = track.finished;
+      r.finished = track.finished;
+      r.time = t;
       om::ToolGateInput g;
       g.now = g.rules_stamp = g.pose_stamp = g.localisation_stamp = g.semantic_stamp = t;
       g.rules_allow = out.tools_allowed;
@@ -261,22 +289,34 @@ TEST(MissionSupervisor, ClosedLoopDefaultMission) {
       g.semantic_state = label;
       g.semantic_consistent = true;
       spraying = gate.evaluate(g).on;
-      if (spraying && !map.toolAllowedAt(pose.p(), "sprayer")) ++spray_outside;
+      if (spraying && !map.toolAllowedAt(pose.p(), "sprayer")) ++r.spray_outside;
       const auto& task = mission.tasks[prog.task_index];
       // Lateral error in the rows, from 10 m past the row ends the lane was entered at (the
       // turn's arc ends 4 m + 4 m lead-in before the rows).
       if (task.type == om::TaskType::kLane && prog.along_rows > 10.0 &&
           prog.along_rows < map.lanes()[task.lane].length()) {
-        max_lat_rows = std::max(max_lat_rows, std::abs(track.lateral_error));
+        r.max_lat_rows = std::max(r.max_lat_rows, std::abs(track.lateral_error));
       }
-      if (label == Label::kDenseTrees) max_dense_speed = std::max(max_dense_speed, drive.speed);
-      if (label == Label::kHeadland) max_headland_speed = std::max(max_headland_speed, drive.speed);
+      if (label == Label::kDenseTrees) r.max_dense_speed = std::max(r.max_dense_speed, drive.speed);
+      if (label == Label::kHeadland)
+        r.max_headland_speed = std::max(r.max_headland_speed, drive.speed);
     }
-    if (planner.collidesWithMap(pose)) ++collisions;
+    if (k % 10 == 0) {
+      if (contacts.collidesWithMap(pose) && r.collisions++ == 0) r.first_contact = pose;
+      for (const auto& c : fp.corners(pose)) {
+        if (plan_fence.outside(c) > r.beyond_plan_margin) {
+          r.beyond_plan_margin = plan_fence.outside(c);
+          r.worst_fence_pose = pose;
+          r.worst_fence_s = tracker.progress();
+        }
+      }
+      r.outside_watchdog_fence =
+          std::max(r.outside_watchdog_fence, watchdog_fence.outside(pose.p()));
+    }
     v += std::clamp(drive.speed - v, -0.8 * dt, 0.8 * dt);
     steer += std::clamp(drive.steering_angle - steer, -0.6 * dt, 0.6 * dt);
     const double kap = std::tan(steer) / tractor.wheelbase, dist = v * dt;
-    if (spraying) spray_m += dist;
+    if (spraying) r.spray_m += std::abs(dist);
     if (std::abs(kap) < 1e-12) {
       pose.x += dist * std::cos(pose.yaw);
       pose.y += dist * std::sin(pose.yaw);
@@ -286,20 +326,75 @@ TEST(MissionSupervisor, ClosedLoopDefaultMission) {
       pose.yaw += kap * dist;
     }
   }
+  return r;
+}
+
+}  // namespace
+
+// Closed loop on the default map. SPEC.md result 1: the passage follows the mapped preferred
+// paths and the behaviour changes with the semantic state.
+TEST(MissionSupervisor, ClosedLoopDefaultMission) {
+  const auto map = orchard_map::OrchardMap::loadFile(std::string(ORCHARD_REPO_DIR) +
+                                                     "/maps/default_orchard.yaml");
+  om::TractorSpec tractor;
+  tractor.trailer = true;
+  const ClosedLoop r = runClosedLoop(map, tractor);
   std::printf(
       "[ figures  ] closed loop: path %.0f m, finished %d, max |lateral| in rows %.3f m, "
       "sprayed %.1f m, max speed dense %.2f / headland %.2f m/s\n",
-      path.length(), finished ? 1 : 0, max_lat_rows, spray_m, max_dense_speed, max_headland_speed);
-  EXPECT_TRUE(finished);
-  EXPECT_EQ(collisions, 0);
-  EXPECT_LT(max_lat_rows, 0.05);
-  EXPECT_EQ(spray_outside, 0);
+      r.path_length, r.finished ? 1 : 0, r.max_lat_rows, r.spray_m, r.max_dense_speed,
+      r.max_headland_speed);
+  EXPECT_EQ(r.planned_tasks, r.tasks);
+  EXPECT_TRUE(r.finished);
+  EXPECT_EQ(r.stalls, 0) << "a stall on a free orchard";
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_LT(r.max_lat_rows, 0.05);
+  EXPECT_EQ(r.spray_outside, 0);
   // The three cherry lanes (rows 0..70 m, area -1.5..71.5 m): 3 x 70 m sprayed; the last
   // 10 cm of each are lost to the 10 Hz gate updates.
-  EXPECT_GT(spray_m, 3 * 70.0 - 1.0);
-  EXPECT_LT(spray_m, 3 * 70.0 + 1.0);
-  EXPECT_LE(max_dense_speed, tractor.treatment_speed + 1e-9);
-  EXPECT_GT(max_headland_speed, tractor.treatment_speed + 0.5);
+  EXPECT_GT(r.spray_m, 3 * 70.0 - 1.0);
+  EXPECT_LT(r.spray_m, 3 * 70.0 + 1.0);
+  EXPECT_LE(r.max_dense_speed, tractor.treatment_speed + 1e-9);
+  EXPECT_GT(r.max_headland_speed, tractor.treatment_speed + 0.5);
+}
+
+// One generated layout (make_orchard.py --seed 701) with its rows at 0, 35 and 60 deg to the
+// grid: the whole default mission fits (every turn planned inside the geofence), is driven to
+// the end without a stall or a contact with a mapped tree, the lanes tracked as on the
+// default orchard (5 cm), with and without a trailer (without one, turns may reverse).
+TEST(MissionSupervisor, ClosedLoopAtAnyRowAngle) {
+  for (const char* angle : {"0", "35", "60"}) {
+    const auto map = orchard_map::OrchardMap::loadFile(
+        std::string(ORCHARD_REPO_DIR) + "/src/orchard_mission/test/maps/angle_" + angle + ".yaml");
+    for (bool trailer : {true, false}) {
+      om::TractorSpec tractor;
+      tractor.trailer = trailer;
+      const ClosedLoop r = runClosedLoop(map, tractor);
+      std::printf(
+          "[ figures  ] rows at %s deg, trailer %d: %zu of %zu tasks planned, %.0f m%s, "
+          "finished %d in %.0f s, max |lateral| in rows %.3f m, stalls %d, contacts %d, "
+          "beyond the plan margin %.2f m\n",
+          angle, trailer ? 1 : 0, r.planned_tasks, r.tasks, r.path_length,
+          r.reversed ? " (reversing)" : "", r.finished ? 1 : 0, r.time, r.max_lat_rows, r.stalls,
+          r.collisions, r.beyond_plan_margin);
+      if (r.beyond_plan_margin > 0.0)
+        std::printf("[ figures  ]   worst at (%.1f, %.1f, %.0f deg), s = %.1f m\n",
+                    r.worst_fence_pose.x, r.worst_fence_pose.y,
+                    r.worst_fence_pose.yaw * 180.0 / M_PI, r.worst_fence_s);
+      EXPECT_EQ(r.planned_tasks, r.tasks) << angle << " deg: " << r.unplannable;
+      EXPECT_TRUE(r.finished) << angle << " deg, trailer " << trailer;
+      EXPECT_EQ(r.stalls, 0) << angle << " deg, trailer " << trailer;
+      EXPECT_EQ(r.collisions, 0) << angle << " deg, trailer " << trailer << ": first at ("
+                                 << r.first_contact.x << ", " << r.first_contact.y << ")";
+      EXPECT_LT(r.max_lat_rows, 0.05) << angle << " deg, trailer " << trailer;
+      EXPECT_EQ(r.spray_outside, 0) << angle << " deg, trailer " << trailer;
+      EXPECT_EQ(r.outside_watchdog_fence, 0.0) << angle << " deg, trailer " << trailer;
+      // forward first: no reversing where a forward turn fits (all do on these layouts), and
+      // the footprint within the planner's margin (it tracks its plan)
+      EXPECT_FALSE(r.reversed) << angle << " deg, trailer " << trailer;
+      EXPECT_LT(r.beyond_plan_margin, 0.25) << angle << " deg, trailer " << trailer;
+    }
+  }
 }
 
 TEST(MissionSupervisor, SpeedCapLimitsEveryRule) {
@@ -307,6 +402,7 @@ TEST(MissionSupervisor, SpeedCapLimitsEveryRule) {
   p.speed_cap = 1.7;
   om::MissionSupervisor sup(
       om::Rules::loadFile(std::string(ORCHARD_CONFIG_DIR) + "/mission_rules.yaml"),
+      om::MissionAutomaton::loadFile(std::string(ORCHARD_CONFIG_DIR) + "/mission_automaton.yaml"),
       om::TractorSpec{}, p);
   auto out = sup.step(in(0.0, Label::kHeadland, om::TaskType::kTurn));  // rules: 2.5 m/s
   EXPECT_DOUBLE_EQ(out.state.max_speed, 1.7);

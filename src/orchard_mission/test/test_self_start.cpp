@@ -8,6 +8,8 @@
 #include "orchard_mission/rules.hpp"
 #include "orchard_mission/self_start.hpp"
 
+#include "minimal_rules.hpp"
+
 using orchard_map::Label;
 using namespace orchard_mission;
 
@@ -80,13 +82,7 @@ TEST(SelfStart, CreepsOnlyWhenSafeAndGivesUpAfterItsDistance) {
 }
 
 TEST(SelfStart, BadBlockIsAnErrorNamingTheField) {
-  const std::string base = R"(table:
-  - {semantic: all, task: all, max_speed: 1.0, obstacle: halt, tools: false, reduced_rpm: false}
-localisation_modes:
-  lost: {max_speed: 0.0, tools: false, avoid: false, stop: true}
-semantic_supervisor:
-  inconsistent: {max_speed: treatment, tools: false, avoid: false}
-)";
+  const std::string base = orchard_mission_test::kMinimalRules;
   EXPECT_FALSE(Rules::loadString(base, "r.yaml").selfStart());
   try {
     Rules::loadString(base +

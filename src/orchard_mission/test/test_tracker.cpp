@@ -131,6 +131,30 @@ TEST(Tracker, ReversingAndTrailer) {
   }
 }
 
+TEST(Tracker, ThreePointTurnSwitchesDirectionAtEachCusp) {
+  // Forward arc, cusp, reverse arc, cusp, forward: the forward and reverse stretches lie side
+  // by side at the cusps, so the nearest point must not decide the direction (it did: the
+  // tractor crept on forward past a cusp for ever). Started 0.3 m off the path.
+  om::TractorSpec spec;
+  om::PathBuilder b({0.0, 0.0, 0.0}, 0.1);
+  b.piece(6.0, 0.0);
+  b.piece(5.0, 0.2, true);  // back over the forward stretch, curving
+  b.piece(12.0, -0.1);
+  const om::Path path = b.take();
+  ASSERT_TRUE(path.hasReverse());
+  om::PathTracker tracker(spec);
+  tracker.setPath(path);
+  const auto r = drive(tracker, {0.0, 0.3, 0.0}, 1.0, 4.0, 120.0, spec);
+  std::printf("[ figures  ] three-point turn: finished %d, max |lateral| %.3f m\n", r.finished,
+              r.max_abs_lateral_after);
+  EXPECT_TRUE(r.finished);
+  EXPECT_LT(r.min_speed, 0.0) << "never reversed";
+  EXPECT_GT(r.max_speed, 0.0);
+  // Off the path while the steering (0.6 rad/s) swings to the reverse arc's 0.36 rad after
+  // each cusp: bounded by a third of the planner's 1.5 m plan margin to the geofence.
+  EXPECT_LT(r.max_abs_lateral_after, 0.5);
+}
+
 TEST(Tracker, SpeedLimitsAndStopAtTheEnd) {
   om::TractorSpec spec;
   om::TrackerParams p;

@@ -1,4 +1,6 @@
 # State of the localisation supervisor automaton (SPEC.md section 3).
+# mode before the localiser's first pose (the automaton's modes come after it)
+string MODE_INITIALISING=initialising
 std_msgs/Header header
 string[] sensors           # e.g. gps, gyro, encoder, steering, laser_rows, stereo
 bool[] valid               # same order: currently trusted and fused

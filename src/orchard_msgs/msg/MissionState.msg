@@ -17,3 +17,14 @@ string[] allowed_services          # e.g. drive, spray, avoid
 float32 max_speed                  # m/s
 string obstacle_behaviour          # OBSTACLE_* above
 string path_status                 # PATH_* above
+# extension: progress for the operator (appended fields)
+uint32 tasks_done                  # tasks completed
+uint32 tasks_total
+float32 distance_done              # m along the mission path
+float32 distance_total             # m, the planned mission path
+float32 elapsed                    # s since the mission started
+float32 expected_remaining         # s to the end at the last minute's mean progress; -1 unknown
+string blocking_reason             # what keeps it from progressing; "" while it progresses
+bool stalled                       # no progress for the rules' stall time (mission_rules.yaml stall:)
+float32 stalled_for                # s without progress (0 while it progresses)
+uint32 stalls                      # stalls so far

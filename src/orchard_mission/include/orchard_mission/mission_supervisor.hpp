@@ -3,18 +3,23 @@
 // fields and a command for the drive control: continue / avoid / halt / stop. ROS-free; time
 // only from the input stamps.
 //
-// Automaton modes (MissionState.mode): running, avoiding, halted (obstacle on the path, or a
-// moving obstacle about to cross it: wait until it has been gone for clear_time), stopped
-// (localisation lost or an unknown mode), paused, finished.
+// The automaton is data (MissionAutomaton, config/mission_automaton.yaml); the modes of the
+// shipped file: running, avoiding, halted (obstacle on the path, or a moving obstacle about to
+// cross it: wait until it has been gone for clear_time), waiting (a stall waited out at idle),
+// stalled (a stall the rules' alternatives did not resolve: stop, ask the operator), stopped
+// (localisation lost or an unknown mode), paused, finished. Stalls: StallMonitor.
 #pragma once
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "orchard_mission/mission.hpp"
+#include "orchard_mission/mission_automaton.hpp"
 #include "orchard_mission/rules.hpp"
+#include "orchard_mission/stall.hpp"
 
 namespace orchard_mission {
 
@@ -25,6 +30,7 @@ struct ObstacleStatus {
   /// A moving obstacle's predicted track meets the footprint if the tractor drives on
   /// (MovingObstacles::decide): yield, whatever the semantic state (never avoid a mover).
   bool moving_conflict = false;
+  std::string where;  ///< e.g. "at (63.1, 40.2)", appended to the blocking reason
 };
 
 struct SupervisorInput {
@@ -40,10 +46,11 @@ struct SupervisorInput {
   std::string localisation_mode = "full";
   ObstacleStatus obstacle;
   bool on_avoidance_path = false;  ///< currently following an avoidance path
+  double progress = 0.0;           ///< m along the mission path (the stall monitor's measure)
+  /// a latched stop outside this supervisor waits for an operator (the fence guard): reported
+  /// as such, not counted as a stall
+  bool operator_stop = false;
 };
-
-enum class Command { kContinue, kAvoid, kHalt, kStop };
-const char* commandName(Command c);  ///< "continue", "avoid", "halt", "stop"
 
 /// The fields of orchard_msgs/MissionState (strings as its constants).
 struct MissionStateData {
@@ -67,6 +74,11 @@ struct SupervisorOutput {
   /// m/s the state allows when moving: the rules' max_speed under SupervisorParams::speed_cap
   /// (state.max_speed is this while moving, 0 while halted or stopped)
   double speed_limit = 0.0;
+  /// what keeps the tractor from progressing now ("" while it progresses)
+  std::string blocking;
+  StallStatus stall;  ///< the stall monitor's status (stalled = false without `stall:` rules)
+  /// the stall's current alternative is a fresh plan: plan round what blocks now
+  bool replan_requested = false;
 };
 
 struct SupervisorParams {
@@ -94,17 +106,22 @@ DriveCommandData driveCommand(const SupervisorOutput& sup, const TrackerOutput& 
 
 class MissionSupervisor {
  public:
-  MissionSupervisor(Rules rules, TractorSpec tractor, SupervisorParams params = {});
+  MissionSupervisor(Rules rules, MissionAutomaton automaton, TractorSpec tractor,
+                    SupervisorParams params = {});
   SupervisorOutput step(const SupervisorInput& in);
+  /// The operator resolved a stall (/mission/resume): count from now.
+  void resume(double stamp);
   const std::string& mode() const { return mode_; }
   const Rules& rules() const { return rules_; }
   static TaskState taskState(const SupervisorInput& in);
 
  private:
   Rules rules_;
+  MissionAutomaton automaton_;
   TractorSpec tractor_;
   SupervisorParams params_;
-  std::string mode_ = "running";
+  std::optional<StallMonitor> stall_;
+  std::string mode_;
   double last_obstacle_stamp_ = -std::numeric_limits<double>::infinity();
 };
 

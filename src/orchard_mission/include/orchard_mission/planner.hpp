@@ -65,6 +65,10 @@ struct PlannerParams {
   /// s wall-clock cap of one sampling-planner call (all runs): 40 ms, so that a whole request
   /// (direct checks, via poses, simplification, resampling) stays within 50 ms
   double time_limit = 0.04;
+  /// s wall-clock cap of one sampling call while the whole mission is planned at start
+  /// (missionPath): not real time, so the iteration cap decides and the plan does not depend
+  /// on the machine's load (with 40 ms a loaded 2-core machine lost turns that fit)
+  double mission_time_limit = 2.0;
   unsigned max_iterations = 4000;  ///< iteration cap of one run (reproducible results)
   unsigned restarts = 4;           ///< sampling-planner runs; the shortest solution is kept
   unsigned seed = 1;               ///< OMPL RNG seed (set once per process, first Planner)
@@ -109,7 +113,7 @@ class Planner {
   /// Obstacle query consulted besides the map (nullptr: none). Not owned.
   void setObstacles(const ObstacleQuery* obstacles) { obstacles_ = obstacles; }
   const Footprint& footprint() const { return footprint_; }
-  bool reverseAllowed() const { return !tractor_.trailer; }
+  bool reverseAllowed() const { return !tractor_.trailer && !forward_only_; }
 
   /// Footprint at pose touches a trunk/row (inflated by clearance), a structure or an
   /// obstacle, or leaves the geofence.
@@ -170,6 +174,13 @@ class Planner {
   const orchard_map::OrchardMap& map_;
   TractorSpec tractor_;
   PlannerParams params_;
+  /// the sampling planner's wall-clock cap now: time_limit, or mission_time_limit while
+  /// missionPath runs
+  mutable double time_limit_ = 0.0;
+  /// missionPath tries each turn and transit forward only first: a three-point turn (Reeds-
+  /// Shepp, reversing) only where no forward one fits (the shortest Reeds-Shepp curve may
+  /// reverse for tens of metres where a loop forward fits)
+  mutable bool forward_only_ = false;
   Footprint footprint_;
   const ObstacleQuery* obstacles_ = nullptr;
   struct Segment2 {

@@ -13,6 +13,7 @@
 
 #include "orchard_map/orchard_map.hpp"
 #include "orchard_mission/self_start.hpp"
+#include "orchard_mission/stall.hpp"
 
 namespace orchard_common {
 class DataNode;
@@ -88,6 +89,8 @@ class Rules {
   void requireModes(const std::vector<std::string>& names) const;
   /// The alignment creep without an operator pose (`self_start:`); nullopt: no self-start.
   const std::optional<SelfStartParams>& selfStart() const { return self_start_; }
+  /// Stall detection and its alternatives (`stall:`); nullopt: none (the nodelet requires it).
+  const std::optional<StallParams>& stall() const { return stall_; }
 
   /// The action: the (semantic, task) cell of the map state when the semantic supervisor
   /// declares map and detection consistent (`semantic_consistent`, its table and holds);
@@ -103,6 +106,7 @@ class Rules {
   std::vector<ModeRule> modes_;
   ModeRule inconsistent_;
   std::optional<SelfStartParams> self_start_;
+  std::optional<StallParams> stall_;
 };
 
 }  // namespace orchard_mission

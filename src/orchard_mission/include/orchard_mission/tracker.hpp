@@ -14,6 +14,9 @@ struct TrackerParams {
   double lookahead_max = 5.0;   ///< m
   double max_decel = 0.5;       ///< m/s^2 for stopping at the path end or a cusp
   double min_speed = 0.2;       ///< m/s creeping speed before the end / a cusp
+  /// m/s at most when reversing (three-point turns): pure pursuit backwards is the less
+  /// stable direction, and the driver's view is forward
+  double max_reverse_speed = 1.0;
   double goal_tolerance = 0.3;  ///< m from the path end = finished
   double search_window = 5.0;   ///< m ahead of the last progress searched for the nearest point
 };
