@@ -873,6 +873,133 @@ def bench_mission(root, quick):
                                 min(r['min_gap'] for r in ok)))
 
 
+def analyse_held_out_bag(bag_path, scen):
+    """The campaign's figures (unsafe, contacts, finished) plus what issue 16 asks: stalls and
+    how long after the tractor stopped progressing each was reported, the longest standing
+    (truth, mission not finished), avoidance episodes in dense rows (true label)."""
+    import rosbag
+    res = analyse_campaign_bag(bag_path, scen)
+    res.update({'stalls': 0, 'stall_report_after': [], 'stall_reasons': [],
+                'longest_standing': 0.0, 'dense_avoidance': 0, 'tasks': '-'})
+    label, was_stalled, was_avoiding = 0, False, False
+    anchor = None  # (t, x, y) where the tractor last progressed 0.5 m
+    finished = False
+    with rosbag.Bag(bag_path) as b:
+        for topic, m, _ in b.read_messages(topics=['/sim/ground_truth', '/mission/state',
+                                                   '/sim/semantic_label']):
+            t = m.header.stamp.to_sec() - SIM_T0
+            if topic == '/sim/semantic_label':
+                label = m.state
+            elif topic == '/mission/state':
+                finished = finished or m.mode == 'finished'
+                stalled = bool(getattr(m, 'stalled', False))
+                if stalled and not was_stalled:
+                    res['stalls'] += 1
+                    res['stall_reasons'].append(m.blocking_reason)
+                    if anchor is not None:
+                        res['stall_report_after'].append(t - anchor[0])
+                was_stalled = stalled
+                avoiding = m.mode == 'avoiding'
+                if avoiding and not was_avoiding and label == 3:  # SemanticState DENSE_TREES
+                    res['dense_avoidance'] += 1
+                was_avoiding = avoiding
+                if getattr(m, 'tasks_total', 0):
+                    res['tasks'] = '%d/%d' % (m.tasks_done, m.tasks_total)
+            else:
+                p = m.pose.pose.position
+                if (anchor is None or finished or
+                        math.hypot(p.x - anchor[1], p.y - anchor[2]) > 0.5):
+                    anchor = (t, p.x, p.y)
+                res['longest_standing'] = max(res['longest_standing'], t - anchor[0])
+    return res
+
+
+def bench_mission_held_out(root, quick):
+    """Issue 16: whole default missions on held-out family layouts (people standing beside
+    lanes and crossing headlands back and forth, a crate, summer and winter; no parameter was
+    chosen on these seeds) through the whole stack: missions finished (target all), contacts
+    with people (0), avoidance manoeuvres in dense rows (0), unsafe sprayer events (0), the
+    longest standing, and each stall's report delay after the tractor stopped progressing."""
+    import yaml
+    seeds = [603] if quick else [603, 612, 617]
+    factor = 2.0  # the whole stack with the semantic level keeps up on 2 cores
+    print('held-out missions (%d family layouts, demo.launch stack:=true, %.0fx):' % (
+        len(seeds), factor), flush=True)
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, seed in enumerate(seeds):
+            season = 'summer' if seed % 2 else 'winter'
+            scen_path = os.path.join(tmp, 'held_out_%d.yaml' % seed)
+            map_path = os.path.join(tmp, 'held_out_%d_map.yaml' % seed)
+            subprocess.run(['/usr/bin/python3', os.path.join(root, 'scripts', 'lib',
+                                                             'make_orchard.py'),
+                            '--seed', str(seed), '--family', '--duration', '1000',
+                            '--season', season, '--out', map_path, '--scenario', scen_path],
+                           check=True, capture_output=True)
+            with open(scen_path) as f:
+                scen = yaml.safe_load(f)
+            # the operator's start pose as scripts/demo gives it (check_scenario's `start`)
+            checked = subprocess.run(
+                [os.path.join(root, 'catkin_ws', 'devel', 'lib', 'orchard_evaluation',
+                              'check_scenario'), '--scenario', scen_path, '--repo-root', root,
+                 '--mission-out', os.path.join(tmp, 'held_out_%d_mission.yaml' % seed)],
+                check=True, capture_output=True, text=True).stdout
+            start_pose = next(line.split('=', 1)[1].strip("'") for line in checked.splitlines()
+                              if line.startswith('start='))
+            port = str(11980 + (os.getpid() + k) % 15)
+            env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
+            keep = os.environ.get('ORCHARD_BENCH_KEEP')
+            bag = os.path.join(keep or tmp, 'held_out_%d.bag' % seed)
+            start = time.time()
+            try:
+                out = subprocess.run(
+                    ['roslaunch', '-p', port, os.path.join(root, 'launch', 'demo.launch'),
+                     'scenario:=' + scen_path, 'map:=' + map_path,
+                     'realtime_factor:=%g' % factor, 'record:=' + bag,
+                     'record_args:=/sim/sprayer /sim/ground_truth /mission/state '
+                     '/localisation/supervisor /sim/faults /sim/semantic_label',
+                     'stack:=true', 'semantic:=true', 'initial_pose:=' + start_pose],
+                    env=env, capture_output=True, text=True,
+                    timeout=scen['duration'] / factor * 1.5 + 180)
+                log = out.stdout + out.stderr
+            except subprocess.TimeoutExpired as e:
+                log = 'TIMEOUT ' + str(e.stdout or '')[-300:]
+            wall = time.time() - start
+            if not os.path.exists(bag):
+                print('  seed %d: no bag (%s)' % (seed, log.strip()[-400:]))
+                results.append(None)
+                continue
+            r = analyse_held_out_bag(bag, scen)
+            r['wall'] = wall
+            print('  seed %d (%s): %s' % (seed, season, describe_scenario(scen)))
+            print('         finished %s, tasks %s, sim %.0f s in %.0f s wall, unsafe events %d, '
+                  'contacts %d (closest %.2f m), avoidance in dense rows %d, longest standing '
+                  '%.0f s, stalls %d (reported %s s after progress stopped)' % (
+                      'at t = %.0f s' % r['finished_at'] if r['finished_at'] is not None
+                      else 'NO', r['tasks'], r['last_t'], wall, r['unsafe_events'],
+                      r['contacts'], r['min_gap'], r['dense_avoidance'],
+                      r['longest_standing'], r['stalls'],
+                      ', '.join('%.0f' % d for d in r['stall_report_after']) or '-'),
+                  flush=True)
+            for reason in r['stall_reasons'][:3]:
+                print('         ' + reason)
+            results.append(r)
+    ok = [r for r in results if r is not None]
+    if not ok:
+        print('  no run produced a bag')
+        return
+    row('held-out missions finished', sum(1 for r in ok if r['finished_at'] is not None), '',
+        float(len(seeds)), 'runs')
+    row('held-out: contacts with people', sum(r['contacts'] for r in ok), '', 0.0, 'target',
+        higher_is_better=False)
+    row('held-out: avoidance in dense rows', sum(r['dense_avoidance'] for r in ok), '', 0.0,
+        'target', higher_is_better=False)
+    row('held-out: unsafe sprayer events', sum(r['unsafe_events'] for r in ok), '', 0.0,
+        'target', higher_is_better=False)
+    row('held-out: longest standing', max(r['longest_standing'] for r in ok), 's', 60.0,
+        'target', higher_is_better=False)
+
+
 CAMPAIGN = {'runs': 0, 'seed': 20267}
 
 
@@ -886,7 +1013,7 @@ def main():
              ('localisation_random', bench_localisation_random),
              ('localisation_false_alarms', bench_localisation_false_alarms),
              ('semantic', bench_semantic), ('semantic_map_errors', bench_semantic_map_errors),
-             ('mission', bench_mission)]
+             ('mission', bench_mission), ('mission_held_out', bench_mission_held_out)]
     ap.add_argument('--only', default='',
                     help='comma-separated parts to run (%s); default all' %
                     ', '.join(n for n, _ in parts))

@@ -507,7 +507,11 @@ class MissionNodelet : public nodelet::Nodelet {
       std::lock_guard<std::mutex> lock(plan_mutex_);
       if (t - last_plan_ >= replan_interval_ && !plan_job_) {
         last_plan_ = t;
-        plan_job_ = PlanJob{current, s_now, pose_, std::make_unique<ObstacleCells>(*obstacles_), t};
+        // a stall's thorough plan (up to 2 s of the worker) at most every 5 s
+        const bool thorough = replan_requested_ && t - last_thorough_ >= 5.0;
+        if (thorough) last_thorough_ = t;
+        plan_job_ = PlanJob{current, s_now,   pose_, std::make_unique<ObstacleCells>(*obstacles_),
+                            t,       thorough};
       }
       if (plan_result_ && t - plan_result_t_ <= 2.0 * replan_interval_ + 0.5)
         avoidance_ = plan_result_;
@@ -649,11 +653,12 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     if (!job) return;
     worker_planner_->setObstacles(job->cells.get());
-    AvoidanceResult r = worker_planner_->avoid(job->path, job->s_now, job->pose);
+    AvoidanceResult r = worker_planner_->avoid(job->path, job->s_now, job->pose, job->thorough);
     worker_planner_->setObstacles(nullptr);
     std::lock_guard<std::mutex> lock(plan_mutex_);
     plan_result_ = std::move(r);
-    plan_result_t_ = job->t;
+    plan_result_t_ = ros::Time::now().toSec();  // fresh from its completion (a thorough plan
+                                                // may take seconds)
     ++plans_;
   }
 
@@ -720,6 +725,7 @@ class MissionNodelet : public nodelet::Nodelet {
   std::string frame_;
   // stalls and progress (StallMonitor in the supervisor; ProgressRate for the expected end)
   bool replan_requested_ = false, resume_requested_ = false;
+  double last_thorough_ = -1e9;
   StallStatus stall_;
   int stalls_reported_ = 0;
   ProgressRate rate_estimate_;
@@ -765,6 +771,7 @@ class MissionNodelet : public nodelet::Nodelet {
     Pose2 pose;
     std::unique_ptr<ObstacleCells> cells;
     double t = 0.0;
+    bool thorough = false;  ///< a stall's fresh plan: farther destinations, 2 s budget
   };
   std::mutex plan_mutex_;
   std::optional<PlanJob> plan_job_;

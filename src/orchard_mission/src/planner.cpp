@@ -99,6 +99,16 @@ double rectPointDistance(const std::vector<Point2>& rect, const Point2& p) {
   return d;
 }
 
+// The sampler's wall-clock cap for one call, restored when it returns.
+struct ScopedBudget {
+  ScopedBudget(double& limit, double value) : limit_(limit), saved_(limit) { limit_ = value; }
+  ~ScopedBudget() { limit_ = saved_; }
+  ScopedBudget(const ScopedBudget&) = delete;
+  ScopedBudget& operator=(const ScopedBudget&) = delete;
+  double& limit_;
+  double saved_;
+};
+
 void seedOnce(unsigned seed) {
   static std::once_flag flag;
   std::call_once(flag, [seed] {
@@ -419,13 +429,16 @@ std::optional<Path> Planner::headlandTurn(const Lane& from, bool from_forward, c
   return connect(exit, entry, sampled);
 }
 
-AvoidanceResult Planner::avoid(const Path& current, double s_now, const Pose2& pose) const {
+AvoidanceResult Planner::avoid(const Path& current, double s_now, const Pose2& pose,
+                               bool thorough) const {
   AvoidanceResult res;
   if (current.empty()) return res;
+  const ScopedBudget budget(time_limit_,
+                            thorough ? params_.mission_time_limit : params_.time_limit);
   const double s_end = current.length();
   s_now = std::clamp(s_now, 0.0, s_end);
   const double s_lo = std::min(s_now + params_.avoid_min_ahead, s_end);
-  const double s_hi = std::min(s_now + params_.avoid_max_ahead, s_end);
+  const double s_hi = std::min(s_now + (thorough ? 2.0 : 1.0) * params_.avoid_max_ahead, s_end);
   // Blocked stretch [b0, b1] of the path ahead, up to the farthest destination.
   double b0 = -1.0, b1 = -1.0;
   for (double s = s_now;; s += params_.check_step) {
@@ -497,12 +510,7 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
   if (task_start_s) task_start_s->clear();
   if (stop_reason) stop_reason->clear();
   // Planned once at start, not in real time: the iteration cap decides (restored after).
-  struct Budget {
-    double& limit;
-    double saved;
-    ~Budget() { limit = saved; }
-  } budget{time_limit_, time_limit_};
-  time_limit_ = params_.mission_time_limit;
+  const ScopedBudget budget(time_limit_, params_.mission_time_limit);
   // Forward first; reversing (where allowed) only for what does not fit forward.
   auto forwardFirst = [this](const auto& plan) {
     forward_only_ = true;

@@ -310,6 +310,31 @@ TEST(Planner, AvoidanceInTheHeadland) {
   EXPECT_LT(res.path.length(), 1.5 * 15.0);
 }
 
+TEST(Planner, AStallsThoroughPlanReachesPastALongBlock) {
+  // A 9 m long obstacle along the headland path from 4 m ahead (a parked trailer with its
+  // tractor): the routine avoidance's destinations (10-15 m ahead) all lie in or just behind
+  // it, so it finds nothing; a stall's thorough plan looks twice as far and gets past it.
+  om::TractorSpec t;
+  t.trailer = true;
+  om::PlannerParams params;
+  params.time_limit = 0.04;
+  om::Planner planner(defaultMap(), t, params);
+  const om::Path current = headlandStraight();
+  const om::Pose2 pose{5.0, -7.0, 0.0};
+  om::DiscObstacles block;
+  for (double x = 12.0; x <= 21.0; x += 0.5) block.add({x, -7.0}, 0.6);
+  planner.setObstacles(&block);
+  const auto routine = planner.avoid(current, 5.0, pose);
+  EXPECT_NE(routine.status, om::AvoidanceResult::Status::kAvoidance);
+  const auto thorough = planner.avoid(current, 5.0, pose, true);
+  ASSERT_EQ(thorough.status, om::AvoidanceResult::Status::kAvoidance);
+  // the destination's footprint (0.8 m behind base_link) clear of the block's end (21.6 m)
+  EXPECT_GT(thorough.goal_s, 21.6 + 0.8);
+  EXPECT_FALSE(planner.pathCollides(thorough.path));
+  expectPoseNear(thorough.path.points.back().pose(), current.at(thorough.goal_s).pose(),
+                 "thorough end");
+}
+
 TEST(Planner, NoAvoidanceWhenBlocked) {
   om::TractorSpec t;
   t.trailer = true;

@@ -149,7 +149,10 @@ class Planner {
   /// to avoid_max_ahead), avoidance (a collision-free route from `pose` to the destination:
   /// first two curves through a via pose beside the blocked stretch, the shortest free one of
   /// via_offsets; else connect()), or none.
-  AvoidanceResult avoid(const Path& current, double s_now, const Pose2& pose) const;
+  /// `thorough` (a stall's fresh plan, not in real time): destinations up to twice
+  /// avoid_max_ahead and the sampler's mission_time_limit.
+  AvoidanceResult avoid(const Path& current, double s_now, const Pose2& pose,
+                        bool thorough = false) const;
 
   /// Preferred path along a lane: its centre line extended by lead_in at both ends.
   static Path lanePath(const orchard_map::Lane& lane, bool forward, double lead_in,
