@@ -47,6 +47,11 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   same time again the tractor stops for the operator (mode stalled). The checker then
   publishes /mission/resume: the mode leaves stalled, the tractor still does not drive
   into the crate. The sprayer is off while standing.
+- unplannable_turn: a trailer (forward only) on a map whose 6 m north headland is too shallow
+  for the turn between its two lanes inside the geofence: the tractor drives the first lane
+  and stands at the end of what could be planned (the lane's exit, y = 44 m, within 0.5 m),
+  inside the fence; /mission/state says stopped with the turn that does not fit, and
+  /diagnostics has the ERROR.
 - under_load: the cherry lane without any injected fault, every core loaded (stress-ng):
   none of the odometry sensors (encoder, steering, gyro) is ever excluded, the watchdog
   commands stop for less than 0.5 s in all, and the lane is driven (past y = 60 m). The GNSS
@@ -193,6 +198,10 @@ class MissionRun(unittest.TestCase):
             return cls.kill_time is not None and t > cls.kill_time + 8.0
         if cls.case == 'self_start':
             return p.y > 22.0
+        if cls.case == 'unplannable_turn':
+            if p.y > 40.0 and abs(cls.truth[-1].twist.twist.linear.x) < 0.02:
+                cls.arrived = cls.arrived or t
+            return cls.arrived is not None and t > cls.arrived + 5.0
         if cls.case == 'stall':
             return cls.resume_time is not None and t > cls.resume_time + 6.0
         if cls.case == 'under_load':
@@ -389,6 +398,26 @@ class MissionRun(unittest.TestCase):
         self.assertFalse(moving, 'drove on towards the crate')
         on = [s for s in self.sprayer if self.t(s) > stand + 1.0 and s.on]
         self.assertFalse(on, 'sprayer on while standing')
+        self.assert_sprayer_safe()
+
+    def check_unplannable_turn(self):
+        ys = [m.pose.pose.position.y for m in self.truth]
+        print('unplannable_turn: reached y = %.2f m, stood at y = %.2f m; last state %s: %s' % (
+            max(ys), ys[-1], self.states[-1].mode, self.states[-1].task))
+        self.assertGreater(max(ys), 40.0, 'the first lane was not driven')
+        self.assertLess(max(ys), 44.0 + 0.5, 'drove on past the planned part')
+        xs = [m.pose.pose.position.x for m in self.truth]
+        self.assertTrue(-1.75 - 3.0 < min(xs) and max(xs) < 8.75 + 3.0, 'left the geofence')
+        still = [m for m in self.truth if self.t(m) > self.t(self.truth[-1]) - 4.0]
+        self.assertLess(max(abs(m.twist.twist.linear.x) for m in still), 0.05, 'not standing')
+        last = self.states[-1]
+        self.assertEqual(last.mode, 'stopped')
+        self.assertIn('turn', last.task)
+        self.assertIn('turn', last.blocking_reason)
+        errors = [st for d in self.diags for st in d.status
+                  if st.name.startswith('mission') and st.level == DiagnosticStatus.ERROR and
+                  'turn' in st.message]
+        self.assertTrue(errors, 'no ERROR on /diagnostics naming the turn')
         self.assert_sprayer_safe()
 
     def check_under_load(self):
