@@ -13,6 +13,7 @@ octomap: {debian: [liboctomap-dev]}
 ompl: {debian: [libompl-dev]}
 python3-matplotlib: {debian: [python3-matplotlib]}
 python3-numpy: {debian: [python3-numpy]}
+python3-pyproj: {debian: [python3-pyproj]}
 python3-scipy: {debian: [python3-scipy]}
 python3-serial: {debian: [python3-serial]}
 python3-tqdm: {debian: [python3-tqdm]}
