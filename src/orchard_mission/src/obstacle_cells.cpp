@@ -18,6 +18,9 @@ void ObstacleCellParams::validate() const {
   if (!std::isfinite(z_min) || !std::isfinite(z_max) || !(z_max > z_min))
     throw std::invalid_argument("obstacle cells: z_max = " + std::to_string(z_max) +
                                 " must be above z_min = " + std::to_string(z_min));
+  if (!(canopy_bottom_tolerance >= 0.0) || !std::isfinite(canopy_bottom_tolerance))
+    throw std::invalid_argument("obstacle cells: canopy_bottom_tolerance = " +
+                                std::to_string(canopy_bottom_tolerance) + " must be >= 0");
   if (!(map_margin >= 0.0) || !std::isfinite(map_margin))
     throw std::invalid_argument("obstacle cells: map_margin = " + std::to_string(map_margin) +
                                 " must be >= 0");
@@ -36,11 +39,14 @@ std::int64_t ObstacleCells::key(double x, double y) const {
       static_cast<std::uint32_t>(iy));
 }
 
-bool ObstacleCells::mapped(double x, double y) const {
+bool ObstacleCells::mapped(double x, double y, double z) const {
   const orchard_common::Point2 p(x, y);
   for (const auto& r : map_.rows()) {
-    const double reach = std::max(r.canopy_radius, r.trunk_radius) + params_.map_margin;
-    if (orchard_common::distanceToSegment(p, r.start, r.end) < reach) return true;
+    const double d = orchard_common::distanceToSegment(p, r.start, r.end);
+    if (d < r.trunk_radius + params_.map_margin) return true;
+    if (d < r.canopy_radius + params_.map_margin &&
+        z >= r.canopy_bottom - params_.canopy_bottom_tolerance)
+      return true;
   }
   for (const auto& s : map_.structures()) {
     for (std::size_t i = 1; i < s.points.size(); ++i)
@@ -57,7 +63,7 @@ std::size_t ObstacleCells::update(const std::vector<Eigen::Vector3d>& points) {
     if (!q.allFinite() || q.z() < params_.z_min || q.z() > params_.z_max) continue;
     const std::int64_t k = key(q.x(), q.y());
     if (cells_.count(k)) continue;
-    if (mapped(q.x(), q.y())) continue;
+    if (mapped(q.x(), q.y(), q.z())) continue;
     cells_.insert(k);
     const auto u = static_cast<std::uint64_t>(k);
     const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));

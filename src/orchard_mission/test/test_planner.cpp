@@ -10,6 +10,7 @@
 #include <string>
 
 #include "orchard_mission/mission.hpp"
+#include "orchard_mission/obstacle_cells.hpp"
 #include "orchard_mission/planner.hpp"
 
 namespace om = orchard_mission;
@@ -368,4 +369,20 @@ TEST(Planner, NoRoomToAvoidInADenseLane) {
   const double s_now = 4.0 + 80.0 - 2.8 - 5.0;  // front 5 m before the crate
   const auto res = planner.avoid(current, s_now, current.at(s_now).pose());
   EXPECT_EQ(res.status, om::AvoidanceResult::Status::kNone);
+}
+
+TEST(ObstacleCells, APersonInACanopysReachIsNotCanopy) {
+  // Cherry row c01 at x = 63 (canopy radius 1.4 m from 0.8 m up, trunk 0.12 m): its reach
+  // with the 0.45 m margin ends 1.85 m from the row, inside lane c01|c02's tractor corridor
+  // (lane centre 65.5 m, footprint half width 0.9 m: from 64.6 m). A person standing at
+  // x = 64.7 is there: their legs (below the canopy's bottom) are an obstacle, the canopy
+  // above them is not.
+  om::ObstacleCells cells(defaultMap(), om::ObstacleCellParams{});
+  EXPECT_TRUE(cells.mapped(64.7, 30.0, 1.5)) << "canopy height: canopy";
+  EXPECT_FALSE(cells.mapped(64.7, 30.0, 0.4)) << "legs below the canopy are not canopy";
+  EXPECT_TRUE(cells.mapped(63.1, 30.0, 0.4)) << "the trunk, at any height";
+  EXPECT_EQ(cells.update({{64.7, 30.0, 0.4}, {64.7, 30.0, 1.5}, {64.8, 31.0, 2.0}}), 1u);
+  om::TractorSpec t;
+  EXPECT_TRUE(cells.footprintCollides({65.5, 28.0, M_PI / 2}, om::Footprint::of(t)))
+      << "the tractor driving up the lane meets the person";
 }

@@ -22,6 +22,9 @@ struct ObstacleCellParams {
   /// m around mapped canopies, trunks and structures: two grid cells (a porous canopy's
   /// edge is hit up to a cell beyond its radius, and a cell centre is half a cell off).
   double map_margin = 0.45;
+  /// m below a mapped canopy's bottom (canopy_height[0]) that still count as canopy (hanging
+  /// branches, the grid's vertical cell)
+  double canopy_bottom_tolerance = 0.2;
   void validate() const;  ///< std::invalid_argument naming the field and value
 };
 
@@ -43,8 +46,11 @@ class ObstacleCells : public ObstacleQuery {
   std::size_t size() const { return cells_.size(); }
   /// Centres of the kept cells (for rviz / tests).
   const std::vector<Point2>& centres() const { return centres_; }
-  /// True if (x, y) is part of the mapped orchard (canopy, trunk, structure) + margin.
-  bool mapped(double x, double y) const;
+  /// The point is part of the mapped orchard (+ margin): a mapped trunk, canopy or structure.
+  /// Within a canopy's reach only points at or above the canopy's bottom (less
+  /// canopy_bottom_tolerance) are canopy: below it, beside the trunk, a point is something else (a
+  /// person's legs at a lane's edge).
+  bool mapped(double x, double y, double z) const;
 
  private:
   std::int64_t key(double x, double y) const;
