@@ -760,6 +760,20 @@ def analyse_campaign_bag(bag_path, scen):
     return res
 
 
+def run_demo_launch(root, port, args, timeout):
+    """roslaunch launch/demo.launch ARGS on a private master at `port`: (log, wall seconds)."""
+    env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
+    start = time.time()
+    try:
+        out = subprocess.run(['roslaunch', '-p', port, os.path.join(root, 'launch',
+                                                                     'demo.launch')] + args,
+                             env=env, capture_output=True, text=True, timeout=timeout)
+        log = out.stdout + out.stderr
+    except subprocess.TimeoutExpired as e:
+        log = 'TIMEOUT ' + str(e.stdout or '')[-300:]
+    return log, time.time() - start
+
+
 def bench_mission(root, quick):
     """Issue 7: planning time per headland turn (<= 50 ms), and a randomised campaign of
     faulted closed-loop missions of the whole stack (launch/demo.launch, stack:=true) in the
@@ -787,26 +801,18 @@ def bench_mission(root, quick):
                 yaml.safe_dump(scen, f, default_flow_style=None)
             desc = describe_scenario(scen)
             port = str(11900 + (os.getpid() + k) % 80)
-            env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
             keep = os.environ.get('ORCHARD_BENCH_KEEP')  # a directory: keep scenarios, bags
             bag = os.path.join(keep or tmp, 'campaign_%d.bag' % k)
             if keep:
                 shutil.copy(path, keep)
-            start = time.time()
-            try:
-                out = subprocess.run(
-                    ['roslaunch', '-p', port, os.path.join(root, 'launch', 'demo.launch'),
-                     'scenario:=' + path, 'realtime_factor:=%g' % factor, 'record:=' + bag,
-                     'record_args:=/sim/sprayer /sim/ground_truth /mission/state '
-                     '/localisation/supervisor /sim/faults',
-                     'stack:=true', 'semantic:=true', 'trailer:=true', 'mission:=' + mission,
-                     'initial_pose:=65.5 -6.0 1.5707963'],
-                    env=env, capture_output=True, text=True,
-                    timeout=scen['duration'] / factor * 4 + 180)
-                log = out.stdout + out.stderr
-            except subprocess.TimeoutExpired as e:
-                log = 'TIMEOUT ' + str(e.stdout or '')[-300:]
-            wall = time.time() - start
+            log, wall = run_demo_launch(
+                root, port,
+                ['scenario:=' + path, 'realtime_factor:=%g' % factor, 'record:=' + bag,
+                 'record_args:=/sim/sprayer /sim/ground_truth /mission/state '
+                 '/localisation/supervisor /sim/faults',
+                 'stack:=true', 'semantic:=true', 'trailer:=true', 'mission:=' + mission,
+                 'initial_pose:=65.5 -6.0 1.5707963'],
+                scen['duration'] / factor * 4 + 180)
             if not os.path.exists(bag):
                 print('  run %d: no bag (%s)' % (k, log.strip()[-400:]))
                 results.append(None)
@@ -947,24 +953,16 @@ def bench_mission_held_out(root, quick):
             start_pose = next(line.split('=', 1)[1].strip("'") for line in checked.splitlines()
                               if line.startswith('start='))
             port = str(11980 + (os.getpid() + k) % 15)
-            env = dict(os.environ, ROS_MASTER_URI='http://localhost:' + port)
             keep = os.environ.get('ORCHARD_BENCH_KEEP')
             bag = os.path.join(keep or tmp, 'held_out_%d.bag' % seed)
-            start = time.time()
-            try:
-                out = subprocess.run(
-                    ['roslaunch', '-p', port, os.path.join(root, 'launch', 'demo.launch'),
-                     'scenario:=' + scen_path, 'map:=' + map_path,
-                     'realtime_factor:=%g' % factor, 'record:=' + bag,
-                     'record_args:=/sim/sprayer /sim/ground_truth /mission/state '
-                     '/localisation/supervisor /sim/faults /sim/semantic_label',
-                     'stack:=true', 'semantic:=true', 'initial_pose:=' + start_pose],
-                    env=env, capture_output=True, text=True,
-                    timeout=scen['duration'] / factor * 1.5 + 180)
-                log = out.stdout + out.stderr
-            except subprocess.TimeoutExpired as e:
-                log = 'TIMEOUT ' + str(e.stdout or '')[-300:]
-            wall = time.time() - start
+            log, wall = run_demo_launch(
+                root, port,
+                ['scenario:=' + scen_path, 'map:=' + map_path, 'realtime_factor:=%g' % factor,
+                 'record:=' + bag,
+                 'record_args:=/sim/sprayer /sim/ground_truth /mission/state '
+                 '/localisation/supervisor /sim/faults /sim/semantic_label',
+                 'stack:=true', 'semantic:=true', 'initial_pose:=' + start_pose],
+                scen['duration'] / factor * 1.5 + 180)
             if not os.path.exists(bag):
                 print('  seed %d: no bag (%s)' % (seed, log.strip()[-400:]))
                 results.append(None)
