@@ -886,7 +886,13 @@ def analyse_held_out_bag(bag_path, scen):
     import rosbag
     res = analyse_campaign_bag(bag_path, scen)
     res.update({'stalls': 0, 'stall_report_after': [], 'stall_reasons': [],
-                'longest_standing': 0.0, 'dense_avoidance': 0, 'tasks': '-'})
+                'longest_standing': 0.0, 'dense_avoidance': 0, 'tasks': '-', 'deferred': 0,
+                'passes': []})
+    standing = [a for a in scen['actors'] if a['type'] == 'person' and
+                math.hypot(a['path'][-1][0] - a['path'][0][0],
+                           a['path'][-1][1] - a['path'][0][1]) <= 1.0]
+    passing = [None] * len(standing)  # per standing person: (closest gap, top speed) within 1 m
+    resumed = set()
     label, was_stalled, was_avoiding = 0, False, False
     anchor = None  # (t, x, y) where the tractor last progressed 0.5 m
     finished = False
@@ -911,12 +917,24 @@ def analyse_held_out_bag(bag_path, scen):
                 was_avoiding = avoiding
                 if getattr(m, 'tasks_total', 0):
                     res['tasks'] = '%d/%d' % (m.tasks_done, m.tasks_total)
+                if m.task.startswith('resume at') and m.task not in resumed:  # next_task
+                    resumed.add(m.task)
+                    res['deferred'] += 1
             else:
                 p = m.pose.pose.position
+                o = m.pose.pose.orientation
+                yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
+                for k, a in enumerate(standing):
+                    for q in actor_shapes(a, t):
+                        gap = footprint_distance(p.x, p.y, yaw, q)
+                        if gap < 1.0:
+                            g, v = passing[k] or (float('inf'), 0.0)
+                            passing[k] = (min(g, gap), max(v, abs(m.twist.twist.linear.x)))
                 if (anchor is None or finished or
                         math.hypot(p.x - anchor[1], p.y - anchor[2]) > 0.5):
                     anchor = (t, p.x, p.y)
                 res['longest_standing'] = max(res['longest_standing'], t - anchor[0])
+    res['passes'] = [x for x in passing if x is not None]
     return res
 
 
@@ -979,6 +997,9 @@ def bench_mission_held_out(root, quick):
                       r['longest_standing'], r['stalls'],
                       ', '.join('%.0f' % d for d in r['stall_report_after']) or '-'),
                   flush=True)
+            print('         standing people passed within 1 m: %s; lanes deferred (next_task) %d' % (
+                ', '.join('%.2f m at <= %.2f m/s' % x for x in r['passes']) or 'none',
+                r['deferred']), flush=True)
             for reason in r['stall_reasons'][:3]:
                 print('         ' + reason)
             results.append(r)

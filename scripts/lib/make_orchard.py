@@ -170,11 +170,16 @@ def family_scenario(layout, extents, family):
                 to_map(road_u + 6.0, w_first)]
     u_max = max(b['length'] for _, _, b, _ in extents)
     actors = []
-    for _ in range(3):  # people standing in lanes, beside the tractor's path
+    # people standing in lanes beside the tractor's path (pickers at the tree line): 0.6-1.0 m
+    # between their body and the footprint's edge on the lane centre line (the stack's own
+    # footprint is not read: 1.8 m is the simulated tractor's width, 0.25 m a person's radius),
+    # their centre 0.35 m from the trunk line at most (>= 0.6 m: lanes are >= 4.3 m wide)
+    for _ in range(3):
         w = rnd.choice(lanes)
         b = next(b for first, last, b, _ in extents if first - 6 <= w <= last + 6)
         u = rnd.uniform(5.0, b['length'] - 5.0)
-        off = rnd.choice([-1.0, 1.0]) * rnd.uniform(0.9, 1.2)
+        off = rnd.choice([-1.0, 1.0]) * min(0.9 + 0.25 + rnd.uniform(0.6, 1.0),
+                                            b['row_spacing'] / 2.0 - 0.35)
         actors.append({'type': 'person', 'path': [to_map(u, w + off), to_map(u + 0.5, w + off)],
                        'speed': 0.3, 'start': 0.0})
     u_h = rnd.choice([-headland / 2.0, u_max + headland / 2.0])  # across a headland, repeatedly

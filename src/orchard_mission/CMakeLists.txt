@@ -27,6 +27,7 @@ add_library(${PROJECT_NAME}_core
   src/mission_supervisor.cpp
   src/moving_obstacles.cpp
   src/obstacle_cells.cpp
+  src/passing.cpp
   src/path.cpp
   src/planner.cpp
   src/rules.cpp
@@ -65,6 +66,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_mission_automaton.cpp
     test/test_mission_supervisor.cpp
     test/test_moving_obstacles.cpp
+    test/test_passing.cpp
     test/test_planner.cpp
     test/test_rules.cpp
     test/test_self_start.cpp
@@ -87,6 +89,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/localiser_hang.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_self_start.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_stall.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_next_task.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/mission_passing.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_unplannable_turn.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_under_load.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/mission_map_error.test DEPENDENCIES ${PROJECT_NAME}_nodelets)

@@ -39,6 +39,9 @@ transitions:
   - {if: [obstacle], mode: halted, command: halt, path: none}
   - {from: [halted, waiting], if: [obstacle_recent], mode: halted, command: halt, path: none}
   - {if: [on_avoidance_path, avoid_allowed], mode: avoiding, command: continue, path: avoidance}
-  # Avoidance no longer allowed here (drove into trees, localisation degraded): halt.
-  - {if: [on_avoidance_path], mode: halted, command: halt, path: none}
+  # Avoidance no longer allowed here (the route rejoins the path inside the rows, localisation
+  # degraded): no new manoeuvre, and with nothing in the way (obstacles halted above) the
+  # planned, collision-checked route back onto the mission path is driven at this state's speed
+  # -- halting on it would wait for ever.
+  - {if: [on_avoidance_path, "!obstacle"], mode: running, command: continue, path: avoidance}
   - {mode: running, command: continue, path: direct}

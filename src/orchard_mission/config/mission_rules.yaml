@@ -59,19 +59,34 @@ semantic_supervisor:
 self_start: {speed: 0.3, max_distance: 8.0, clear_ahead: 3.0, side_margin: 0.3,
              semantic: [open_field, headland, dense_trees, sparse_trees, end_of_row]}
 
+# Passing beside what stands (orchard_mission passing.hpp): an unmapped obstacle that is not
+# tracked as moving (a person standing at the tree line, a crate) is passed at the speed whose
+# clearance it leaves, c(v) = min_clearance + step_speed * (reaction + v / deceleration): the room
+# a person slower than the tracker's moving threshold (step_speed = the nodelet's
+# moving_min_speed) covers while the tractor reacts and brakes (its reaction_time and
+# deceleration), plus min_clearance (m) for the tracking and localisation error. A pass slower
+# than min_speed (m/s) is no pass: closer than c(min_speed) the obstacle is in the way (the
+# table's halt or avoid). With the shipped figures: in the way within 0.33 m of the footprint,
+# 0.5 m leaves 0.55 m/s, 1 m 1.7 m/s. Remove the block to pass whatever does not touch the
+# footprint at the table's speed.
+passing: {min_clearance: 0.05, min_speed: 0.15}
+
 # Stalls (orchard_mission stall.hpp): no progress of min_progress (m) along the mission path for
 # `timeout` s in a semantic state is a stall, reported on /mission/state (stalled, blocking)
 # and /diagnostics (ERROR); then the alternatives in `try` are used in turn, each for
 # `timeout` s: replan (a fresh plan round what blocks; only where the table allows avoiding),
-# wait_idle (halt with the engine at idle while something blocks), and last ask_operator
-# (stop until an operator resolves it: /mission/resume). Progress ends a stall. Every state
-# must be given; `try` ends with ask_operator. In rows people are waited for (the table halts
-# there); in the headland and open field a stall is tried round first.
+# wait_idle (halt with the engine at idle while something blocks), next_task (take the next
+# task first and come back at the end: the lane the tractor is heading for is deferred, each
+# lane then entered from the end where the tractor is; not between the rows, nor for the last
+# lane: then the next alternative at once) and last ask_operator (stop until an operator
+# resolves it: /mission/resume). Progress ends a stall. Every state must be given; `try` ends
+# with ask_operator. In rows people are waited for (the table halts there) before the lane is
+# left for later; in the headland and open field a stall is tried round first.
 stall:
   min_progress: 0.5
   states:
-    open_field:   {timeout: 20, try: [replan, wait_idle, ask_operator]}
-    headland:     {timeout: 20, try: [replan, wait_idle, ask_operator]}
-    dense_trees:  {timeout: 45, try: [wait_idle, ask_operator]}
-    sparse_trees: {timeout: 45, try: [wait_idle, ask_operator]}
-    end_of_row:   {timeout: 30, try: [wait_idle, ask_operator]}
+    open_field:   {timeout: 20, try: [replan, next_task, wait_idle, ask_operator]}
+    headland:     {timeout: 20, try: [replan, next_task, wait_idle, ask_operator]}
+    dense_trees:  {timeout: 45, try: [wait_idle, next_task, ask_operator]}
+    sparse_trees: {timeout: 45, try: [wait_idle, next_task, ask_operator]}
+    end_of_row:   {timeout: 30, try: [wait_idle, next_task, ask_operator]}

@@ -37,12 +37,15 @@
 #include <visualization_msgs/Marker.h>
 
 #include <cmath>
+#include <condition_variable>
 #include <iomanip>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <pluginlib/class_list_macros.hpp>
 #include <sstream>
+#include <thread>
 
 #include "orchard_common/data_file.hpp"
 #include "orchard_map/orchard_map.hpp"
@@ -50,6 +53,7 @@
 #include "orchard_mission/mission_supervisor.hpp"
 #include "orchard_mission/moving_obstacles.hpp"
 #include "orchard_mission/obstacle_cells.hpp"
+#include "orchard_mission/passing.hpp"
 #include "orchard_mission/planner.hpp"
 #include "orchard_mission/rules.hpp"
 #include "orchard_mission/self_start.hpp"
@@ -86,7 +90,23 @@ nav_msgs::Path toPathMsg(const Path& p, const std::string& frame, const ros::Tim
 }  // namespace
 
 class MissionNodelet : public nodelet::Nodelet {
+ private:
+  /// next_task: the rest of the mission with the lane ahead deferred, planned on the worker
+  struct DeferJob {
+    Mission mission;
+    std::unique_ptr<ObstacleCells> cells;
+    std::string why;  ///< deferLane's account
+  };
+  struct DeferResult {
+    Mission mission;
+    Path path;
+    std::vector<double> starts;
+    std::string stop, why;
+  };
+
  public:
+  ~MissionNodelet() override { stopWorker(); }
+
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
@@ -221,6 +241,7 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("obstacle_z_min", cp.z_min, cp.z_min);
     pnh.param("obstacle_z_max", cp.z_max, cp.z_max);
     obstacles_ = std::make_unique<ObstacleCells>(*map_, cp);
+    cell_params_ = cp;
     MovingObstacleParams mp;
     pnh.param("predict_moving", predict_moving_, true);
     pnh.param("canopy_sensing", use_canopy_, true);
@@ -228,6 +249,20 @@ class MissionNodelet : public nodelet::Nodelet {
     pnh.param("moving_margin", mp.margin, mp.margin);
     pnh.param("moving_min_speed", mp.min_speed, mp.min_speed);
     moving_ = std::make_unique<MovingObstacles>(mp);
+    // Passing what stands beside the path (rules `passing:`): the room a person slower than the
+    // tracker's moving threshold covers while this tractor reacts and brakes.
+    if (rules.passing()) {
+      passing_ = *rules.passing();
+      passing_->step_speed = mp.min_speed;
+      passing_->reaction = reaction;
+      passing_->deceleration = deceleration;
+      passing_->validate();
+      obstacles_->setMargin(passing_->clearance(passing_->min_speed));
+      NODELET_INFO_STREAM("mission supervisor: an obstacle closer than "
+                          << obstacles_->margin() << " m to the footprint is in the way; passed at "
+                          << passing_->speedFor(0.5) << " m/s with 0.5 m, "
+                          << passing_->speedFor(1.0) << " m/s with 1 m");
+    }
     planner_->setObstacles(obstacles_.get());
     worker_planner_ = std::make_unique<Planner>(*map_, mission_.tractor, pp);
     gate_ = std::make_unique<ToolGate>(*map_);
@@ -250,6 +285,7 @@ class MissionNodelet : public nodelet::Nodelet {
     progress_ =
         std::make_unique<MissionProgress>(mission_, *map_, task_start_s_, mission_path_.length());
     path_pub_.publish(toPathMsg(mission_path_, frame_, ros::Time::now(), 0.5));
+    worker_ = std::thread(&MissionNodelet::planWorker, this);
   }
 
   // --- inputs ---------------------------------------------------------------------------
@@ -371,7 +407,10 @@ class MissionNodelet : public nodelet::Nodelet {
       << st.tasks_total << " " << st.task << ", " << st.distance_done << "/" << st.distance_total
       << " m";
     if (st.expected_remaining >= 0.0f) o << ", " << st.expected_remaining / 60.0f << " min to go";
-    if (!st.blocking_reason.empty()) o << "\n" << st.blocking_reason;
+    if (!st.blocking_reason.empty())
+      o << "\n" << st.blocking_reason;
+    else if (!slowed_.empty())
+      o << "\n" << slowed_;
     m.text = o.str();
     marker_pub_.publish(m);
   }
@@ -429,12 +468,15 @@ class MissionNodelet : public nodelet::Nodelet {
     last_steering_ = steering;
   }
 
-  double missionS() const {
-    const double s = tracker_->progress();
-    if (!avoiding_) return s;
+  /// Progress s on the tracker's path as s on the mission path: once an avoidance route was
+  /// spliced in, the tracker's path is the route (mapped linearly onto the mission stretch it
+  /// replaces) followed by the rest of the mission path.
+  double toMission(double s) const {
+    if (!spliced_) return s;
     return s < avoid_length_ ? avoid_from_s_ + (avoid_goal_s_ - avoid_from_s_) * s / avoid_length_
                              : avoid_goal_s_ + (s - avoid_length_);
   }
+  double missionS() const { return toMission(tracker_->progress()); }
 
   void onTimer(const ros::TimerEvent&) {
     const ros::Time now = ros::Time::now();
@@ -492,6 +534,41 @@ class MissionNodelet : public nodelet::Nodelet {
         obs.where = w.str();
       }
     }
+    if (passing_ && pose_fresh) rememberBeside(t);
+    if (passing_ && (obstacles_->size() > 0 || !beside_.empty())) {
+      // what the sensors see decides what is in the way and the speed ...
+      PassingStatus ps = assessPassing(current, s_now, s_now + lookahead_, *obstacles_,
+                                       planner_->footprint(), *passing_, kPassingStep);
+      // ... and what they saw beside the tractor, and can no longer see, the speed only (at
+      // least min_speed: a remembered cell is no evidence of anything in the way now)
+      if (!beside_.empty()) {
+        ObstacleCells mem(*map_, cell_params_);
+        for (const auto& kv : beside_) mem.insert(kv.second.first);
+        const PassingStatus pm = assessPassing(current, s_now, s_now + lookahead_, mem,
+                                               planner_->footprint(), *passing_, kPassingStep);
+        const double cap = pm.blocked_s ? passing_->min_speed : pm.speed_cap;
+        if (cap < ps.speed_cap) {
+          ps.speed_cap = cap;
+          if (pm.clearance < ps.clearance) {
+            ps.clearance = pm.clearance;
+            ps.where = pm.where;
+          }
+        }
+      }
+      if (ps.blocked_s && !obs.on_path) {
+        obs.on_path = true;
+        obs.distance = *ps.blocked_s - s_now;
+        std::ostringstream w;
+        w << std::fixed << std::setprecision(1) << "at (" << ps.where.x() << ", " << ps.where.y()
+          << ")";
+        obs.where = w.str();
+      }
+      obs.pass_speed = ps.speed_cap;
+      std::ostringstream w;
+      w << std::fixed << std::setprecision(2) << ps.clearance << " m beside the footprint at ("
+        << std::setprecision(1) << ps.where.x() << ", " << ps.where.y() << ")";
+      obs.pass_what = w.str();
+    }
     if (predict_moving_ && moving_ && obstacles_fresh && pose_fresh && !current.empty()) {
       // Would driving on (at the speed the rules allow, or faster if already) meet a mover?
       const YieldDecision yd = moving_->decide(current, s_now, std::max(speed_, last_rule_speed_),
@@ -501,7 +578,14 @@ class MissionNodelet : public nodelet::Nodelet {
       yielding_ = obs.moving_conflict;
     }
     // A plan round what blocks: for an obstacle on the path, or a stall's `replan`.
-    if ((obs.on_path || replan_requested_) && !avoiding_ && pose_fresh) {
+    // ... only where the rules allow a manoeuvre (a stall's replan only comes where they do)
+    const bool may_avoid =
+        supervisor_->rules()
+            .evaluate(MissionSupervisor::taskState(in), in.map_state, in.detected_state,
+                      in.semantic_consistent, in.localisation_mode,
+                      mission_.tractor.treatment_speed, mission_.tractor.max_speed)
+            .obstacle == ObstacleBehaviour::kAvoid;
+    if (((obs.on_path && may_avoid) || replan_requested_) && !avoiding_ && pose_fresh) {
       // Avoidance planning (up to the planner's 50 ms) runs on a worker thread so that this
       // loop (and its heartbeat) keeps its rate; the latest result is used while fresh.
       std::lock_guard<std::mutex> lock(plan_mutex_);
@@ -510,8 +594,14 @@ class MissionNodelet : public nodelet::Nodelet {
         // a stall's thorough plan (up to 2 s of the worker) at most every 5 s
         const bool thorough = replan_requested_ && t - last_thorough_ >= 5.0;
         if (thorough) last_thorough_ = t;
-        plan_job_ = PlanJob{current, s_now,   pose_, std::make_unique<ObstacleCells>(*obstacles_),
-                            t,       thorough};
+        plan_job_ = PlanJob{current,
+                            s_now,
+                            pose_,
+                            std::make_unique<ObstacleCells>(*obstacles_),
+                            t,
+                            thorough,
+                            MissionSupervisor::taskState(in)};
+        plan_cv_.notify_one();
       }
       if (plan_result_ && t - plan_result_t_ <= 2.0 * replan_interval_ + 0.5)
         avoidance_ = plan_result_;
@@ -519,6 +609,20 @@ class MissionNodelet : public nodelet::Nodelet {
         avoidance_.reset();
       obs.avoidance_found = avoidance_ && avoidance_->status == AvoidanceResult::Status::kAvoidance;
     }
+    // The last lane's lead-out is run-out, no work: when its rows are done (the footprint out
+    // of them) and something stands on the rest, the mission is finished there.
+    if (obs.on_path && !finished_ && !avoiding_ && !mission_.tasks.empty() &&
+        in.task_index + 1 == mission_.tasks.size() && in.task_type == TaskType::kLane) {
+      const TaskProgress tp = progress_->at(s_mission);
+      const double rows = map_->lanes()[mission_.tasks.back().lane].length();
+      if (tp.along_rows >= rows + planner_->footprint().rear) {
+        finished_ = true;
+        finished_at_ = t;
+        NODELET_INFO_STREAM("mission finished at t = " << t << " s: the last lane's rows are done, "
+                                                       << "its lead-out blocked " << obs.where);
+      }
+    }
+    in.finished = finished_;
     in.obstacle = obs;
     in.on_avoidance_path = avoiding_;
     in.progress = s_mission;
@@ -532,7 +636,16 @@ class MissionNodelet : public nodelet::Nodelet {
       NODELET_ERROR_STREAM("mission supervisor: " << out.stall.reason);
     }
     stall_ = out.stall;
-    rate_estimate_.update(t, s_mission);
+    if (out.defer_requested && defer_stall_ != out.stall.count) requestDeferral(t, s_mission);
+    {
+      std::optional<DeferResult> dr;
+      {
+        std::lock_guard<std::mutex> lock(plan_mutex_);
+        dr.swap(defer_result_);
+      }
+      if (dr) applyDeferral(std::move(*dr), t, s_mission);
+    }
+    rate_estimate_.update(t, distance_before_ + s_mission);
     last_rule_speed_ = out.speed_limit;
     if (out.command == Command::kAvoid && !avoiding_ && obs.avoidance_found)
       startAvoidance(s_mission);
@@ -616,10 +729,16 @@ class MissionNodelet : public nodelet::Nodelet {
         avoiding_ ? std::string(orchard_msgs::MissionState::PATH_AVOIDANCE) : out.state.path_status;
     // Progress for the operator.
     if (mission_start_ < 0.0) mission_start_ = t;
-    st.tasks_total = static_cast<std::uint32_t>(mission_.tasks.size());
-    st.tasks_done = finished_ ? st.tasks_total : static_cast<std::uint32_t>(in.task_index);
-    st.distance_total = static_cast<float>(mission_path_.length());
-    st.distance_done = static_cast<float>(std::min(s_mission, mission_path_.length()));
+    // next_task's go-to (the start of a resumed mission) is no task of the operator's
+    const std::size_t skip = resumed_mission_ ? 1 : 0;
+    st.tasks_total = static_cast<std::uint32_t>(tasks_before_ + mission_.tasks.size() - skip);
+    st.tasks_done = finished_
+                        ? st.tasks_total
+                        : static_cast<std::uint32_t>(
+                              tasks_before_ + (in.task_index > skip ? in.task_index - skip : 0));
+    st.distance_total = static_cast<float>(distance_before_ + mission_path_.length());
+    st.distance_done =
+        static_cast<float>(distance_before_ + std::min(s_mission, mission_path_.length()));
     st.elapsed = static_cast<float>(t - mission_start_);
     st.expected_remaining =
         finished_ ? 0.0f
@@ -631,6 +750,7 @@ class MissionNodelet : public nodelet::Nodelet {
     st.stalled_for = static_cast<float>(out.stall.stalled ? out.stall.duration : 0.0);
     st.stalls = static_cast<std::uint32_t>(out.stall.count);
     blocking_ = st.blocking_reason;
+    slowed_ = out.slowed;
     state_pub_.publish(st);
     mode_ = st.mode;
     if (marker_pub_.getNumSubscribers() > 0 && t - last_marker_ >= 0.5) {
@@ -645,39 +765,175 @@ class MissionNodelet : public nodelet::Nodelet {
     }
   }
 
-  void onPlanWorker(const ros::TimerEvent&) {
-    std::optional<PlanJob> job;
+  // The planning worker thread: avoidance plans (up to the planner's 50 ms, a stall's thorough
+  // plan up to seconds) and next_task's rest of the mission, off the control loop so that it
+  // (and its heartbeat) keeps its rate; the latest result is used while fresh.
+  void planWorker() {
+    std::unique_lock<std::mutex> lock(plan_mutex_);
+    while (true) {
+      plan_cv_.wait(lock, [this] { return worker_stop_ || plan_job_ || defer_job_; });
+      if (worker_stop_) return;
+      std::optional<PlanJob> job;
+      std::optional<DeferJob> defer;
+      job.swap(plan_job_);
+      defer.swap(defer_job_);
+      lock.unlock();
+      std::optional<DeferResult> deferred;
+      std::optional<AvoidanceResult> avoided;
+      try {
+        if (defer) {  // not real time: seconds at most
+          DeferResult r;
+          worker_planner_->setObstacles(defer->cells.get());
+          r.path = worker_planner_->missionPath(defer->mission, &r.starts, &r.stop);
+          r.mission = std::move(defer->mission);
+          r.why = defer->why;
+          deferred = std::move(r);
+        }
+        if (job) {
+          worker_planner_->setObstacles(job->cells.get());
+          avoided = worker_planner_->avoid(job->path, job->s_now, job->pose, job->thorough);
+          // a manoeuvre only where the rules allow one: not a route that rejoins the path
+          // inside a lane's rows (the table halts there)
+          if (avoided->status == AvoidanceResult::Status::kAvoidance) {
+            const Rules& rules = supervisor_->rules();
+            const TaskState ts = job->task_state;
+            const auto where = manoeuvreWhereForbidden(
+                avoided->path, job->path, job->s_now, avoided->goal_s, [&](const Point2& p) {
+                  return rules.cell(map_->labelAt(p), ts).obstacle == ObstacleBehaviour::kAvoid;
+                });
+            if (where) {
+              avoided->status = AvoidanceResult::Status::kNone;
+              avoided->path = Path{};
+            }
+          }
+        }
+      } catch (const std::exception& e) {
+        NODELET_ERROR_STREAM("mission supervisor: planning failed: " << e.what());
+        if (defer && !deferred) deferred = DeferResult{Mission{}, Path{}, {}, e.what(), ""};
+      }
+      worker_planner_->setObstacles(nullptr);
+      lock.lock();
+      if (deferred) defer_result_ = std::move(deferred);
+      if (avoided) {
+        plan_result_ = std::move(avoided);
+        plan_result_t_ = ros::Time::now().toSec();  // fresh from its completion
+        ++plans_;
+      }
+    }
+  }
+
+  void stopWorker() {
     {
       std::lock_guard<std::mutex> lock(plan_mutex_);
-      job.swap(plan_job_);
+      worker_stop_ = true;
     }
-    if (!job) return;
-    worker_planner_->setObstacles(job->cells.get());
-    AvoidanceResult r = worker_planner_->avoid(job->path, job->s_now, job->pose, job->thorough);
-    worker_planner_->setObstacles(nullptr);
+    plan_cv_.notify_all();
+    if (worker_.joinable()) worker_.join();
+  }
+
+  // Passing: the forward laser and camera do not see beside and behind the tractor, and the
+  // grid forgets unseen hits after its ttl; a standing obstacle beside the footprint would
+  // vanish while the tractor is still passing it. Cells last seen in that blind zone (behind
+  // the sensor, not yet behind the footprint) are remembered for the speed cap until the
+  // footprint has passed them (or for 30 s); ahead of the sensor the live cells decide.
+  void rememberBeside(double t) {
+    const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
+    const Footprint fp = planner_->footprint();
+    auto local_x = [&](const Point2& q) { return c * (q.x() - pose_.x) + s * (q.y() - pose_.y); };
+    for (const Point2& q : obstacles_->centres()) {
+      const double lx = local_x(q);
+      const double ly = -s * (q.x() - pose_.x) + c * (q.y() - pose_.y);
+      if (lx < scan_.mount_x + 1.0 && lx > -fp.rear && std::abs(ly) < fp.half_width + 1.5)
+        beside_[std::make_pair(std::lround(q.x() * 10.0), std::lround(q.y() * 10.0))] = {q, t};
+    }
+    for (auto it = beside_.begin(); it != beside_.end();) {
+      const double lx = local_x(it->second.first);
+      const bool live = lx >= scan_.mount_x + 1.0;  // ahead of the sensor: seen, or gone
+      if (live || lx < -fp.rear - 0.5 || t - it->second.second > 30.0 || t < it->second.second)
+        it = beside_.erase(it);
+      else
+        ++it;
+    }
+  }
+
+  // next_task: the lane ahead deferred to the end of the mission, once per stall.
+  void requestDeferral(double t, double s_mission) {
+    defer_stall_ = stall_.count;
+    std::string why = "no fresh pose";
+    std::optional<Mission> m;
+    if (have_pose_ && t - pose_stamp_ <= input_timeout_)
+      m = deferLane(mission_, *map_, progress_->at(s_mission), pose_, &why);
+    if (!m) {
+      NODELET_WARN_STREAM("mission supervisor: next_task not possible: " << why);
+      supervisor_->skipAlternative(t);
+      return;
+    }
+    NODELET_INFO_STREAM("mission supervisor: planning the rest of the mission, " << why);
     std::lock_guard<std::mutex> lock(plan_mutex_);
-    plan_result_ = std::move(r);
-    plan_result_t_ = ros::Time::now().toSec();  // fresh from its completion (a thorough plan
-                                                // may take seconds)
-    ++plans_;
+    // the route starts where the tractor stands: cells in its footprint do not block it
+    defer_job_ = DeferJob{std::move(*m),
+                          std::make_unique<ObstacleCells>(obstacles_->without(
+                              pose_, planner_->footprint(), obstacles_->margin())),
+                          why};
+    plan_cv_.notify_one();
+  }
+
+  void applyDeferral(DeferResult r, double t, double s_mission) {
+    if (!stall_.stalled) {  // progress resumed while it was planned: keep the mission
+      NODELET_INFO("mission supervisor: the stall ended before next_task was planned");
+      return;
+    }
+    // the go-to's start and at least the route to the first lane
+    if (r.starts.size() < 2 || r.path.length() <= 0.0) {
+      NODELET_WARN_STREAM(
+          "mission supervisor: next_task not possible: " << (r.stop.empty() ? "no route" : r.stop));
+      supervisor_->skipAlternative(t);
+      return;
+    }
+    const std::size_t done = progress_->at(s_mission).task_index;
+    tasks_before_ += done > 0 && resumed_mission_ ? done - 1 : done;
+    distance_before_ += s_mission;
+    mission_ = std::move(r.mission);
+    unplannable_ = r.stop;
+    if (!unplannable_.empty()) mission_.tasks.resize(r.starts.size());
+    mission_path_ = std::move(r.path);
+    task_start_s_ = std::move(r.starts);
+    progress_ =
+        std::make_unique<MissionProgress>(mission_, *map_, task_start_s_, mission_path_.length());
+    tracker_->setPath(mission_path_);
+    avoiding_ = false;
+    spliced_ = false;
+    beside_.clear();
+    avoidance_.reset();
+    resumed_mission_ = true;
+    ++deferrals_;
+    supervisor_->restart(t, 0.0);
+    path_pub_.publish(toPathMsg(mission_path_, frame_, ros::Time::now(), 0.5));
+    NODELET_WARN_STREAM("mission supervisor: " << r.why << ": " << mission_.tasks.size()
+                                               << " tasks, " << mission_path_.length() << " m"
+                                               << (unplannable_.empty() ? "" : "; ")
+                                               << unplannable_);
   }
 
   void startAvoidance(double s_mission) {
     // The tracker follows the avoidance route to the short-term destination, then the rest
     // of the mission path from there.
+    // The planner's goal_s is on the path it was given: the tracker's.
     Path spliced = avoidance_->path;
-    avoid_length_ = spliced.length();
     Path rest;
     const double from = avoidance_->goal_s;
-    for (const PathPoint& p : (avoiding_ ? tracker_->path() : mission_path_).points) {
+    for (const PathPoint& p : tracker_->path().points) {
       if (p.s < from) continue;
       PathPoint q = p;
       q.s -= from;
       rest.points.push_back(q);
     }
     spliced.append(rest);
+    const double goal_mission = toMission(from);
+    avoid_length_ = avoidance_->path.length();
     avoid_from_s_ = s_mission;
-    avoid_goal_s_ = from;
+    avoid_goal_s_ = goal_mission;
+    spliced_ = true;
     tracker_->setPath(spliced);
     avoiding_ = true;
     ++avoidances_;
@@ -720,6 +976,8 @@ class MissionNodelet : public nodelet::Nodelet {
     stat.add("moving obstacles tracked", moving_ ? moving_->movingCount() : 0);
     stat.add("yields to moving obstacles", yields_);
     stat.add("stalls", stall_.count);
+    stat.add("lanes deferred (next_task)", deferrals_);
+    stat.add("speed limited by", slowed_.empty() ? std::string("-") : slowed_);
   }
 
   std::string frame_;
@@ -754,6 +1012,12 @@ class MissionNodelet : public nodelet::Nodelet {
   std::unique_ptr<MissionSupervisor> supervisor_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<ObstacleCells> obstacles_;
+  ObstacleCellParams cell_params_;
+  std::optional<PassingParams> passing_;  ///< rules `passing:` (nullopt: none)
+  /// rememberBeside(): cells last seen beside the tractor, by 0.1 m key: (centre, stamp)
+  std::map<std::pair<long, long>, std::pair<Point2, double>> beside_;
+  static constexpr double kPassingStep = 0.2;  ///< m between checks (the planner's check_step)
+  std::string slowed_;                         ///< SupervisorOutput::slowed of the last step
   std::unique_ptr<MovingObstacles> moving_;
   bool predict_moving_ = true, yielding_ = false, use_canopy_ = true;
   double canopy_start_ = std::nan(""), canopy_end_ = std::nan(""), canopy_stamp_ = -1e9;
@@ -772,15 +1036,26 @@ class MissionNodelet : public nodelet::Nodelet {
     std::unique_ptr<ObstacleCells> cells;
     double t = 0.0;
     bool thorough = false;  ///< a stall's fresh plan: farther destinations, 2 s budget
+    TaskState task_state = TaskState::kTransit;  ///< for the rules along the route
   };
+  std::optional<DeferJob> defer_job_;
+  std::optional<DeferResult> defer_result_;
+  int defer_stall_ = 0;           ///< the stall whose next_task was tried (once per stall)
+  std::size_t tasks_before_ = 0;  ///< tasks done before the current mission path (next_task)
+  double distance_before_ = 0.0;  ///< m driven on earlier mission paths (next_task)
+  bool resumed_mission_ = false;  ///< the current mission starts with next_task's go-to
+  long deferrals_ = 0;
   std::mutex plan_mutex_;
   std::optional<PlanJob> plan_job_;
   std::optional<AvoidanceResult> plan_result_;
   double plan_result_t_ = -1e9;
   long plans_ = 0;
   std::unique_ptr<Planner> worker_planner_;
-  ros::Timer plan_timer_;
+  std::condition_variable plan_cv_;
+  bool worker_stop_ = false;
+  std::thread worker_;  ///< planWorker(), started last in onInit, joined in the destructor
   bool avoiding_ = false, finished_ = false, have_pose_ = false;
+  bool spliced_ = false;  ///< the tracker's path is an avoidance route + the rest (toMission)
   double avoid_length_ = 0.0, avoid_from_s_ = 0.0, avoid_goal_s_ = 0.0, last_plan_ = -1e9;
   long avoidances_ = 0;
   Pose2 pose_;

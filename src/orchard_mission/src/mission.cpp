@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -300,6 +301,71 @@ Mission loadMissionFile(const std::string& path, const OrchardMap& map) {
 Mission loadMissionString(const std::string& yaml, const std::string& source,
                           const OrchardMap& map) {
   return loadMission(DataNode::loadString(yaml, source), map);
+}
+
+std::optional<Mission> deferLane(const Mission& mission, const OrchardMap& map,
+                                 const TaskProgress& at, const Pose2& pose, std::string* why) {
+  auto no = [&](const std::string& reason) -> std::optional<Mission> {
+    if (why) *why = reason;
+    return std::nullopt;
+  };
+  const auto& tasks = mission.tasks;
+  if (at.finished || at.task_index >= tasks.size()) return no("the mission is finished");
+  // The lane the tractor is heading for: the current lane before its rows, the lane a turn
+  // leads into, the next lane after a go-to.
+  std::size_t lane_task = tasks.size();
+  const Task& cur = tasks[at.task_index];
+  if (cur.type == TaskType::kLane) {
+    if (at.along_rows > 0.0)
+      return no("between the rows of " + cur.name + ": the only way out is through");
+    lane_task = at.task_index;
+  } else if (cur.type == TaskType::kTurn) {
+    lane_task = cur.to_task;
+  } else {
+    for (std::size_t i = at.task_index + 1; i < tasks.size() && lane_task == tasks.size(); ++i)
+      if (tasks[i].type == TaskType::kLane) lane_task = i;
+    if (lane_task == tasks.size()) return no("no lane left after " + cur.name);
+  }
+  std::vector<Task> rest;
+  for (std::size_t i = lane_task + 1; i < tasks.size(); ++i)
+    if (tasks[i].type != TaskType::kTurn) rest.push_back(tasks[i]);
+  if (rest.empty()) return no(tasks[lane_task].name + " is the last task: nothing to take first");
+  rest.push_back(tasks[lane_task]);
+  // Each lane from the end where the tractor is (the previous lane's exit, or the pose now).
+  Point2 here(pose.x, pose.y);
+  for (Task& t : rest) {
+    if (t.type == TaskType::kGoTo) {
+      here = Point2(t.goal.x, t.goal.y);
+      continue;
+    }
+    const Lane& l = map.lanes()[t.lane];
+    const Pose2 f = laneEntry(l, true, mission.lead_in), b = laneEntry(l, false, mission.lead_in);
+    const bool forward = (Point2(f.x, f.y) - here).norm() <= (Point2(b.x, b.y) - here).norm();
+    if (forward != t.forward) {
+      for (Segment& sg : t.segments) sg = {l.length() - sg.to, l.length() - sg.from};
+      std::reverse(t.segments.begin(), t.segments.end());
+      t.forward = forward;
+    }
+    const Pose2 e = laneExit(l, t.forward, mission.lead_in);
+    here = Point2(e.x, e.y);
+  }
+  Mission m;
+  m.source = mission.source;
+  m.tractor = mission.tractor;
+  m.lead_in = mission.lead_in;
+  Task start;
+  start.type = TaskType::kGoTo;
+  start.goal = pose;
+  start.goal_has_heading = true;
+  std::ostringstream n;
+  n << std::fixed << std::setprecision(1) << "resume at (" << pose.x << ", " << pose.y << "), "
+    << tasks[lane_task].name << " later";
+  start.name = n.str();
+  m.tasks.push_back(start);
+  m.tasks.insert(m.tasks.end(), rest.begin(), rest.end());
+  insertTurns(m, map);
+  if (why) *why = tasks[lane_task].name + " deferred to the end";
+  return m;
 }
 
 }  // namespace orchard_mission

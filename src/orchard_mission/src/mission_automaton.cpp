@@ -99,13 +99,16 @@ MissionAutomaton MissionAutomaton::load(const DataNode& root) {
       path.fail("must be direct, avoidance or none");
     t.idle = e.get("idle", false);
     if (t.idle && t.moves()) e["idle"].fail("an idle engine is for transitions that stand still");
-    // Never avoid without a path or where the rules forbid it.
+    // Never avoid without a path or where the rules forbid it; an avoidance route already
+    // planned is driven on where avoiding is not allowed only with nothing in the way.
     if ((t.command == Command::kAvoid || t.path == "avoidance") && t.moves() &&
-        (!contains(t.all, Condition::kAvoidAllowed) ||
+        ((!contains(t.all, Condition::kAvoidAllowed) &&
+          (t.command == Command::kAvoid || !contains(t.none, Condition::kObstacle))) ||
          (t.command == Command::kAvoid && !contains(t.all, Condition::kAvoidanceFound)))) {
       cmd.fail(t.command == Command::kAvoid
                    ? "avoid needs the conditions avoid_allowed and avoidance_found"
-                   : "driving an avoidance path needs the condition avoid_allowed");
+                   : "driving an avoidance path needs the condition avoid_allowed (or "
+                     "!obstacle: the route back, nothing in the way)");
     }
     if (t.moves() && t.path == "none") path.fail("a transition that moves follows a path");
     if (!t.moves() && t.path != "none") path.fail("a transition that stands still has path none");

@@ -37,6 +37,14 @@ void MissionSupervisor::resume(double stamp) {
   if (stall_) stall_->resume(stamp);
 }
 
+void MissionSupervisor::skipAlternative(double stamp) {
+  if (stall_) stall_->skip(stamp);
+}
+
+void MissionSupervisor::restart(double stamp, double progress) {
+  if (stall_) stall_->restart(stamp, progress);
+}
+
 TaskState MissionSupervisor::taskState(const SupervisorInput& in) {
   if (in.finished) return TaskState::kFinished;
   if (in.paused) return TaskState::kPaused;
@@ -92,7 +100,8 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
   c[Condition::kPaused] = out.task_state == TaskState::kPaused;
   c[Condition::kOperatorNeeded] = st.stalled && st.action == StallAction::kAskOperator;
   c[Condition::kStallWait] =
-      st.stalled && st.action == StallAction::kWaitIdle && (obstacle || obstacle_recent);
+      st.stalled && (st.action == StallAction::kWaitIdle || st.action == StallAction::kNextTask) &&
+      (obstacle || obstacle_recent);
   c[Condition::kStallReplan] = st.stalled && st.action == StallAction::kReplan;
   c[Condition::kObstacle] = obstacle;
   c[Condition::kOnPath] = in.obstacle.on_path;
@@ -106,6 +115,7 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
   out.command = tr.command;
   const std::string& path = tr.path;
   out.replan_requested = c[Condition::kStallReplan];
+  out.defer_requested = st.stalled && st.action == StallAction::kNextTask;
   if (out.blocking.empty() && !tr.moves() && !c[Condition::kFinished])
     out.blocking = c[Condition::kPaused] ? "paused by the operator" : "halted (" + tr.mode + ")";
   if (st.stalled) out.blocking = st.reason;
@@ -119,6 +129,13 @@ SupervisorOutput MissionSupervisor::step(const SupervisorInput& in) {
   s.semantic_state = static_cast<std::uint8_t>(a.semantic);
   s.mode = mode_;
   out.speed_limit = std::min(a.max_speed, params_.speed_cap);
+  if (in.obstacle.pass_speed < out.speed_limit) {
+    out.speed_limit = in.obstacle.pass_speed;
+    std::ostringstream o;
+    o << std::fixed << std::setprecision(2) << "passing an obstacle slowly (" << out.speed_limit
+      << " m/s): " << in.obstacle.pass_what;
+    if (moving) out.slowed = o.str();
+  }
   s.max_speed = moving ? out.speed_limit : 0.0;
   s.obstacle_behaviour = obstacleBehaviourName(a.obstacle);
   s.path_status = path;

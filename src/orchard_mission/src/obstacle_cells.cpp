@@ -1,6 +1,8 @@
 #include "orchard_mission/obstacle_cells.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -15,6 +17,7 @@ void ObstacleCellParams::validate() const {
                                   std::to_string(v) + " must be > 0");
   };
   positive(resolution, "resolution");
+  positive(trunk_margin, "trunk_margin");
   if (!std::isfinite(z_min) || !std::isfinite(z_max) || !(z_max > z_min))
     throw std::invalid_argument("obstacle cells: z_max = " + std::to_string(z_max) +
                                 " must be above z_min = " + std::to_string(z_min));
@@ -43,7 +46,18 @@ bool ObstacleCells::mapped(double x, double y, double z) const {
   const orchard_common::Point2 p(x, y);
   for (const auto& r : map_.rows()) {
     const double d = orchard_common::distanceToSegment(p, r.start, r.end);
-    if (d < r.trunk_radius + params_.map_margin) return true;
+    if (d < r.trunk_radius + params_.trunk_margin) {
+      // the nearest planting position's trunk, unless it is missing: between the trunks (a
+      // picker at the tree line) a point is something else
+      const int n = r.plantingPositions();
+      const double along = (p - r.start).dot(r.direction());
+      const int k =
+          std::clamp(static_cast<int>(std::lround(along / r.tree_spacing)), 0, std::max(0, n - 1));
+      const bool missing =
+          std::find(r.missing_trees.begin(), r.missing_trees.end(), k) != r.missing_trees.end();
+      const Point2 trunk = r.start + r.direction() * (k * r.tree_spacing);
+      if (!missing && (p - trunk).norm() < r.trunk_radius + params_.trunk_margin) return true;
+    }
     if (d < r.canopy_radius + params_.map_margin &&
         z >= r.canopy_bottom - params_.canopy_bottom_tolerance)
       return true;
@@ -73,6 +87,30 @@ std::size_t ObstacleCells::update(const std::vector<Eigen::Vector3d>& points) {
   return cells_.size();
 }
 
+ObstacleCells ObstacleCells::without(const Pose2& pose, const Footprint& fp, double margin) const {
+  ObstacleCells out(map_, params_);
+  out.margin_ = margin_;
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw),
+               h = 0.5 * params_.resolution + margin;
+  for (const Point2& q : centres_) {
+    const double dx = q.x() - pose.x, dy = q.y() - pose.y;
+    const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
+    if (lx >= -fp.rear - h && lx <= fp.front + h && std::abs(ly) <= fp.half_width + h) continue;
+    out.insert(q);
+  }
+  return out;
+}
+
+bool ObstacleCells::insert(const Point2& centre) {
+  const std::int64_t k = key(centre.x(), centre.y());
+  if (!cells_.insert(k).second) return false;
+  const auto u = static_cast<std::uint64_t>(k);
+  const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
+  const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(u & 0xffffffffULL));
+  centres_.emplace_back((ix + 0.5) * params_.resolution, (iy + 0.5) * params_.resolution);
+  return true;
+}
+
 bool ObstacleCells::occupied(double x, double y) const { return cells_.count(key(x, y)) > 0; }
 
 bool ObstacleCells::footprintCollides(const Pose2& pose, const Footprint& fp) const {
@@ -80,9 +118,23 @@ bool ObstacleCells::footprintCollides(const Pose2& pose, const Footprint& fp) co
   for (const Point2& q : centres()) {
     const double dx = q.x() - pose.x, dy = q.y() - pose.y;
     const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
-    if (lx >= -fp.rear - h && lx <= fp.front + h && std::abs(ly) <= fp.half_width + h) return true;
+    const double g = h + margin_;
+    if (lx >= -fp.rear - g && lx <= fp.front + g && std::abs(ly) <= fp.half_width + g) return true;
   }
   return false;
+}
+
+double ObstacleCells::clearance(const Pose2& pose, const Footprint& fp) const {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw), h = 0.5 * params_.resolution;
+  double best = std::numeric_limits<double>::infinity();
+  for (const Point2& q : centres()) {
+    const double dx = q.x() - pose.x, dy = q.y() - pose.y;
+    const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
+    const double ex = std::max(-fp.rear - h - lx, lx - fp.front - h);
+    const double ey = std::abs(ly) - fp.half_width - h;
+    best = std::min(best, std::hypot(std::max(ex, 0.0), std::max(ey, 0.0)));
+  }
+  return best;
 }
 
 }  // namespace orchard_mission

@@ -277,8 +277,16 @@ Path Planner::curve(const Pose2& a, const Pose2& b) const {
   return curveIn(space, reverseAllowed(), r, a, sa.get(), sb.get(), params_.step);
 }
 
+namespace {
+bool finitePose(const Pose2& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.yaw);
+}
+}  // namespace
+
 std::optional<Path> Planner::connect(const Pose2& a, const Pose2& b, bool* sampled) const {
   if (sampled) *sampled = false;
+  // OMPL's curve functions assert on what they cannot solve (an abort, not an exception)
+  if (!finitePose(a) || !finitePose(b)) return std::nullopt;
   if (collides(a) || collides(b)) return std::nullopt;
   Path direct = curve(a, b);
   if (!pathCollides(direct)) return direct;
@@ -432,7 +440,7 @@ std::optional<Path> Planner::headlandTurn(const Lane& from, bool from_forward, c
 AvoidanceResult Planner::avoid(const Path& current, double s_now, const Pose2& pose,
                                bool thorough) const {
   AvoidanceResult res;
-  if (current.empty()) return res;
+  if (current.empty() || !finitePose(pose) || !std::isfinite(s_now)) return res;
   const ScopedBudget budget(time_limit_,
                             thorough ? params_.mission_time_limit : params_.time_limit);
   const double s_end = current.length();
@@ -589,6 +597,23 @@ Path Planner::missionPath(const Mission& mission, std::vector<double>* task_star
     *stop_reason = *failed;
   }
   return path;
+}
+
+std::optional<Point2> manoeuvreWhereForbidden(const Path& route, const Path& current, double s_from,
+                                              double s_to,
+                                              const std::function<bool(const Point2&)>& allowed,
+                                              double tolerance) {
+  if (current.empty()) return std::nullopt;
+  const std::size_t a = current.indexAt(s_from), b = current.indexAt(s_to);
+  for (const PathPoint& q : route.points) {
+    const Point2 p(q.x, q.y);
+    if (allowed(p)) continue;
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = a; k <= b && k < current.points.size(); ++k)
+      d = std::min(d, std::hypot(current.points[k].x - q.x, current.points[k].y - q.y));
+    if (d > tolerance) return p;
+  }
+  return std::nullopt;
 }
 
 }  // namespace orchard_mission

@@ -125,7 +125,8 @@ double SpeedLimit::resolve(double treatment_speed, double max_speed) const {
 }
 
 Rules Rules::load(const DataNode& root) {
-  root.allowOnly({"table", "localisation_modes", "semantic_supervisor", "self_start", "stall"});
+  root.allowOnly(
+      {"table", "localisation_modes", "semantic_supervisor", "self_start", "stall", "passing"});
   Rules r;
   std::array<std::array<int, kNumTaskStates>, orchard_map::kNumLabels> set{};
   for (auto& row : set) row.fill(-1);
@@ -183,6 +184,7 @@ Rules Rules::load(const DataNode& root) {
   inc.allowOnly({"max_speed", "tools", "avoid"});
   r.inconsistent_ = parseOverlay(inc, "inconsistent");
   if (const auto ss = root.optional("self_start")) r.self_start_ = SelfStartParams::load(*ss);
+  if (const auto ps = root.optional("passing")) r.passing_ = PassingParams::load(*ps);
   if (const auto st = root.optional("stall")) {
     r.stall_ = StallParams::load(*st);
     // A fresh plan round what blocks is an avoidance manoeuvre: only where the table allows one.

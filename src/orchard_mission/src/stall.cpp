@@ -18,6 +18,8 @@ const char* stallActionName(StallAction a) {
       return "replan";
     case StallAction::kWaitIdle:
       return "wait_idle";
+    case StallAction::kNextTask:
+      return "next_task";
     case StallAction::kAskOperator:
       return "ask_operator";
   }
@@ -47,10 +49,12 @@ StallParams StallParams::load(const DataNode& n) {
         r.actions.push_back(StallAction::kReplan);
       } else if (s == "wait_idle") {
         r.actions.push_back(StallAction::kWaitIdle);
+      } else if (s == "next_task") {
+        r.actions.push_back(StallAction::kNextTask);
       } else if (s == "ask_operator") {
         r.actions.push_back(StallAction::kAskOperator);
       } else {
-        a.fail("must be replan, wait_idle or ask_operator");
+        a.fail("must be replan, wait_idle, next_task or ask_operator");
       }
     }
     if (r.actions.back() != StallAction::kAskOperator)
@@ -77,6 +81,9 @@ void StallMonitor::describe() {
       break;
     case StallAction::kWaitIdle:
       o << "; waiting with the engine at idle";
+      break;
+    case StallAction::kNextTask:
+      o << "; taking the next task first, coming back later";
       break;
     case StallAction::kAskOperator:
       o << "; stopped, an operator must resolve it (/mission/resume)";
@@ -122,6 +129,19 @@ const StallStatus& StallMonitor::update(double stamp, double progress, Label sta
   }
   describe();
   return s_;
+}
+
+void StallMonitor::skip(double stamp) {
+  if (!s_.stalled || s_.action == StallAction::kAskOperator) return;
+  ++s_.attempt;
+  s_.action = p_.rule(state_).actions.at(static_cast<std::size_t>(s_.attempt));
+  attempt_t_ = stamp;
+  describe();
+}
+
+void StallMonitor::restart(double stamp, double progress) {
+  resume(stamp);
+  best_ = progress;
 }
 
 void StallMonitor::resume(double stamp) {

@@ -47,6 +47,18 @@ judged at the TRUE pose on the TRUE map) and asserts the case given in ~case:
   same time again the tractor stops for the operator (mode stalled). The checker then
   publishes /mission/resume: the mode leaves stalled, the tractor still does not drive
   into the crate. The sprayer is off while standing.
+- passing: a picker stands at the tree line of dense-trees lane c01|c02 (x = 67.45, y = 31.25),
+  0.8 m beside the footprint, for good. The tractor passes them slowly (rules `passing:`): it
+  never stands in the lane, drives past them at most at the speed the clearance model gives
+  for 0.8 m (~rules_file; the nodelet's reaction 0.6 s, deceleration 0.8 m/s^2, moving
+  threshold 0.35 m/s) and at least at its min_speed, faster again beyond them (> 1.0 m/s by
+  y = 50 m), never swerves (0.25 m) and keeps >= 0.45 m from them; the lane is finished.
+- next_task: three cherry lanes without a trailer; a person stands in lane c02|c03 2.5 m inside
+  its north row ends until t = 230 s. The turn from c01|c02 halts before them (>= 0.3 m), the
+  stall is reported (ERROR on /diagnostics) and waited out, then the mission takes the next
+  task first (a task named `resume at ...` on /mission/state, within the waiting time + 10 s
+  of the report): lane c03|c04 driven from the north, then c02|c03 driven from the south
+  (heading north past y = 40 m after c03|c04), and the mission finishes with every task done.
 - unplannable_turn: a trailer (forward only) on a map whose 6 m north headland is too shallow
   for the turn between its two lanes inside the geofence: the tractor drives the first lane
   and stands at the end of what could be planned (the lane's exit, y = 44 m, within 0.5 m),
@@ -206,6 +218,10 @@ class MissionRun(unittest.TestCase):
             return cls.resume_time is not None and t > cls.resume_time + 6.0
         if cls.case == 'under_load':
             return p.y > 70.0
+        if cls.case == 'passing':
+            return p.y > 72.0
+        if cls.case == 'next_task':
+            return bool(cls.states) and cls.states[-1].mode == 'finished'
         return False
 
     # --- helpers ------------------------------------------------------------------------
@@ -220,6 +236,10 @@ class MissionRun(unittest.TestCase):
             if not 40.0 <= t < 80.0:
                 return None
             return (max(72.0, 82.0 - 0.8 * (t - 40.0)), 79.0)
+        if self.case == 'passing':
+            return (67.45, 31.25)
+        if self.case == 'next_task':
+            return (70.5, 67.5) if t < 230.0 else None
         if self.case == 'headland_crossing':
             t0 = rospy.get_param('~person_start')
             if not t0 <= t < t0 + 46.0:
@@ -356,7 +376,13 @@ class MissionRun(unittest.TestCase):
         self.assertIsNotNone(self.resume_time, 'never stopped for the operator')
         # Standing: from the first time the tractor stood before the crate.
         stand = next(self.t(m) for m in self.truth
-                     if m.pose.pose.position.y > 10.0 and abs(m.twist.twist.linear.x) < 0.02)
+                     if 32.0 - 0.2 - (m.pose.pose.position.y + FRONT) < 8.0 and
+                     abs(m.twist.twist.linear.x) < 0.02)
+        early = [m for m in self.truth if self.t(m) < stand - 1.0 and
+                 m.pose.pose.position.y > 10.0 and abs(m.twist.twist.linear.x) < 0.02]
+        if early:
+            print('stall: stood in the lane before the crate at t = %.1f s (y = %.1f m)' % (
+                self.t(early[0]), early[0].pose.pose.position.y))
         gap = min(32.0 - 0.2 - (m.pose.pose.position.y + FRONT) for m in self.truth)
         print('stall: stood at t = %.1f s, %.2f m before the crate at the closest' % (stand, gap))
         self.assertGreater(gap, 0.5, 'too close to the crate')
@@ -398,6 +424,90 @@ class MissionRun(unittest.TestCase):
         self.assertFalse(moving, 'drove on towards the crate')
         on = [s for s in self.sprayer if self.t(s) > stand + 1.0 and s.on]
         self.assertFalse(on, 'sprayer on while standing')
+        self.assert_sprayer_safe()
+
+    def rules(self):
+        import yaml
+        with open(rospy.get_param('~rules_file')) as f:
+            return yaml.safe_load(f)
+
+    def check_passing(self):
+        # The clearance model of rules `passing:` with the nodelet's defaults (README).
+        p = self.rules()['passing']
+        reaction, decel, step = 0.6, 0.8, 0.35
+        v_gap = decel * ((0.8 - p['min_clearance']) / step - reaction)
+        lane = [m for m in self.truth if 2.0 < m.pose.pose.position.y < 68.0]
+        self.assertTrue(lane, 'the lane was never driven')
+        dev = max(abs(m.pose.pose.position.x - 65.5) for m in lane)
+        gaps = [(self.footprint_distance(m, self.person_at(0.0)), m) for m in lane]
+        closest = min(g for g, _ in gaps)
+        beside = [abs(m.twist.twist.linear.x) for g, m in gaps if g < 1.0]
+        self.assertTrue(beside, 'never beside the picker')
+        slowest = min(abs(m.twist.twist.linear.x) for m in lane if
+                      10.0 < m.pose.pose.position.y < 60.0)
+        after = max(abs(m.twist.twist.linear.x) for m in lane if
+                    44.0 < m.pose.pose.position.y < 50.0)
+        print('passing: closest %.2f m, %.2f-%.2f m/s beside (model %.2f m/s for 0.8 m), '
+              'slowest %.2f m/s in the lane, %.2f m/s after, lateral %.3f m' % (
+                  closest, min(beside), max(beside), v_gap, slowest, after, dev))
+        self.assertGreater(closest, 0.65, 'too close to the picker')
+        self.assertLess(dev, 0.25, 'the tractor swerved')
+        self.assertLessEqual(max(beside), v_gap + 0.1, 'passed faster than the clearance allows')
+        self.assertGreater(slowest, 0.9 * p['min_speed'], 'halted for a picker beside the lane')
+        self.assertGreater(after, 1.0, 'did not speed up again beyond the picker')
+        # no halt in the lane (the picker is no reason to; cells at the canopy edges by the lane
+        # entrance may halt it briefly before the rows, as anywhere)
+        times = [self.t(m) for m in self.truth]
+
+        def y_at(t):
+            return self.truth[min(bisect.bisect_left(times, t),
+                                  len(times) - 1)].pose.pose.position.y
+        halted = [s for s in self.states if s.mode in ('halted', 'waiting', 'stalled') and
+                  10.0 < y_at(self.t(s)) < 60.0]
+        self.assertFalse(halted, 'halted: %s' % (halted[0].blocking_reason if halted else ''))
+        self.assertGreater(self.truth[-1].pose.pose.position.y, 72.0, 'the lane was not finished')
+        self.assert_sprayer_safe()
+
+    def check_next_task(self):
+        first = next((s for s in self.states if s.stalled), None)
+        self.assertIsNotNone(first, 'no stall reported')
+        print('next_task: stall at t = %.1f s: %s' % (self.t(first), first.blocking_reason))
+        self.assertIn('obstacle', first.blocking_reason)
+        errors = [st for d in self.diags for st in d.status
+                  if st.name.startswith('mission') and st.level == DiagnosticStatus.ERROR and
+                  'stall' in st.message]
+        self.assertTrue(errors, 'no ERROR on /diagnostics for the stall')
+        states = self.rules()['stall']['states']
+        wait = max(float(v['timeout']) for v in states.values())
+        resumed = next((s for s in self.states if s.task.startswith('resume at')), None)
+        self.assertIsNotNone(resumed, 'the mission never took the next task')
+        print('next_task: deferred at t = %.1f s (%.1f s after the report): %s' % (
+            self.t(resumed), self.t(resumed) - self.t(first), resumed.task))
+        self.assertGreater(self.t(resumed), self.t(first))
+        self.assertLess(self.t(resumed) - self.t(first), wait + 10.0)
+        gaps = [self.footprint_distance(m, self.person_at(self.t(m)))
+                for m in self.truth if self.person_at(self.t(m))]
+        print('next_task: closest approach to the person %.2f m' % min(gaps))
+        self.assertGreater(min(gaps), 0.3)
+        later = [m for m in self.truth if self.t(m) > self.t(resumed)]
+
+        def yaw(m):
+            o = m.pose.pose.orientation
+            return math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
+        third = next((m for m in later if abs(m.pose.pose.position.x - 75.5) < 0.3 and
+                      m.pose.pose.position.y < 10.0 and math.sin(yaw(m)) < -0.95), None)
+        self.assertIsNotNone(third, 'lane c03|c04 not driven south after the deferral')
+        back = next((m for m in later if self.t(m) > self.t(third) and
+                     abs(m.pose.pose.position.x - 70.5) < 0.3 and
+                     m.pose.pose.position.y > 40.0 and math.sin(yaw(m)) > 0.95), None)
+        self.assertIsNotNone(back, 'lane c02|c03 not driven north after c03|c04')
+        print('next_task: c03|c04 at t = %.1f s, back in c02|c03 at t = %.1f s' % (
+            self.t(third), self.t(back)))
+        last = self.states[-1]
+        print('next_task: last state %s, tasks %d/%d' % (last.mode, last.tasks_done,
+                                                         last.tasks_total))
+        self.assertEqual(last.mode, 'finished')
+        self.assertEqual(last.tasks_done, last.tasks_total)
         self.assert_sprayer_safe()
 
     def check_unplannable_turn(self):

@@ -137,3 +137,72 @@ TEST(DefaultMission, SmallerRadiusNeedsNoSkipping) {
   ASSERT_GE(order.size(), 5u);
   for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(order[k].lane, k);
 }
+
+// next_task: three cherry lanes (x = 65.5 north, 70.5 south, 75.5 north, 70 m of rows);
+// the tractor is blocked on the turn into the second one.
+TEST(DeferLane, TheBlockedLaneComesLastEachLaneFromWhereTheTractorIs) {
+  const om::Mission m = om::loadMissionString(R"(tractor: {trailer: true}
+tasks:
+  - {lane: c01|c02, direction: north}
+  - {turn: headland}
+  - {lane: c02|c03, direction: south, spray: [[10, 30]]}
+  - {turn: headland}
+  - {lane: c03|c04, direction: north}
+)",
+                                              "three.yaml", defaultMap());
+  ASSERT_EQ(m.tasks.size(), 5u);
+  om::TaskProgress at;
+  at.task_index = 1;  // on the turn c01|c02 -> c02|c03, in the north headland
+  std::string why;
+  const auto d = om::deferLane(m, defaultMap(), at, {68.0, 79.0, 0.0}, &why);
+  ASSERT_TRUE(d.has_value()) << why;
+  EXPECT_NE(why.find("lane c02|c03 deferred"), std::string::npos) << why;
+  // go-to from the pose, lane c03|c04 from the north (where the tractor is), the turn in the
+  // south headland, lane c02|c03 from the south: the other end of the blocked entrance
+  ASSERT_EQ(d->tasks.size(), 4u);
+  EXPECT_EQ(d->tasks[0].type, om::TaskType::kGoTo);
+  EXPECT_TRUE(d->tasks[0].goal_has_heading);
+  EXPECT_DOUBLE_EQ(d->tasks[0].goal.y, 79.0);
+  EXPECT_EQ(d->tasks[1].name, "lane c03|c04");
+  EXPECT_FALSE(d->tasks[1].forward) << "entered from the north, where the tractor is";
+  EXPECT_EQ(d->tasks[2].type, om::TaskType::kTurn);
+  EXPECT_EQ(d->tasks[2].from_task, 1u);
+  EXPECT_EQ(d->tasks[2].to_task, 3u);
+  EXPECT_EQ(d->tasks[3].name, "lane c02|c03");
+  EXPECT_TRUE(d->tasks[3].forward) << "from the south: c03|c04 ends there";
+  // its spray segment (10-30 m from the north entry) mirrored: 40-60 m from the south
+  ASSERT_EQ(d->tasks[3].segments.size(), 1u);
+  EXPECT_NEAR(d->tasks[3].segments[0].from, 40.0, 1e-9);
+  EXPECT_NEAR(d->tasks[3].segments[0].to, 60.0, 1e-9);
+  // The tool is still wanted on the same stretch of the rows.
+  EXPECT_TRUE(d->toolWanted(d->tasks[3], defaultMap(), 50.0));
+  EXPECT_FALSE(d->toolWanted(d->tasks[3], defaultMap(), 20.0));
+}
+
+TEST(DeferLane, NothingToDeferBetweenTheRowsOrAtTheLastLane) {
+  const om::Mission m = om::loadMissionString(R"(tasks:
+  - {lane: c01|c02, direction: north}
+  - {turn: headland}
+  - {lane: c02|c03, direction: south}
+)",
+                                              "two.yaml", defaultMap());
+  std::string why;
+  om::TaskProgress in_rows;
+  in_rows.task_index = 0;
+  in_rows.along_rows = 12.0;
+  EXPECT_FALSE(om::deferLane(m, defaultMap(), in_rows, {65.5, 12.0, M_PI / 2}, &why));
+  EXPECT_NE(why.find("between the rows of lane c01|c02"), std::string::npos) << why;
+  om::TaskProgress before_rows = in_rows;
+  before_rows.along_rows = -2.0;  // in its lead-in: the first lane goes last
+  const auto d = om::deferLane(m, defaultMap(), before_rows, {65.5, -2.0, M_PI / 2}, &why);
+  ASSERT_TRUE(d.has_value()) << why;
+  ASSERT_EQ(d->tasks.size(), 4u);
+  EXPECT_EQ(d->tasks[1].name, "lane c02|c03");
+  EXPECT_TRUE(d->tasks[1].forward) << "from the south end, where the tractor stands";
+  EXPECT_EQ(d->tasks[3].name, "lane c01|c02");
+  EXPECT_FALSE(d->tasks[3].forward);
+  om::TaskProgress turn;
+  turn.task_index = 1;  // turning into the last lane: nothing to take first
+  EXPECT_FALSE(om::deferLane(m, defaultMap(), turn, {68.0, 79.0, 0.0}, &why));
+  EXPECT_NE(why.find("last task"), std::string::npos) << why;
+}

@@ -176,9 +176,21 @@ TEST(MissionSupervisor, DegradedModesAndInconsistency) {
   out = sup.step(i);
   EXPECT_EQ(out.state.mode, "finished");
   EXPECT_EQ(out.command, om::Command::kStop);
-  // Entering dense trees while on an avoidance path: halt (no manoeuvres there).
+  // Entering dense trees on an avoidance route that rejoins the path there: no manoeuvre
+  // (mode running, not avoiding), the planned route driven back at the treatment speed while
+  // nothing is in the way; an obstacle on it: halt (waiting there would otherwise never end).
   i = in(2.0, Label::kDenseTrees, om::TaskType::kLane);
   i.on_avoidance_path = true;
+  out = sup.step(i);
+  EXPECT_EQ(out.command, om::Command::kContinue);
+  EXPECT_EQ(out.state.mode, "running");
+  EXPECT_EQ(out.state.path_status, "avoidance");
+  EXPECT_EQ(out.state.max_speed, om::TractorSpec{}.treatment_speed);
+  EXPECT_EQ(std::count(out.state.allowed_services.begin(), out.state.allowed_services.end(),
+                       std::string("avoid")),
+            0);
+  i.stamp = 2.1;
+  i.obstacle = {true, 4.0, false};
   EXPECT_EQ(sup.step(i).command, om::Command::kHalt);
 }
 

@@ -386,3 +386,41 @@ TEST(ObstacleCells, APersonInACanopysReachIsNotCanopy) {
   EXPECT_TRUE(cells.footprintCollides({65.5, 28.0, M_PI / 2}, om::Footprint::of(t)))
       << "the tractor driving up the lane meets the person";
 }
+
+TEST(ObstacleCells, BetweenTheTrunksOfARowIsNotTheRow) {
+  // Cherry row c01 at x = 63, a trunk every 2.5 m from y = 0 (radius 0.12 m), canopy from
+  // 0.8 m up. A picker's legs at the tree line between two trunks are an obstacle; a point on
+  // a trunk's surface is the trunk; where a tree is missing (c02, tree 10 at y = 25) there is
+  // no trunk.
+  om::ObstacleCells cells(defaultMap(), om::ObstacleCellParams{});
+  EXPECT_FALSE(cells.mapped(63.2, 31.25, 0.4)) << "between trunks 30 and 32.5";
+  EXPECT_TRUE(cells.mapped(63.15, 30.1, 0.4)) << "0.18 m from trunk 12";
+  EXPECT_TRUE(cells.mapped(63.2, 31.25, 1.5)) << "the canopy above the picker";
+  EXPECT_FALSE(cells.mapped(68.1, 25.0, 0.4)) << "c02 tree 10 is missing";
+  EXPECT_TRUE(cells.mapped(68.1, 22.5, 0.4)) << "c02 tree 9 is not";
+}
+
+TEST(Planner, NoManoeuvreThatRejoinsInsideTheRows) {
+  // The mission path straight north along x = 0; an avoidance route 1.5 m to the east that
+  // comes back onto it at y = 12. Avoiding allowed south of y = 8 only (the lane's rows begin
+  // there): rejoining at y = 12 is a manoeuvre in the rows; rejoining by y = 7 is not.
+  om::PathBuilder b({0.0, 0.0, M_PI / 2});
+  b.piece(30.0, 0.0);
+  const om::Path current = b.take();
+  auto route = [](double rejoin_y) {
+    om::Path r;
+    for (double y = 0.0; y <= rejoin_y + 3.0; y += 0.1) {
+      om::PathPoint p;
+      p.x = y < rejoin_y ? 1.5 * std::sin(M_PI * y / rejoin_y) : 0.0;
+      p.y = y;
+      r.points.push_back(p);
+    }
+    return r;
+  };
+  auto allowed = [](const om::Point2& p) { return p.y() < 8.0; };
+  const auto late = om::manoeuvreWhereForbidden(route(12.0), current, 0.0, 20.0, allowed);
+  ASSERT_TRUE(late.has_value());
+  EXPECT_GE(late->y(), 8.0);
+  EXPECT_FALSE(om::manoeuvreWhereForbidden(route(7.0), current, 0.0, 20.0, allowed).has_value())
+      << "back on the path before the rows: on the path inside them is no manoeuvre";
+}

@@ -147,8 +147,10 @@ TEST(Stall, SupervisorReportsWaitsAtIdleAndStopsForTheOperator) {
   while (out.state.mode != "stalled") {
     i.stamp = (t += 0.05);
     out = sup.step(i);
+    // next_task between the rows: nothing to take first (the nodelet's deferLane says so)
+    if (out.defer_requested) sup.skipAlternative(t);
   }
-  EXPECT_NEAR(t, 2 * p.rule(Label::kDenseTrees).timeout, 0.11);
+  EXPECT_NEAR(t, 2 * p.rule(Label::kDenseTrees).timeout, 0.16);  // + a tick for next_task
   EXPECT_EQ(out.command, om::Command::kStop);
   // Gone, but the operator has not resumed yet: still stopped.
   i.obstacle = {};
@@ -168,4 +170,64 @@ TEST(Stall, ExpectedEndFromTheLastMinute) {
   EXPECT_NEAR(r.eta(300.0), 200.0, 1e-6);
   for (double t = 120.5; t <= 200.0; t += 0.5) r.update(t, 180.0);  // standing for 80 s
   EXPECT_LT(r.eta(300.0), 0.0) << "no progress in the window: unknown, not infinite";
+}
+
+TEST(Stall, NextTaskIsSkippedWhereItCannotActAndANewPathRestartsTheCount) {
+  const om::Rules rules = om::Rules::loadString(R"(table:
+  - {semantic: all, task: all, max_speed: 1.0, obstacle: halt, tools: false, reduced_rpm: false}
+localisation_modes:
+  full: {max_speed: none, tools: true, avoid: true}
+  lost: {max_speed: 0.0, tools: false, avoid: false, stop: true}
+semantic_supervisor:
+  inconsistent: {max_speed: treatment, tools: false, avoid: false}
+stall:
+  min_progress: 0.5
+  states:
+    open_field:   {timeout: 10, try: [next_task, wait_idle, ask_operator]}
+    headland:     {timeout: 10, try: [next_task, wait_idle, ask_operator]}
+    dense_trees:  {timeout: 10, try: [next_task, wait_idle, ask_operator]}
+    sparse_trees: {timeout: 10, try: [next_task, wait_idle, ask_operator]}
+    end_of_row:   {timeout: 10, try: [next_task, wait_idle, ask_operator]}
+)",
+                                                "r.yaml");
+  om::StallMonitor m(*rules.stall());
+  double t = 0.0;
+  while (!m.update(t, 50.0, Label::kDenseTrees, "a crate", true).stalled) t += 0.1;
+  EXPECT_EQ(m.status().action, om::StallAction::kNextTask);
+  EXPECT_NE(m.status().reason.find("next task"), std::string::npos) << m.status().reason;
+  // between the rows there is nothing to take first: the next alternative at once
+  m.skip(t);
+  EXPECT_EQ(m.status().action, om::StallAction::kWaitIdle);
+  EXPECT_EQ(m.status().attempt, 1);
+  m.skip(t);
+  m.skip(t);  // ask_operator is the end: skipping does not pass it
+  EXPECT_EQ(m.status().action, om::StallAction::kAskOperator);
+  // A new mission path (progress from 0 on it): resolved, and 0.4 m on it is not progress yet
+  // but no stall either until the timeout
+  m.restart(t, 0.0);
+  EXPECT_FALSE(m.status().stalled);
+  const double t0 = t;
+  while (!m.update(t += 0.1, 0.4, Label::kHeadland, "", true).stalled) {
+  }
+  EXPECT_NEAR(t - t0, 10.0, 0.15);
+  EXPECT_EQ(m.status().count, 2);
+  // The supervisor asks for the deferral while next_task is the alternative.
+  om::MissionSupervisor sup(
+      rules,
+      om::MissionAutomaton::loadFile(std::string(ORCHARD_CONFIG_DIR) + "/mission_automaton.yaml"),
+      om::TractorSpec{}, om::SupervisorParams{1.0});
+  om::SupervisorInput in;
+  in.map_state = in.detected_state = Label::kHeadland;
+  in.task_type = om::TaskType::kTurn;
+  in.obstacle.on_path = true;
+  in.obstacle.distance = 3.0;
+  om::SupervisorOutput out;
+  for (in.stamp = 0.0; in.stamp < 10.5; in.stamp += 0.1) out = sup.step(in);
+  EXPECT_TRUE(out.stall.stalled);
+  EXPECT_TRUE(out.defer_requested);
+  EXPECT_EQ(out.state.mode, "waiting") << "halted at idle while the rest is planned";
+  sup.skipAlternative(in.stamp);
+  out = sup.step(in);
+  EXPECT_FALSE(out.defer_requested);
+  EXPECT_EQ(out.stall.action, om::StallAction::kWaitIdle);
 }

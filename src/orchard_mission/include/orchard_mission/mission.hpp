@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -105,6 +106,16 @@ Mission loadMissionString(const std::string& yaml, const std::string& source,
 /// Index of the lane between rows a and b (either order), or throws std::out_of_range.
 std::size_t laneIndex(const orchard_map::OrchardMap& map, const std::string& a,
                       const std::string& b);
+
+/// "Take the next task and come back" (a stall's `next_task`): the rest of `mission` for a
+/// tractor at `pose` (progress `at`) with the lane it is heading for deferred to the end: a go-to
+/// task that starts at the pose, the tasks after that lane, then the lane, joined by headland
+/// turns; every lane driven from the end where the tractor will be (its segments mirrored when
+/// the direction flips). nullopt, with *why, when there is nothing to defer: between the rows
+/// (the only way out is through), no lane ahead, or the lane is the last task.
+std::optional<Mission> deferLane(const Mission& mission, const orchard_map::OrchardMap& map,
+                                 const TaskProgress& at, const Pose2& pose,
+                                 std::string* why = nullptr);
 
 /// Entry / exit pose of a lane task: on the centre line, lead_in beyond the row ends.
 Pose2 laneEntry(const orchard_map::Lane& lane, bool forward, double lead_in);

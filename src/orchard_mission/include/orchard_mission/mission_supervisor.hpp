@@ -31,6 +31,9 @@ struct ObstacleStatus {
   /// (MovingObstacles::decide): yield, whatever the semantic state (never avoid a mover).
   bool moving_conflict = false;
   std::string where;  ///< e.g. "at (63.1, 40.2)", appended to the blocking reason
+  /// m/s to pass what stands beside the path (passing.hpp, assessPassing); infinity: no cap
+  double pass_speed = std::numeric_limits<double>::infinity();
+  std::string pass_what;  ///< e.g. "0.45 m beside the footprint at (63.1, 40.2)"
 };
 
 struct SupervisorInput {
@@ -76,9 +79,14 @@ struct SupervisorOutput {
   double speed_limit = 0.0;
   /// what keeps the tractor from progressing now ("" while it progresses)
   std::string blocking;
+  /// why the speed is below the rules' while moving ("" when it is not): passing slowly
+  std::string slowed;
   StallStatus stall;  ///< the stall monitor's status (stalled = false without `stall:` rules)
   /// the stall's current alternative is a fresh plan: plan round what blocks now
   bool replan_requested = false;
+  /// the stall's current alternative is next_task: defer the lane ahead (deferLane), then
+  /// restart() on the new mission path, or skipAlternative() when nothing can be deferred
+  bool defer_requested = false;
 };
 
 struct SupervisorParams {
@@ -111,6 +119,11 @@ class MissionSupervisor {
   SupervisorOutput step(const SupervisorInput& in);
   /// The operator resolved a stall (/mission/resume): count from now.
   void resume(double stamp);
+  /// The stall's current alternative cannot act here: try the next one now.
+  void skipAlternative(double stamp);
+  /// The mission path was replaced (next_task): the stall is resolved, progress counts from
+  /// `progress` on the new path.
+  void restart(double stamp, double progress);
   const std::string& mode() const { return mode_; }
   const Rules& rules() const { return rules_; }
   static TaskState taskState(const SupervisorInput& in);

@@ -102,6 +102,15 @@ struct AvoidanceResult {
 };
 const char* statusName(AvoidanceResult::Status s);  ///< "direct", "avoidance", "none"
 
+/// The first point of an avoidance `route` that leaves `current` (farther than `tolerance` m
+/// from its samples between s_from and s_to) where `allowed` (e.g. the rule table's obstacle
+/// behaviour at the map's label there) says no manoeuvre may be driven; nullopt when there is
+/// none. A route that rejoins the path only inside a lane's rows is such a manoeuvre there.
+std::optional<Point2> manoeuvreWhereForbidden(const Path& route, const Path& current, double s_from,
+                                              double s_to,
+                                              const std::function<bool(const Point2&)>& allowed,
+                                              double tolerance = 0.15);
+
 class Planner {
  public:
   Planner(const orchard_map::OrchardMap& map, const TractorSpec& tractor,

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "orchard_map/orchard_map.hpp"
+#include "orchard_mission/passing.hpp"
 #include "orchard_mission/self_start.hpp"
 #include "orchard_mission/stall.hpp"
 
@@ -91,6 +92,9 @@ class Rules {
   const std::optional<SelfStartParams>& selfStart() const { return self_start_; }
   /// Stall detection and its alternatives (`stall:`); nullopt: none (the nodelet requires it).
   const std::optional<StallParams>& stall() const { return stall_; }
+  /// Passing beside standing obstacles (`passing:`); nullopt: what does not touch the
+  /// footprint is passed at the table's speed.
+  const std::optional<PassingParams>& passing() const { return passing_; }
 
   /// The action: the (semantic, task) cell of the map state when the semantic supervisor
   /// declares map and detection consistent (`semantic_consistent`, its table and holds);
@@ -107,6 +111,7 @@ class Rules {
   ModeRule inconsistent_;
   std::optional<SelfStartParams> self_start_;
   std::optional<StallParams> stall_;
+  std::optional<PassingParams> passing_;
 };
 
 }  // namespace orchard_mission

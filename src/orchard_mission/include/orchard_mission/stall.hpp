@@ -1,7 +1,8 @@
 // Stalls as events (mission_rules.yaml `stall:`): no progress along the mission path for a
 // time that depends on the semantic state -> the alternatives the rules list for that state
 // are tried in turn, each for that time (replan: a fresh plan round what blocks; wait_idle:
-// wait with the engine at idle while something blocks), and when none is left the tractor
+// wait with the engine at idle while something blocks; next_task: take the next task first and
+// come back to the blocked lane at the end, deferLane), and when none is left the tractor
 // stops and asks the operator. Progress of min_progress metres ends the stall. ROS-free; time
 // from the input stamps.
 #pragma once
@@ -20,8 +21,9 @@ class DataNode;
 
 namespace orchard_mission {
 
-enum class StallAction { kReplan, kWaitIdle, kAskOperator };
-const char* stallActionName(StallAction a);  ///< "replan", "wait_idle", "ask_operator"
+enum class StallAction { kReplan, kWaitIdle, kNextTask, kAskOperator };
+/// "replan", "wait_idle", "next_task", "ask_operator"
+const char* stallActionName(StallAction a);
 
 struct StallRule {
   double timeout = 30.0;             ///< s without progress before a stall, and per alternative
@@ -58,6 +60,12 @@ class StallMonitor {
                             const std::string& blocking, bool active);
   /// The operator resumed: forget the stall and count from now.
   void resume(double stamp);
+  /// The current alternative can do nothing here (e.g. next_task between the rows): the next
+  /// one now, not after its timeout.
+  void skip(double stamp);
+  /// A new mission path replaced the old one (next_task): the stall is resolved and progress
+  /// counts from `progress` on the new path.
+  void restart(double stamp, double progress);
   const StallStatus& status() const { return s_; }
   const StallParams& params() const { return p_; }
 
