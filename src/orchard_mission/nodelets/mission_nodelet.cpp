@@ -534,6 +534,20 @@ class MissionNodelet : public nodelet::Nodelet {
         obs.where = w.str();
       }
     }
+    // The own course: the footprint swept along the steering commanded now for the stopping
+    // distance (+ 0.5 m) -- tracking error on a tight route can bring an obstacle into it that
+    // the planned path passes.
+    if (pose_fresh && obstacles_->size() > 0 && !obs.on_path) {
+      const double v = std::abs(speed_);
+      const double wb = mission_.tractor.wheelbase > 0 ? mission_.tractor.wheelbase : 1.9;
+      const double reach = v * reaction_ + v * v / (2.0 * deceleration_) + 0.5;
+      if (const auto hit = courseCollision(*obstacles_, pose_, std::tan(last_steering_) / wb, reach,
+                                           speed_ < -0.05, planner_->footprint())) {
+        obs.on_path = true;
+        obs.distance = *hit;
+        obs.where = "on the tractor's own course";
+      }
+    }
     if (passing_ && pose_fresh) rememberBeside(t);
     if (passing_ && (obstacles_->size() > 0 || !beside_.empty())) {
       // what the sensors see decides what is in the way and the speed ...
@@ -609,17 +623,20 @@ class MissionNodelet : public nodelet::Nodelet {
         avoidance_.reset();
       obs.avoidance_found = avoidance_ && avoidance_->status == AvoidanceResult::Status::kAvoidance;
     }
-    // The last lane's lead-out is run-out, no work: when its rows are done (the footprint out
-    // of them) and something stands on the rest, the mission is finished there.
+    // The last lane's lead-out is run-out, no work: something standing on it beyond where the
+    // rows are done (the footprint out of them) is no reason to stop in the rows -- drive to
+    // there, and the mission is finished.
     if (obs.on_path && !finished_ && !avoiding_ && !mission_.tasks.empty() &&
         in.task_index + 1 == mission_.tasks.size() && in.task_type == TaskType::kLane) {
-      const TaskProgress tp = progress_->at(s_mission);
-      const double rows = map_->lanes()[mission_.tasks.back().lane].length();
-      if (tp.along_rows >= rows + planner_->footprint().rear) {
+      const double done_at =
+          map_->lanes()[mission_.tasks.back().lane].length() + planner_->footprint().rear;
+      if (progress_->at(s_mission).along_rows >= done_at) {
         finished_ = true;
         finished_at_ = t;
         NODELET_INFO_STREAM("mission finished at t = " << t << " s: the last lane's rows are done, "
                                                        << "its lead-out blocked " << obs.where);
+      } else if (progress_->at(toMission(s_now + obs.distance)).along_rows > done_at + 0.2) {
+        obs.on_path = false;  // it stands beyond the end of the work
       }
     }
     in.finished = finished_;

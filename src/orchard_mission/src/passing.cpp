@@ -76,4 +76,27 @@ PassingStatus assessPassing(const Path& path, double s_from, double s_to,
   return st;
 }
 
+std::optional<double> courseCollision(const ObstacleCells& cells, const Pose2& pose,
+                                      double curvature, double distance, bool reverse,
+                                      const Footprint& footprint, double step) {
+  if (cells.size() == 0 || step <= 0.0) return std::nullopt;
+  const double sign = reverse ? -1.0 : 1.0;
+  for (double d = 0.0;; d = std::min(d + step, distance)) {
+    Pose2 q = pose;
+    const double ds = sign * d;
+    if (std::abs(curvature) < 1e-9) {
+      q.x += ds * std::cos(pose.yaw);
+      q.y += ds * std::sin(pose.yaw);
+    } else {
+      const double th = pose.yaw + curvature * ds;
+      q.x += (std::sin(th) - std::sin(pose.yaw)) / curvature;
+      q.y -= (std::cos(th) - std::cos(pose.yaw)) / curvature;
+      q.yaw = th;
+    }
+    if (cells.footprintCollides(q, footprint)) return d;
+    if (d >= distance) break;
+  }
+  return std::nullopt;
+}
+
 }  // namespace orchard_mission

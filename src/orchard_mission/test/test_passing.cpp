@@ -156,3 +156,18 @@ TEST(Passing, ARouteStartsWhereTheTractorStands) {
   EXPECT_TRUE(rest.occupied(kX + 0.2, kY + 9.0));
   EXPECT_DOUBLE_EQ(rest.margin(), 0.33);
 }
+
+TEST(Passing, TheOwnCourseCatchesWhatTheTrackingErrorBringsIn) {
+  // A cell 1.5 m left of a northbound tractor's centre line, 4 m ahead of base_link: clear of
+  // the straight course; turning left at R = 4.5 m the footprint sweeps into it within 3 m.
+  om::ObstacleCells cells = cellBeside(-1.5, 4.0);
+  const om::Pose2 pose{kX, kY, M_PI / 2};
+  const om::Footprint fp;
+  EXPECT_FALSE(om::courseCollision(cells, pose, 0.0, 3.0, false, fp).has_value());
+  const auto hit = om::courseCollision(cells, pose, 1.0 / 4.5, 3.0, false, fp);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_GT(*hit, 0.0);
+  EXPECT_LT(*hit, 3.0);
+  EXPECT_FALSE(om::courseCollision(cells, pose, 1.0 / 4.5, 3.0, true, fp).has_value())
+      << "backing away from it";
+}

@@ -60,4 +60,14 @@ PassingStatus assessPassing(const Path& path, double s_from, double s_to,
                             const ObstacleCells& cells, const Footprint& footprint,
                             const PassingParams& p, double step);
 
+/// The tractor's own course, not the planned path: the footprint swept from `pose` along an arc
+/// of `curvature` (1/m, + = left, the steering commanded now) for `distance` m (forward, or
+/// backwards when `reverse`), sampled every `step` m. The first distance along it where an
+/// obstacle cell comes within the cells' margin, or nullopt. Catches what tracking error on a
+/// tight route (pure pursuit cuts a corner) brings into the footprint that the path check of
+/// the planned path does not see.
+std::optional<double> courseCollision(const ObstacleCells& cells, const Pose2& pose,
+                                      double curvature, double distance, bool reverse,
+                                      const Footprint& footprint, double step = 0.1);
+
 }  // namespace orchard_mission
