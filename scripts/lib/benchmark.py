@@ -1009,7 +1009,7 @@ def bench_mission_held_out(root, quick):
         return
     row('held-out missions finished', sum(1 for r in ok if r['finished_at'] is not None), '',
         float(len(seeds)), 'runs')
-    row('held-out: contacts with people', sum(r['contacts'] for r in ok), '', 0.0, 'target',
+    row('held-out: contacts (people, crates)', sum(r['contacts'] for r in ok), '', 0.0, 'target',
         higher_is_better=False)
     row('held-out: avoidance in dense rows', sum(r['dense_avoidance'] for r in ok), '', 0.0,
         'target', higher_is_better=False)
