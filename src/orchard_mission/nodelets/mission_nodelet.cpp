@@ -462,8 +462,7 @@ class MissionNodelet : public nodelet::Nodelet {
     cmd_pub_.publish(c);
     geometry_msgs::Twist tw;
     tw.linear.x = speed;
-    tw.angular.z = speed * std::tan(steering) /
-                   (mission_.tractor.wheelbase > 0 ? mission_.tractor.wheelbase : 1.9);
+    tw.angular.z = speed * std::tan(steering) / wheelbase();
     twist_pub_.publish(tw);
     last_steering_ = steering;
   }
@@ -477,6 +476,9 @@ class MissionNodelet : public nodelet::Nodelet {
                              : avoid_goal_s_ + (s - avoid_length_);
   }
   double missionS() const { return toMission(tracker_->progress()); }
+  double wheelbase() const {
+    return mission_.tractor.wheelbase > 0 ? mission_.tractor.wheelbase : 1.9;
+  }
 
   void onTimer(const ros::TimerEvent&) {
     const ros::Time now = ros::Time::now();
@@ -539,10 +541,10 @@ class MissionNodelet : public nodelet::Nodelet {
     // the planned path passes.
     if (pose_fresh && obstacles_->size() > 0 && !obs.on_path) {
       const double v = std::abs(speed_);
-      const double wb = mission_.tractor.wheelbase > 0 ? mission_.tractor.wheelbase : 1.9;
       const double reach = v * reaction_ + v * v / (2.0 * deceleration_) + 0.5;
-      if (const auto hit = courseCollision(*obstacles_, pose_, std::tan(last_steering_) / wb, reach,
-                                           speed_ < -0.05, planner_->footprint())) {
+      if (const auto hit =
+              courseCollision(*obstacles_, pose_, std::tan(last_steering_) / wheelbase(), reach,
+                              speed_ < -0.05, planner_->footprint())) {
         obs.on_path = true;
         obs.distance = *hit;
         obs.where = "on the tractor's own course";
@@ -550,7 +552,8 @@ class MissionNodelet : public nodelet::Nodelet {
     }
     if (passing_ && pose_fresh) rememberBeside(t);
     if (passing_ && (obstacles_->size() > 0 || !beside_.empty())) {
-      // what the sensors see decides what is in the way and the speed ...
+      // what the sensors see sets the speed (what is in the way, closer than the cells' margin,
+      // the path check above has found: assessPassing's blocked_s is within its stretch) ...
       PassingStatus ps = assessPassing(current, s_now, s_now + lookahead_, *obstacles_,
                                        planner_->footprint(), *passing_, kPassingStep);
       // ... and what they saw beside the tractor, and can no longer see, the speed only (at
@@ -568,14 +571,6 @@ class MissionNodelet : public nodelet::Nodelet {
             ps.where = pm.where;
           }
         }
-      }
-      if (ps.blocked_s && !obs.on_path) {
-        obs.on_path = true;
-        obs.distance = *ps.blocked_s - s_now;
-        std::ostringstream w;
-        w << std::fixed << std::setprecision(1) << "at (" << ps.where.x() << ", " << ps.where.y()
-          << ")";
-        obs.where = w.str();
       }
       obs.pass_speed = ps.speed_cap;
       std::ostringstream w;

@@ -78,11 +78,7 @@ std::size_t ObstacleCells::update(const std::vector<Eigen::Vector3d>& points) {
     const std::int64_t k = key(q.x(), q.y());
     if (cells_.count(k)) continue;
     if (mapped(q.x(), q.y(), q.z())) continue;
-    cells_.insert(k);
-    const auto u = static_cast<std::uint64_t>(k);
-    const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
-    const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(u & 0xffffffffULL));
-    centres_.emplace_back((ix + 0.5) * params_.resolution, (iy + 0.5) * params_.resolution);
+    addKey(k);
   }
   return cells_.size();
 }
@@ -90,37 +86,40 @@ std::size_t ObstacleCells::update(const std::vector<Eigen::Vector3d>& points) {
 ObstacleCells ObstacleCells::without(const Pose2& pose, const Footprint& fp, double margin) const {
   ObstacleCells out(map_, params_);
   out.margin_ = margin_;
-  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw),
-               h = 0.5 * params_.resolution + margin;
-  for (const Point2& q : centres_) {
-    const double dx = q.x() - pose.x, dy = q.y() - pose.y;
-    const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
-    if (lx >= -fp.rear - h && lx <= fp.front + h && std::abs(ly) <= fp.half_width + h) continue;
-    out.insert(q);
-  }
+  for (const Point2& q : centres_)
+    if (!touches(q, pose, fp, margin)) out.insert(q);
   return out;
 }
 
 bool ObstacleCells::insert(const Point2& centre) {
   const std::int64_t k = key(centre.x(), centre.y());
-  if (!cells_.insert(k).second) return false;
+  if (cells_.count(k)) return false;
+  addKey(k);
+  return true;
+}
+
+void ObstacleCells::addKey(std::int64_t k) {
+  cells_.insert(k);
   const auto u = static_cast<std::uint64_t>(k);
   const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
   const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(u & 0xffffffffULL));
   centres_.emplace_back((ix + 0.5) * params_.resolution, (iy + 0.5) * params_.resolution);
-  return true;
+}
+
+bool ObstacleCells::touches(const Point2& q, const Pose2& pose, const Footprint& fp,
+                            double grow) const {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  const double dx = q.x() - pose.x, dy = q.y() - pose.y;
+  const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
+  const double g = 0.5 * params_.resolution + grow;
+  return lx >= -fp.rear - g && lx <= fp.front + g && std::abs(ly) <= fp.half_width + g;
 }
 
 bool ObstacleCells::occupied(double x, double y) const { return cells_.count(key(x, y)) > 0; }
 
 bool ObstacleCells::footprintCollides(const Pose2& pose, const Footprint& fp) const {
-  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw), h = 0.5 * params_.resolution;
-  for (const Point2& q : centres()) {
-    const double dx = q.x() - pose.x, dy = q.y() - pose.y;
-    const double lx = c * dx + s * dy, ly = -s * dx + c * dy;
-    const double g = h + margin_;
-    if (lx >= -fp.rear - g && lx <= fp.front + g && std::abs(ly) <= fp.half_width + g) return true;
-  }
+  for (const Point2& q : centres())
+    if (touches(q, pose, fp, margin_)) return true;
   return false;
 }
 

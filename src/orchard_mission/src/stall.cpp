@@ -122,20 +122,22 @@ const StallStatus& StallMonitor::update(double stamp, double progress, Label sta
     ++s_.count;
   } else if (s_.action != StallAction::kAskOperator &&
              stamp - attempt_t_ >= p_.rule(state_).timeout) {
-    ++s_.attempt;
-    s_.action = p_.rule(state_).actions.at(static_cast<std::size_t>(s_.attempt));
-    attempt_t_ = stamp;
+    advance(stamp);
     if (!blocking.empty()) blocking_ = blocking;
   }
   describe();
   return s_;
 }
 
-void StallMonitor::skip(double stamp) {
-  if (!s_.stalled || s_.action == StallAction::kAskOperator) return;
+void StallMonitor::advance(double stamp) {
   ++s_.attempt;
   s_.action = p_.rule(state_).actions.at(static_cast<std::size_t>(s_.attempt));
   attempt_t_ = stamp;
+}
+
+void StallMonitor::skip(double stamp) {
+  if (!s_.stalled || s_.action == StallAction::kAskOperator) return;
+  advance(stamp);
   describe();
 }
 

@@ -372,9 +372,7 @@ class MissionRun(unittest.TestCase):
         self.assert_sprayer_safe()
 
     def check_stall(self):
-        import yaml
-        with open(rospy.get_param('~rules_file')) as f:
-            timeout = float(yaml.safe_load(f)['stall']['states']['dense_trees']['timeout'])
+        timeout = float(self.rules()['stall']['states']['dense_trees']['timeout'])
         self.assertIsNotNone(self.resume_time, 'never stopped for the operator')
         # Standing: from the first time the tractor stood before the crate.
         stand = next(self.t(m) for m in self.truth

@@ -73,6 +73,10 @@ class ObstacleCells : public ObstacleQuery {
 
  private:
   std::int64_t key(double x, double y) const;
+  void addKey(std::int64_t k);  ///< a new cell: its key and centre
+  /// The cell centred at q overlaps the footprint at pose grown by `grow` (its square within
+  /// the rectangle grown by half a cell and `grow`).
+  bool touches(const Point2& q, const Pose2& pose, const Footprint& fp, double grow) const;
   const orchard_map::OrchardMap& map_;
   ObstacleCellParams params_;
   std::unordered_set<std::int64_t> cells_;

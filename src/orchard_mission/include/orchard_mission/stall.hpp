@@ -79,6 +79,7 @@ class StallMonitor {
   orchard_map::Label state_ = orchard_map::Label::kOpenField;  ///< where the stall began
   std::string blocking_;                                       ///< what blocked when it began
   void describe();
+  void advance(double stamp);  ///< the state's next alternative, from `stamp`
 };
 
 /// Mean progress speed over a sliding window of the last `window` seconds: the expected end.
